@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.25)
+project(v4d VERSION 0.1.0 LANGUAGES C CXX
+        DESCRIPTION "Time-varying (4D) volume data: MVD and DLLO formats, decoders, renderer")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(V4D_BUILD_TESTS "Build the unit tests (GoogleTest)" ON)
+option(V4D_BUILD_BENCHMARKS "Build the Google Benchmark suites in bench/" OFF)
+option(V4D_BUILD_FUZZERS "Build the libFuzzer targets (clang only)" OFF)
+option(V4D_SANITIZE "Build everything with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(V4D_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(V4dCompileOptions)
+
+find_package(ZLIB REQUIRED)
+find_package(PNG REQUIRED)
+find_package(OpenEXR REQUIRED)
+find_package(NIFTI2 MODULE REQUIRED)  # cmake/FindNIFTI2.cmake: see why there
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(Threads REQUIRED)
+
+if(V4D_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  include(GoogleTest)
+endif()
+if(V4D_BUILD_FUZZERS AND NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "V4D_BUILD_FUZZERS needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+endif()
+
+# Real NIfTI files for tests, fetched by conformance/data/fetch-real-data (a ctest fixture).
+set(V4D_REAL_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/conformance/data/real" CACHE PATH
+    "Cache folder for the real NIfTI test files")
+
+add_subdirectory(common)
+add_subdirectory(tools)
+add_subdirectory(conformance)
+if(V4D_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

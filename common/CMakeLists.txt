@@ -1,0 +1,28 @@
+add_library(v4d_common
+  src/atomic_file.cc
+  src/byte_io.cc
+  src/crc32.cc
+  src/deflate.cc
+  src/image.cc
+  src/image_io_exr.cc
+  src/image_io_png.cc
+  src/metrics.cc
+  src/nifti_io.cc
+  src/phantom.cc
+  src/raw_io.cc
+  src/sequence_io.cc
+  src/status.cc
+  src/thread_pool.cc
+  src/volume.cc
+  src/volume_sequence.cc
+)
+add_library(v4d::common ALIAS v4d_common)
+target_include_directories(v4d_common PUBLIC include)
+target_link_libraries(v4d_common
+  PUBLIC Threads::Threads
+  PRIVATE ZLIB::ZLIB PNG::PNG OpenEXR::OpenEXR NIFTI2::nifti2 nlohmann_json::nlohmann_json
+          v4d_compile_options)
+
+if(V4D_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()

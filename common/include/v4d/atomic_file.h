@@ -1,0 +1,56 @@
+// Atomic file output: write to a temporary name in the destination's folder, fsync, rename.
+// A reader of the final name sees either the old file or the complete new one, never a half.
+#ifndef V4D_ATOMIC_FILE_H_
+#define V4D_ATOMIC_FILE_H_
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "v4d/status.h"
+
+namespace v4d {
+
+class AtomicFile {
+ public:
+  // Creates an empty temporary file beside `final_path`. The temporary name ends with the final
+  // file name, so libraries that pick a format by extension (".nii.gz") may write it by name.
+  static Result<AtomicFile> create(const std::filesystem::path& final_path);
+
+  AtomicFile(AtomicFile&& other) noexcept;
+  AtomicFile& operator=(AtomicFile&& other) noexcept;
+  // Removes the temporary file unless commit() succeeded.
+  ~AtomicFile();
+
+  const std::filesystem::path& temp_path() const { return temp_path_; }
+  const std::filesystem::path& final_path() const { return final_path_; }
+
+  // Appends bytes at the end of the temporary file.
+  Status write(std::span<const uint8_t> data);
+  // Flushes the temporary file to disk (fsync), renames it to the final name, and fsyncs the
+  // folder. Also valid after another library wrote temp_path() by name.
+  Status commit();
+
+ private:
+  AtomicFile(std::filesystem::path final_path, std::filesystem::path temp_path, int fd)
+      : final_path_(std::move(final_path)), temp_path_(std::move(temp_path)), fd_(fd) {}
+  void discard();
+
+  std::filesystem::path final_path_;
+  std::filesystem::path temp_path_;
+  int fd_ = -1;
+  bool committed_ = false;
+};
+
+// Writes `data` to `path` atomically.
+Status write_file_atomically(const std::filesystem::path& path, std::span<const uint8_t> data);
+
+// Reads a whole file (for small files: sidecars, images, test vectors), at most max_bytes.
+Result<std::vector<uint8_t>> read_file(const std::filesystem::path& path,
+                                       uint64_t max_bytes = uint64_t{1} << 32);
+
+}  // namespace v4d
+
+#endif  // V4D_ATOMIC_FILE_H_

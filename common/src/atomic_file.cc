@@ -1,0 +1,150 @@
+#include "v4d/atomic_file.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+namespace v4d {
+namespace {
+
+Status os_error(const std::string& what, const std::filesystem::path& path) {
+  return Status(ErrorCode::kIoError, what + " '" + path.string() + "': " + std::strerror(errno));
+}
+
+Status fsync_path(const std::filesystem::path& path, int flags) {
+  const int fd = ::open(path.c_str(), flags | O_CLOEXEC);
+  if (fd < 0) return os_error("cannot open for fsync", path);
+  const int rc = ::fsync(fd);
+  ::close(fd);
+  if (rc != 0 && errno != EINVAL) return os_error("fsync failed on", path);  // EINVAL: not syncable
+  return ok_status();
+}
+
+}  // namespace
+
+Result<AtomicFile> AtomicFile::create(const std::filesystem::path& final_path) {
+  V4D_RETURN_ERROR_IF(final_path.filename().empty(), ErrorCode::kInvalidArgument,
+                      "output path '" + final_path.string() + "' names no file");
+  std::filesystem::path dir = final_path.parent_path();
+  if (dir.empty()) dir = ".";
+  const std::string suffix = "-" + final_path.filename().string();
+  std::string templ = (dir / (".v4d-XXXXXX" + suffix)).string();
+  std::vector<char> buf(templ.begin(), templ.end());
+  buf.push_back('\0');
+  const int fd = ::mkstemps(buf.data(), static_cast<int>(suffix.size()));
+  if (fd < 0) return os_error("cannot create a temporary file in", dir);
+  // mkstemps creates mode 0600; give the file the permissions an ordinary create would.
+  const mode_t mask = ::umask(0);
+  ::umask(mask);
+  (void)::fchmod(fd, 0666 & ~mask);
+  return AtomicFile(final_path, std::filesystem::path(buf.data()), fd);
+}
+
+AtomicFile::AtomicFile(AtomicFile&& other) noexcept
+    : final_path_(std::move(other.final_path_)),
+      temp_path_(std::move(other.temp_path_)),
+      fd_(other.fd_),
+      committed_(other.committed_) {
+  other.fd_ = -1;
+  other.committed_ = true;  // the moved-from object owns nothing to clean up
+}
+
+AtomicFile& AtomicFile::operator=(AtomicFile&& other) noexcept {
+  if (this != &other) {
+    discard();
+    final_path_ = std::move(other.final_path_);
+    temp_path_ = std::move(other.temp_path_);
+    fd_ = other.fd_;
+    committed_ = other.committed_;
+    other.fd_ = -1;
+    other.committed_ = true;
+  }
+  return *this;
+}
+
+AtomicFile::~AtomicFile() { discard(); }
+
+void AtomicFile::discard() {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  if (!committed_ && !temp_path_.empty()) ::unlink(temp_path_.c_str());
+  committed_ = true;
+}
+
+Status AtomicFile::write(std::span<const uint8_t> data) {
+  V4D_RETURN_ERROR_IF(fd_ < 0, ErrorCode::kInternal, "write after commit");
+  size_t done = 0;
+  while (done < data.size()) {
+    const ssize_t n = ::write(fd_, data.data() + done, data.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return os_error("write failed on", temp_path_);
+    done += static_cast<size_t>(n);
+  }
+  return ok_status();
+}
+
+Status AtomicFile::commit() {
+  V4D_RETURN_ERROR_IF(committed_, ErrorCode::kInternal, "commit twice");
+  if (fd_ >= 0) {
+    const int rc = ::close(fd_);
+    fd_ = -1;
+    if (rc != 0) return os_error("close failed on", temp_path_);
+  }
+  // Reopen by name: another library may have replaced the file we created.
+  V4D_RETURN_IF_ERROR(fsync_path(temp_path_, O_RDONLY));
+  if (::rename(temp_path_.c_str(), final_path_.c_str()) != 0) {
+    return os_error("cannot rename '" + temp_path_.string() + "' to", final_path_);
+  }
+  committed_ = true;
+  std::filesystem::path dir = final_path_.parent_path();
+  return fsync_path(dir.empty() ? "." : dir, O_RDONLY | O_DIRECTORY);
+}
+
+Status write_file_atomically(const std::filesystem::path& path, std::span<const uint8_t> data) {
+  V4D_ASSIGN_OR_RETURN(AtomicFile file, AtomicFile::create(path));
+  V4D_RETURN_IF_ERROR(file.write(data));
+  return file.commit();
+}
+
+Result<std::vector<uint8_t>> read_file(const std::filesystem::path& path, uint64_t max_bytes) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) {
+    return errno == ENOENT ? Status(ErrorCode::kNotFound, "no such file '" + path.string() + "'")
+                           : os_error("cannot open", path);
+  }
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    ::close(fd);
+    return os_error("cannot stat", path);
+  }
+  if (static_cast<uint64_t>(st.st_size) > max_bytes) {
+    ::close(fd);
+    return Status(ErrorCode::kLimitExceeded, "'" + path.string() + "' is " +
+                                                 std::to_string(st.st_size) +
+                                                 " bytes, above the limit of " +
+                                                 std::to_string(max_bytes));
+  }
+  std::vector<uint8_t> data(static_cast<size_t>(st.st_size));
+  size_t done = 0;
+  while (done < data.size()) {
+    const ssize_t n = ::read(fd, data.data() + done, data.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      ::close(fd);
+      return os_error("read failed on", path);
+    }
+    if (n == 0) break;  // shrank while reading
+    done += static_cast<size_t>(n);
+  }
+  ::close(fd);
+  data.resize(done);
+  return data;
+}
+
+}  // namespace v4d

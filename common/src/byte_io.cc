@@ -1,0 +1,61 @@
+#include "v4d/byte_io.h"
+
+#include <bit>
+#include <cstring>
+
+namespace v4d {
+
+void ByteWriter::f32(float v) { u32(std::bit_cast<uint32_t>(v)); }
+void ByteWriter::f64(double v) { u64(std::bit_cast<uint64_t>(v)); }
+
+void ByteWriter::patch_u32(size_t offset, uint32_t v) {
+  for (int i = 0; i < 4; ++i) buffer_.at(offset + i) = static_cast<uint8_t>(v >> (8 * i));
+}
+void ByteWriter::patch_u64(size_t offset, uint64_t v) {
+  for (int i = 0; i < 8; ++i) buffer_.at(offset + i) = static_cast<uint8_t>(v >> (8 * i));
+}
+
+float ByteReader::f32(const char* field) { return std::bit_cast<float>(u32(field)); }
+double ByteReader::f64(const char* field) { return std::bit_cast<double>(u64(field)); }
+
+void ByteReader::fail(ErrorCode code, const char* field, const std::string& message) {
+  if (!status_.ok()) return;  // keep the first error: later ones are consequences
+  status_ = Status(code, message, static_cast<int64_t>(offset()), field);
+}
+
+uint64_t ByteReader::get_le(int n, const char* field) {
+  if (!ok()) return 0;
+  if (remaining() < static_cast<size_t>(n)) {
+    fail(ErrorCode::kTruncated,
+         field, "needs " + std::to_string(n) + " bytes, " + std::to_string(remaining()) + " left");
+    return 0;
+  }
+  uint64_t v = 0;
+  for (int i = 0; i < n; ++i) v |= uint64_t{data_[pos_ + i]} << (8 * i);
+  pos_ += n;
+  return v;
+}
+
+std::span<const uint8_t> ByteReader::bytes(size_t n, const char* field) {
+  if (!ok()) return {};
+  if (remaining() < n) {
+    fail(ErrorCode::kTruncated,
+         field, "needs " + std::to_string(n) + " bytes, " + std::to_string(remaining()) + " left");
+    return {};
+  }
+  auto out = data_.subspan(pos_, n);
+  pos_ += n;
+  return out;
+}
+
+bool ByteReader::check(bool condition, ErrorCode code, const char* field,
+                       const std::string& message) {
+  if (!condition) fail(code, field, message);
+  return condition && ok();
+}
+
+bool ByteReader::reserved_zero(uint64_t value, const char* field) {
+  return check(value == 0, ErrorCode::kCorrupt, field, "reserved, must be zero");
+}
+
+}  // namespace v4d

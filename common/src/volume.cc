@@ -1,0 +1,149 @@
+#include "v4d/volume.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <new>
+
+namespace v4d {
+
+size_t voxel_size(VoxelType type) {
+  switch (type) {
+    case VoxelType::kU8: return 1;
+    case VoxelType::kU16:
+    case VoxelType::kI16: return 2;
+    case VoxelType::kF32: return 4;
+  }
+  return 0;
+}
+
+const char* voxel_type_name(VoxelType type) {
+  switch (type) {
+    case VoxelType::kU8: return "u8";
+    case VoxelType::kU16: return "u16";
+    case VoxelType::kI16: return "i16";
+    case VoxelType::kF32: return "f32";
+  }
+  return "invalid";
+}
+
+bool is_valid_voxel_type(uint8_t raw) { return raw >= 1 && raw <= 4; }
+
+Result<VoxelType> parse_voxel_type(std::string_view name) {
+  for (VoxelType t : {VoxelType::kU8, VoxelType::kU16, VoxelType::kI16, VoxelType::kF32}) {
+    if (name == voxel_type_name(t)) return t;
+  }
+  return Status(ErrorCode::kInvalidArgument,
+                "unknown voxel type '" + std::string(name) + "' (expected u8, u16, i16 or f32)");
+}
+
+namespace {
+constexpr const char* kSpatialUnitNames[] = {"unknown", "m", "mm", "um"};
+constexpr const char* kTimeUnitNames[] = {"unknown", "s", "ms", "us", "Hz", "ppm", "rad/s"};
+}  // namespace
+
+const char* spatial_unit_name(SpatialUnit unit) {
+  auto i = static_cast<size_t>(unit);
+  return i < std::size(kSpatialUnitNames) ? kSpatialUnitNames[i] : "invalid";
+}
+const char* time_unit_name(TimeUnit unit) {
+  auto i = static_cast<size_t>(unit);
+  return i < std::size(kTimeUnitNames) ? kTimeUnitNames[i] : "invalid";
+}
+Result<SpatialUnit> parse_spatial_unit(std::string_view name) {
+  for (size_t i = 0; i < std::size(kSpatialUnitNames); ++i) {
+    if (name == kSpatialUnitNames[i]) return static_cast<SpatialUnit>(i);
+  }
+  return Status(ErrorCode::kInvalidArgument, "unknown spatial unit '" + std::string(name) + "'");
+}
+Result<TimeUnit> parse_time_unit(std::string_view name) {
+  for (size_t i = 0; i < std::size(kTimeUnitNames); ++i) {
+    if (name == kTimeUnitNames[i]) return static_cast<TimeUnit>(i);
+  }
+  return Status(ErrorCode::kInvalidArgument, "unknown time unit '" + std::string(name) + "'");
+}
+
+std::string to_string(const Dims& dims) {
+  return std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" + std::to_string(dims.z);
+}
+
+Affine scaling_affine(const std::array<double, 3>& spacing) {
+  Affine a{};
+  for (int i = 0; i < 3; ++i) a[i][i] = spacing[i];
+  a[3][3] = 1.0;
+  return a;
+}
+
+Status VolumeInfo::validate() const {
+  V4D_RETURN_ERROR_IF(dims.x == 0 || dims.y == 0 || dims.z == 0, ErrorCode::kInvalidArgument,
+                      "dims must be at least 1 on every axis, got " + to_string(dims));
+  V4D_RETURN_ERROR_IF(!is_valid_voxel_type(static_cast<uint8_t>(type)),
+                      ErrorCode::kInvalidArgument, "invalid voxel type");
+  auto voxels = dims.checked_voxel_count();
+  auto bytes = voxels ? checked_mul(*voxels, voxel_size(type)) : std::nullopt;
+  V4D_RETURN_ERROR_IF(!bytes || *bytes > (uint64_t{1} << 62), ErrorCode::kLimitExceeded,
+                      "dims " + to_string(dims) + " give a volume too large to address");
+  for (double s : spacing) {
+    V4D_RETURN_ERROR_IF(!std::isfinite(s) || s <= 0.0, ErrorCode::kInvalidArgument,
+                        "voxel spacing must be finite and positive");
+  }
+  for (const auto& row : voxel_to_world) {
+    for (double v : row) {
+      V4D_RETURN_ERROR_IF(!std::isfinite(v), ErrorCode::kInvalidArgument,
+                          "voxel-to-world affine has a non-finite entry");
+    }
+  }
+  V4D_RETURN_ERROR_IF(!std::isfinite(time_step) || time_step < 0.0 || !std::isfinite(time_offset),
+                      ErrorCode::kInvalidArgument, "time step must be finite and non-negative");
+  V4D_RETURN_ERROR_IF(!std::isfinite(scale_slope) || !std::isfinite(scale_intercept),
+                      ErrorCode::kInvalidArgument, "value scaling must be finite");
+  return ok_status();
+}
+
+Volume::Volume(Dims dims, VoxelType type)
+    : dims_(dims), type_(type), data_(dims.voxel_count() * voxel_size(type)) {}
+
+Result<Volume> Volume::allocate(Dims dims, VoxelType type, uint64_t max_bytes) {
+  V4D_RETURN_ERROR_IF(dims.x == 0 || dims.y == 0 || dims.z == 0, ErrorCode::kInvalidArgument,
+                      "dims must be at least 1 on every axis, got " + to_string(dims));
+  auto voxels = dims.checked_voxel_count();
+  auto bytes = voxels ? checked_mul(*voxels, voxel_size(type)) : std::nullopt;
+  if (!bytes || *bytes > max_bytes) {
+    return Status(ErrorCode::kLimitExceeded,
+                  "a " + to_string(dims) + " " + voxel_type_name(type) + " volume needs " +
+                      (bytes ? std::to_string(*bytes) : std::string("more than 2^64")) +
+                      " bytes, above the limit of " + std::to_string(max_bytes));
+  }
+  try {
+    return Volume(dims, type);
+  } catch (const std::bad_alloc&) {
+    return Status(ErrorCode::kLimitExceeded,
+                  "out of memory allocating " + std::to_string(*bytes) + " bytes");
+  }
+}
+
+void Volume::reshape(Dims dims, VoxelType type) {
+  dims_ = dims;
+  type_ = type;
+  data_.resize(dims.voxel_count() * voxel_size(type));
+}
+
+double Volume::value_at(uint64_t i) const {
+  return visit_voxel_type(type_, [&](auto tag) -> double {
+    using T = decltype(tag);
+    T v;
+    std::memcpy(&v, data_.data() + i * sizeof(T), sizeof(T));
+    return static_cast<double>(v);
+  });
+}
+
+void Volume::check_type(VoxelType requested) const {
+  if (requested != type_) {
+    std::fprintf(stderr, "v4d: Volume::voxels<%s>() on a %s volume\n", voxel_type_name(requested),
+                 voxel_type_name(type_));
+    std::abort();
+  }
+}
+
+}  // namespace v4d

@@ -1,0 +1,27 @@
+v4d_add_test(v4d_common_test
+  SOURCES
+    atomic_file_test.cc
+    byte_io_test.cc
+    crc32_test.cc
+    deflate_test.cc
+    image_io_test.cc
+    metrics_test.cc
+    nifti_io_test.cc
+    phantom_test.cc
+    raw_io_test.cc
+    status_test.cc
+    test_util.cc
+    thread_pool_test.cc
+    volume_test.cc
+  LIBS v4d::common NIFTI2::nifti2)
+
+# Real NIfTI files from Debian's python3-nibabel, fetched into a git-ignored cache by the
+# fixture below; the tests fail (not skip) when the files are missing.
+v4d_add_test(v4d_real_data_test
+  SOURCES real_data_test.cc test_util.cc
+  LIBS v4d::common NIFTI2::nifti2
+  PROPERTIES FIXTURES_REQUIRED real_data)
+target_compile_definitions(v4d_real_data_test PRIVATE
+  V4D_REAL_DATA_DIR="${V4D_REAL_DATA_DIR}")
+
+v4d_add_header_tests(v4d_common "${CMAKE_CURRENT_SOURCE_DIR}/../include")

@@ -1,0 +1,151 @@
+#include "test_util.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+
+namespace v4d::testing {
+
+TempDir::TempDir() {
+  std::string templ = (std::filesystem::temp_directory_path() / "v4d-test-XXXXXX").string();
+  std::vector<char> buf(templ.begin(), templ.end());
+  buf.push_back('\0');
+  if (::mkdtemp(buf.data()) == nullptr) ADD_FAILURE() << "mkdtemp failed";
+  path_ = buf.data();
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  std::filesystem::remove_all(path_, ec);
+}
+
+std::vector<std::string> TempDir::entries() const {
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(path_)) names.push_back(e.path().filename());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::unique_ptr<InMemorySequence> make_test_sequence(VoxelType type, Dims dims, uint32_t steps) {
+  VolumeInfo info;
+  info.dims = dims;
+  info.type = type;
+  info.spacing = {0.75, 1.25, 2.5};
+  info.spatial_unit = SpatialUnit::kMillimetre;
+  // A rotation about z by 30° with the spacing folded in, and an offset.
+  const double c = std::cos(M_PI / 6), s = std::sin(M_PI / 6);
+  info.voxel_to_world = {{{c * 0.75, -s * 1.25, 0, -10.5},
+                          {s * 0.75, c * 1.25, 0, 20.25},
+                          {0, 0, 2.5, -3.0},
+                          {0, 0, 0, 1}}};
+  info.time_step = 1500;
+  info.time_unit = TimeUnit::kMillisecond;
+  info.scale_slope = 0.5;
+  info.scale_intercept = -12;
+  info.metadata["study"] = "unit test";
+  info.metadata["patient.age"] = "42";
+  std::vector<Volume> volumes;
+  for (uint32_t t = 0; t < steps; ++t) {
+    Volume v(dims, type);
+    visit_voxel_type(type, [&](auto tag) {
+      using T = decltype(tag);
+      auto vox = v.voxels<T>();
+      for (size_t i = 0; i < vox.size(); ++i) {
+        const uint64_t h = (i * 2654435761u + t * 40503u) % 60000u;
+        if constexpr (std::is_same_v<T, float>) {
+          vox[i] = static_cast<float>(h) * 0.001f - 7.5f;
+        } else if constexpr (std::is_same_v<T, int16_t>) {
+          vox[i] = static_cast<int16_t>(static_cast<int64_t>(h) - 30000);
+        } else {
+          vox[i] = static_cast<T>(h);
+        }
+      }
+    });
+    volumes.push_back(std::move(v));
+  }
+  auto seq = InMemorySequence::create(info, std::move(volumes));
+  EXPECT_TRUE(seq.ok()) << seq.status().to_string();
+  return std::move(seq).value();
+}
+
+std::vector<uint8_t> read_bytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+void write_bytes(const std::filesystem::path& path, const std::vector<uint8_t>& bytes) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+}
+
+}  // namespace v4d::testing
+
+#include <nifti2_io.h>
+
+namespace v4d::testing {
+
+void expect_same_nifti(const std::filesystem::path& expected, const std::filesystem::path& actual) {
+  nifti_set_debug_level(0);
+  std::unique_ptr<nifti_image, void (*)(nifti_image*)> a(nifti_image_read(expected.c_str(), 1),
+                                                         nifti_image_free);
+  std::unique_ptr<nifti_image, void (*)(nifti_image*)> b(nifti_image_read(actual.c_str(), 1),
+                                                         nifti_image_free);
+  ASSERT_TRUE(a && b) << expected << " / " << actual;
+  const std::string where = expected.filename().string() + " vs " + actual.filename().string();
+  EXPECT_EQ(a->nifti_type, b->nifti_type) << where;
+  EXPECT_EQ(a->ndim, b->ndim) << where;
+  for (int i = 0; i < 8; ++i) EXPECT_EQ(a->dim[i], b->dim[i]) << where << " dim " << i;
+  for (int i = 1; i <= a->ndim; ++i) EXPECT_EQ(a->pixdim[i], b->pixdim[i]) << where << " pixdim " << i;
+  EXPECT_EQ(a->datatype, b->datatype) << where;
+  EXPECT_EQ(a->xyz_units, b->xyz_units) << where;
+  EXPECT_EQ(a->time_units, b->time_units) << where;
+  EXPECT_EQ(a->toffset, b->toffset) << where;
+  EXPECT_EQ(a->qform_code, b->qform_code) << where;
+  EXPECT_EQ(a->sform_code, b->sform_code) << where;
+  EXPECT_EQ(a->quatern_b, b->quatern_b) << where;
+  EXPECT_EQ(a->quatern_c, b->quatern_c) << where;
+  EXPECT_EQ(a->quatern_d, b->quatern_d) << where;
+  EXPECT_EQ(a->qoffset_x, b->qoffset_x) << where;
+  EXPECT_EQ(a->qoffset_y, b->qoffset_y) << where;
+  EXPECT_EQ(a->qoffset_z, b->qoffset_z) << where;
+  EXPECT_EQ(a->qfac, b->qfac) << where;
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) {
+      EXPECT_EQ(a->qto_xyz.m[r][c], b->qto_xyz.m[r][c]) << where << " qto_xyz " << r << c;
+      EXPECT_EQ(a->sto_xyz.m[r][c], b->sto_xyz.m[r][c]) << where << " sto_xyz " << r << c;
+    }
+  }
+  EXPECT_EQ(a->scl_slope, b->scl_slope) << where;
+  EXPECT_EQ(a->scl_inter, b->scl_inter) << where;
+  EXPECT_EQ(a->cal_min, b->cal_min) << where;
+  EXPECT_EQ(a->cal_max, b->cal_max) << where;
+  EXPECT_EQ(a->intent_code, b->intent_code) << where;
+  EXPECT_EQ(a->intent_p1, b->intent_p1) << where;
+  EXPECT_STREQ(a->intent_name, b->intent_name) << where;
+  EXPECT_EQ(a->slice_code, b->slice_code) << where;
+  EXPECT_EQ(a->slice_start, b->slice_start) << where;
+  EXPECT_EQ(a->slice_end, b->slice_end) << where;
+  EXPECT_EQ(a->slice_duration, b->slice_duration) << where;
+  EXPECT_EQ(a->freq_dim, b->freq_dim) << where;
+  EXPECT_EQ(a->phase_dim, b->phase_dim) << where;
+  EXPECT_EQ(a->slice_dim, b->slice_dim) << where;
+  EXPECT_STREQ(a->descrip, b->descrip) << where;
+  EXPECT_STREQ(a->aux_file, b->aux_file) << where;
+  ASSERT_EQ(a->num_ext, b->num_ext) << where;
+  for (int i = 0; i < a->num_ext; ++i) {
+    EXPECT_EQ(a->ext_list[i].ecode, b->ext_list[i].ecode) << where;
+    ASSERT_EQ(a->ext_list[i].esize, b->ext_list[i].esize) << where;
+    EXPECT_EQ(std::memcmp(a->ext_list[i].edata, b->ext_list[i].edata, a->ext_list[i].esize - 8), 0)
+        << where;
+  }
+  ASSERT_EQ(a->nvox, b->nvox) << where;
+  ASSERT_EQ(a->nbyper, b->nbyper) << where;
+  EXPECT_EQ(std::memcmp(a->data, b->data, static_cast<size_t>(a->nvox * a->nbyper)), 0)
+      << where << ": voxels differ";
+}
+
+}  // namespace v4d::testing

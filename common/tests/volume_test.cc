@@ -1,0 +1,132 @@
+#include "v4d/volume.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+
+#include "v4d/volume_sequence.h"
+
+namespace v4d {
+namespace {
+
+TEST(VoxelType, names_and_sizes_round_trip) {
+  for (VoxelType t : {VoxelType::kU8, VoxelType::kU16, VoxelType::kI16, VoxelType::kF32}) {
+    EXPECT_EQ(*parse_voxel_type(voxel_type_name(t)), t);
+  }
+  EXPECT_EQ(voxel_size(VoxelType::kU8), 1u);
+  EXPECT_EQ(voxel_size(VoxelType::kI16), 2u);
+  EXPECT_EQ(voxel_size(VoxelType::kF32), 4u);
+  EXPECT_EQ(parse_voxel_type("f64").status().code(), ErrorCode::kInvalidArgument);
+  EXPECT_FALSE(is_valid_voxel_type(0));
+  EXPECT_FALSE(is_valid_voxel_type(5));
+}
+
+TEST(Units, names_round_trip) {
+  for (int u = 0; u <= 3; ++u) {
+    auto unit = static_cast<SpatialUnit>(u);
+    EXPECT_EQ(*parse_spatial_unit(spatial_unit_name(unit)), unit);
+  }
+  for (int u = 0; u <= 6; ++u) {
+    auto unit = static_cast<TimeUnit>(u);
+    EXPECT_EQ(*parse_time_unit(time_unit_name(unit)), unit);
+  }
+}
+
+TEST(VolumeInfo, given_defaults_expect_valid) { EXPECT_TRUE(VolumeInfo{}.validate().ok()); }
+
+TEST(VolumeInfo, given_bad_fields_expect_rejected) {
+  VolumeInfo zero_dim;
+  zero_dim.dims = {0, 4, 4};
+  EXPECT_EQ(zero_dim.validate().code(), ErrorCode::kInvalidArgument);
+
+  VolumeInfo huge;
+  huge.dims = {UINT32_MAX, UINT32_MAX, UINT32_MAX};  // 2^96 voxels: the product overflows
+  EXPECT_EQ(huge.validate().code(), ErrorCode::kLimitExceeded);
+
+  VolumeInfo bad_spacing;
+  bad_spacing.spacing = {1, 0, 1};
+  EXPECT_FALSE(bad_spacing.validate().ok());
+  bad_spacing.spacing = {1, std::nan(""), 1};
+  EXPECT_FALSE(bad_spacing.validate().ok());
+
+  VolumeInfo bad_affine;
+  bad_affine.voxel_to_world[1][3] = INFINITY;
+  EXPECT_FALSE(bad_affine.validate().ok());
+
+  VolumeInfo bad_time;
+  bad_time.time_step = -1;
+  EXPECT_FALSE(bad_time.validate().ok());
+}
+
+TEST(Volume, stores_x_fastest) {
+  Volume v(Dims{3, 2, 2}, VoxelType::kU16);
+  EXPECT_EQ(v.byte_size(), 24u);
+  EXPECT_EQ(v.index(1, 0, 0), 1u);
+  EXPECT_EQ(v.index(0, 1, 0), 3u);
+  EXPECT_EQ(v.index(2, 1, 1), 11u);
+  v.voxels<uint16_t>()[v.index(2, 1, 1)] = 65535;
+  EXPECT_EQ(v.value_at(11), 65535.0);
+  EXPECT_EQ(v.value_at(0), 0.0);
+}
+
+TEST(Volume, given_untrusted_dims_expect_allocate_to_refuse_instead_of_crashing) {
+  EXPECT_EQ(Volume::allocate({1u << 20, 1u << 20, 1u << 20}, VoxelType::kF32, 1u << 30).status().code(),
+            ErrorCode::kLimitExceeded);
+  EXPECT_EQ(Volume::allocate({UINT32_MAX, UINT32_MAX, UINT32_MAX}, VoxelType::kU8, UINT64_MAX)
+                .status()
+                .code(),
+            ErrorCode::kLimitExceeded);
+  EXPECT_EQ(Volume::allocate({0, 1, 1}, VoxelType::kU8, 100).status().code(),
+            ErrorCode::kInvalidArgument);
+  auto ok = Volume::allocate({4, 4, 4}, VoxelType::kI16, 128);
+  ASSERT_TRUE(ok.ok());
+  EXPECT_EQ(ok->byte_size(), 128u);
+}
+
+TEST(Volume, given_reshape_expect_new_shape) {
+  Volume v(Dims{4, 4, 4}, VoxelType::kF32);
+  v.reshape(Dims{2, 2, 2}, VoxelType::kU8);
+  EXPECT_EQ(v.byte_size(), 8u);
+  EXPECT_EQ(v.type(), VoxelType::kU8);
+}
+
+TEST(VolumeDeathTest, given_wrong_typed_view_expect_abort) {
+  Volume v(Dims{2, 2, 2}, VoxelType::kU8);
+  EXPECT_DEATH((void)v.voxels<float>(), "on a u8 volume");
+}
+
+TEST(InMemorySequence, given_mismatched_step_expect_rejected) {
+  VolumeInfo info;
+  info.dims = {2, 2, 2};
+  std::vector<Volume> steps;
+  steps.emplace_back(Dims{2, 2, 3}, VoxelType::kU16);
+  EXPECT_EQ(InMemorySequence::create(info, std::move(steps)).status().code(),
+            ErrorCode::kInvalidArgument);
+}
+
+TEST(InMemorySequence, given_step_out_of_range_expect_not_found) {
+  VolumeInfo info;
+  info.dims = {2, 2, 2};
+  std::vector<Volume> steps;
+  steps.emplace_back(Dims{2, 2, 2}, VoxelType::kU16);
+  auto seq = InMemorySequence::create(info, std::move(steps));
+  ASSERT_TRUE(seq.ok());
+  Volume out;
+  EXPECT_TRUE((*seq)->read_step(0, out).ok());
+  EXPECT_EQ((*seq)->read_step(1, out).code(), ErrorCode::kNotFound);
+}
+
+TEST(CheckFinite, given_nan_expect_error_naming_step_and_voxel) {
+  Volume v(Dims{3, 3, 3}, VoxelType::kF32);
+  v.voxels<float>()[v.index(2, 1, 0)] = std::nanf("");
+  Status s = check_finite(v, 4, ReadOptions{});
+  EXPECT_EQ(s.code(), ErrorCode::kUnsupported);
+  EXPECT_NE(s.message().find("NaN voxel at (2, 1, 0) of step 4"), std::string::npos) << s.message();
+  ReadOptions allow;
+  allow.allow_non_finite = true;
+  EXPECT_TRUE(check_finite(v, 4, allow).ok());
+}
+
+}  // namespace
+}  // namespace v4d

@@ -1,0 +1,14 @@
+add_executable(v4d
+  v4d/args.cc
+  v4d/cmd_convert.cc
+  v4d/cmd_info.cc
+  v4d/cmd_metrics.cc
+  v4d/cmd_phantom.cc
+  v4d/main.cc
+)
+target_link_libraries(v4d PRIVATE v4d::common v4d_compile_options)
+target_compile_definitions(v4d PRIVATE V4D_VERSION="${PROJECT_VERSION}")
+
+if(V4D_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()

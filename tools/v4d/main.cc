@@ -1,0 +1,103 @@
+// v4d: one executable, git-style subcommands.
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "commands.h"
+
+namespace v4d::cli {
+namespace {
+
+constexpr Command kCommands[] = {
+    {"phantom", "write a built-in dynamic phantom (vessels, heart, abdomen) as a 4D file",
+     "usage: v4d phantom NAME OUT [--size X,Y,Z,T] [--type u8|u16|i16|f32] [--seed N]\n"
+     "                   [--noise SIGMA] [--period STEPS]\n"
+     "  NAME      vessels (bolus in a vessel tree, empty background), heart (periodic beat),\n"
+     "            abdomen (low temporal coherence, noise everywhere)\n"
+     "  OUT       .nii, .nii.gz (NIfTI) or .json (raw voxels + sidecar)\n"
+     "  --size    volume size and step count (default 128,128,64,10)\n"
+     "  --type    voxel type (default u16, 12-bit full scale)\n"
+     "  --seed    generator seed (default 1): same seed, same voxels\n"
+     "  --noise   noise sigma as a fraction of full scale (default: the phantom's own)\n"
+     "  --period  heart: steps per cardiac cycle (default 8)\n",
+     run_phantom},
+    {"convert", "convert between NIfTI (.nii, .nii.gz) and raw voxels + JSON sidecar (.json)",
+     "usage: v4d convert IN OUT [--allow-nonfinite]\n"
+     "  IN, OUT            .nii, .nii.gz, .hdr (NIfTI) or .json (raw + sidecar); geometry,\n"
+     "                     scaling, timing and metadata are kept, voxels bit-exactly\n"
+     "  --allow-nonfinite  pass NaN/Inf f32 voxels through (default: reject them)\n",
+     run_convert},
+    {"info", "print the geometry, timing and metadata of a 4D file",
+     "usage: v4d info FILE\n"
+     "  FILE  .nii, .nii.gz, .hdr (NIfTI) or .json (raw + sidecar)\n",
+     run_info},
+    {"metrics", "compare two 4D files (max abs error, RMSE, PSNR) or two PNG images (E_A, E_T)",
+     "usage: v4d metrics REF TEST [--peak P] [--max-error E] [--threshold T]\n"
+     "  REF, TEST    two sequences of equal geometry, or two PNG images of equal size\n"
+     "  --peak       PSNR peak value (default: the reference's value range)\n"
+     "  --max-error  exit with status 1 if any voxel differs by more than E\n"
+     "  --threshold  images: E_T threshold T on the 0..255 scale (default 5)\n",
+     run_metrics},
+};
+
+const Command* find_command(const char* name) {
+  for (const Command& c : kCommands) {
+    if (std::strcmp(c.name, name) == 0) return &c;
+  }
+  return nullptr;
+}
+
+void print_overview(std::FILE* out) {
+  std::fprintf(out,
+               "usage: v4d COMMAND [ARGS...]   (v4d COMMAND --help for details)\n\n"
+               "v4d %s: time-varying (4D) volume data — MVD and DLLO formats, decoders, renderer.\n\n"
+               "commands:\n",
+               V4D_VERSION);
+  for (const Command& c : kCommands) std::fprintf(out, "  %-9s %s\n", c.name, c.summary);
+  std::fprintf(out, "\nexit status: 0 success, 1 failure (message on stderr), 2 bad command line\n");
+}
+
+}  // namespace
+
+int fail(const char* command, const Status& status) {
+  std::fprintf(stderr, "v4d %s: %s\n", command, status.to_string().c_str());
+  return kExitFailure;
+}
+
+int usage_error(const char* command, const std::string& message) {
+  std::fprintf(stderr, "v4d %s: %s\n", command, message.c_str());
+  if (const Command* c = find_command(command)) std::fputs(c->usage, stderr);
+  return kExitUsage;
+}
+
+int print_usage(const char* command) {
+  if (const Command* c = find_command(command)) std::fputs(c->usage, stdout);
+  return kExitOk;
+}
+
+}  // namespace v4d::cli
+
+int main(int argc, char** argv) {
+  using namespace v4d::cli;
+  if (argc < 2) {
+    print_overview(stderr);
+    return kExitUsage;
+  }
+  const char* name = argv[1];
+  if (std::strcmp(name, "--help") == 0 || std::strcmp(name, "-h") == 0 ||
+      std::strcmp(name, "help") == 0) {
+    print_overview(stdout);
+    return kExitOk;
+  }
+  if (std::strcmp(name, "--version") == 0) {
+    std::printf("v4d %s\n", V4D_VERSION);
+    return kExitOk;
+  }
+  const Command* command = find_command(name);
+  if (command == nullptr) {
+    std::fprintf(stderr, "v4d: unknown command '%s'\n\n", name);
+    print_overview(stderr);
+    return kExitUsage;
+  }
+  return command->run(argc - 2, argv + 2);
+}
