@@ -15,7 +15,14 @@ option(V4D_BUILD_TESTS "Build the unit tests (GoogleTest)" ON)
 option(V4D_BUILD_BENCHMARKS "Build the Google Benchmark suites in bench/" OFF)
 option(V4D_BUILD_FUZZERS "Build the libFuzzer targets (clang only)" OFF)
 option(V4D_SANITIZE "Build everything with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
-option(V4D_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
+# CI (which sets CI=true) builds with warnings as errors; elsewhere a newer compiler's new warning
+# should not stop a build.
+if(DEFINED ENV{CI})
+  set(v4d_werror_default ON)
+else()
+  set(v4d_werror_default OFF)
+endif()
+option(V4D_WERROR "Treat compiler warnings as errors (default ON when CI is set)" ${v4d_werror_default})
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(V4dCompileOptions)

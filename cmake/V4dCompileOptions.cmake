@@ -17,6 +17,12 @@ if(V4D_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+if(V4D_BUILD_FUZZERS)
+  # Coverage instrumentation for everything the fuzz targets reach; the targets add -fsanitize=fuzzer.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # v4d_add_test(NAME SOURCES... LIBS...): one GoogleTest executable, registered test by test so
 # that ctest reports (and runs in parallel) every case.
 function(v4d_add_test name)

@@ -26,3 +26,6 @@ target_link_libraries(v4d_common
 if(V4D_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
+if(V4D_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()

@@ -1,0 +1,86 @@
+#!/usr/bin/env bash
+# End-to-end tests of the v4d command line: exit codes, messages, and round trips through files.
+# usage: cli_test.sh V4D_BINARY CASE
+set -uo pipefail
+v4d=$1
+case_name=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cd "$work"
+
+fail() { echo "FAIL: $*" >&2; exit 1; }
+# expect_exit CODE CMD...: runs CMD, checks its exit status, keeps stdout/stderr in out/err.
+expect_exit() {
+  local want=$1; shift
+  "$@" >out 2>err
+  local got=$?
+  [[ $got == "$want" ]] || { cat out err >&2; fail "'$*' exited $got, expected $want"; }
+}
+expect_in() { grep -q -- "$1" "$2" || { cat "$2" >&2; fail "'$1' not in $2"; }; }
+
+case $case_name in
+  version_and_help)
+    expect_exit 0 "$v4d" --version; expect_in '^v4d [0-9]' out
+    expect_exit 0 "$v4d" --help; expect_in 'phantom' out; expect_in 'convert' out
+    for cmd in phantom convert info metrics; do
+      expect_exit 0 "$v4d" "$cmd" --help; expect_in "usage: v4d $cmd" out
+    done
+    expect_exit 2 "$v4d"
+    ;;
+  usage_errors_exit_2)
+    expect_exit 2 "$v4d" frobnicate; expect_in "unknown command 'frobnicate'" err
+    expect_exit 2 "$v4d" phantom; expect_in 'expected NAME and OUT' err
+    expect_exit 2 "$v4d" phantom lung x.nii; expect_in "unknown phantom 'lung'" err
+    expect_exit 2 "$v4d" phantom heart x.nii --size 4,4,4; expect_in 'X,Y,Z,T' err
+    expect_exit 2 "$v4d" phantom heart x.nii --size 4,0,4,2
+    expect_exit 2 "$v4d" phantom heart x.nii --type f64
+    expect_exit 2 "$v4d" phantom heart x.nii --bogus 1; expect_in 'unknown option --bogus' err
+    expect_exit 2 "$v4d" phantom heart x.nii --seed
+    expect_exit 2 "$v4d" convert a.nii
+    expect_exit 2 "$v4d" convert a.nii b.txt; expect_in 'cannot tell the format' err
+    [[ ! -e x.nii ]] || fail "a usage error wrote a file"
+    ;;
+  failures_exit_1)
+    expect_exit 1 "$v4d" info missing.nii.gz; expect_in 'not found' err
+    head -c 1000 /dev/urandom > junk.nii
+    expect_exit 1 "$v4d" info junk.nii
+    expect_exit 1 "$v4d" convert junk.nii out.nii
+    [[ ! -e out.nii ]] || fail "a failed convert left out.nii"
+    ls -a | grep -q '\.v4d-' && fail "a failed convert left a temporary file"
+    true
+    ;;
+  phantom_convert_round_trip)
+    expect_exit 0 "$v4d" phantom vessels v.nii.gz --size 40,32,16,4 --seed 7
+    expect_in 'wrote v.nii.gz: vessels phantom, 40x32x16 x 4 steps, u16' out
+    expect_exit 0 "$v4d" info v.nii.gz
+    expect_in 'dims:        40x32x16' out; expect_in 'steps:       4' out
+    expect_in 'phantom.seed = 7' out
+    expect_exit 0 "$v4d" convert v.nii.gz v.json
+    [[ -s v.raw ]] || fail "no v.raw"
+    [[ $(stat -c %s v.raw) == $((40 * 32 * 16 * 4 * 2)) ]] || fail "v.raw has the wrong size"
+    expect_exit 0 "$v4d" convert v.json back.nii
+    expect_exit 0 "$v4d" metrics v.nii.gz back.nii --max-error 0
+    expect_in 'all      max_abs 0 ' out
+    ;;
+  metrics_report_errors)
+    expect_exit 0 "$v4d" phantom heart a.nii --size 16,16,8,3 --seed 1
+    expect_exit 0 "$v4d" phantom heart b.nii --size 16,16,8,3 --seed 2
+    expect_exit 1 "$v4d" metrics a.nii b.nii --max-error 1; expect_in 'exceeds' err
+    expect_exit 0 "$v4d" metrics a.nii b.nii; expect_in '^step 2 ' out
+    expect_exit 0 "$v4d" phantom heart c.nii --size 16,16,8,2
+    expect_exit 1 "$v4d" metrics a.nii c.nii; expect_in 'step counts differ' err
+    ;;
+  phantom_types_and_determinism)
+    for type in u8 u16 i16 f32; do
+      expect_exit 0 "$v4d" phantom abdomen "a-$type.json" --size 12,10,6,2 --type "$type"
+      expect_exit 0 "$v4d" info "a-$type.json"; expect_in "voxel type:  $type" out
+    done
+    expect_exit 0 "$v4d" phantom heart h1.json --size 20,20,10,3 --seed 5
+    V4D_THREADS=1 "$v4d" phantom heart h2.json --size 20,20,10,3 --seed 5 >/dev/null || fail "1 thread"
+    cmp -s h1.raw h2.raw || fail "the phantom depends on the thread count"
+    ;;
+  *)
+    fail "unknown case $case_name"
+    ;;
+esac
+echo "PASS: $case_name"
