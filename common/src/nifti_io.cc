@@ -168,36 +168,20 @@ std::string c_string(const char* chars, size_t capacity) {
   return std::string(chars, strnlen(chars, capacity));
 }
 
-// Maps NIfTI unit codes to ours; unknown codes become kUnknown (NIfTI says: ignore them).
-SpatialUnit spatial_unit_from_nifti(int code) {
-  switch (code) {
-    case NIFTI_UNITS_METER: return SpatialUnit::kMetre;
-    case NIFTI_UNITS_MM: return SpatialUnit::kMillimetre;
-    case NIFTI_UNITS_MICRON: return SpatialUnit::kMicrometre;
-    default: return SpatialUnit::kUnknown;
+// NIfTI unit codes, indexed by our enums (whose values follow NIfTI's order). Codes not listed
+// read as kUnknown, as NIfTI says to treat them.
+constexpr int kNiftiSpatialUnits[] = {NIFTI_UNITS_UNKNOWN, NIFTI_UNITS_METER, NIFTI_UNITS_MM,
+                                      NIFTI_UNITS_MICRON};
+constexpr int kNiftiTimeUnits[] = {NIFTI_UNITS_UNKNOWN, NIFTI_UNITS_SEC, NIFTI_UNITS_MSEC,
+                                   NIFTI_UNITS_USEC,    NIFTI_UNITS_HZ,  NIFTI_UNITS_PPM,
+                                   NIFTI_UNITS_RADS};
+
+template <class Unit, size_t N>
+Unit unit_from_nifti(int code, const int (&codes)[N]) {
+  for (size_t i = 0; i < N; ++i) {
+    if (codes[i] == code) return static_cast<Unit>(i);
   }
-}
-int nifti_spatial_unit(SpatialUnit unit) {
-  constexpr int codes[] = {NIFTI_UNITS_UNKNOWN, NIFTI_UNITS_METER, NIFTI_UNITS_MM,
-                           NIFTI_UNITS_MICRON};
-  return codes[static_cast<size_t>(unit)];
-}
-TimeUnit time_unit_from_nifti(int code) {
-  switch (code) {
-    case NIFTI_UNITS_SEC: return TimeUnit::kSecond;
-    case NIFTI_UNITS_MSEC: return TimeUnit::kMillisecond;
-    case NIFTI_UNITS_USEC: return TimeUnit::kMicrosecond;
-    case NIFTI_UNITS_HZ: return TimeUnit::kHertz;
-    case NIFTI_UNITS_PPM: return TimeUnit::kPpm;
-    case NIFTI_UNITS_RADS: return TimeUnit::kRadianPerSecond;
-    default: return TimeUnit::kUnknown;
-  }
-}
-int nifti_time_unit(TimeUnit unit) {
-  constexpr int codes[] = {NIFTI_UNITS_UNKNOWN, NIFTI_UNITS_SEC, NIFTI_UNITS_MSEC,
-                           NIFTI_UNITS_USEC,    NIFTI_UNITS_HZ,  NIFTI_UNITS_PPM,
-                           NIFTI_UNITS_RADS};
-  return codes[static_cast<size_t>(unit)];
+  return Unit::kUnknown;
 }
 
 // The numeric header fields kept in metadata, each with its place in nifti_image. The qform
@@ -333,8 +317,8 @@ Result<VolumeInfo> info_from_nifti(const nifti_image& nim, int version) {
                             ": voxel spacing must be finite and positive",
                         -1, field);
   }
-  info.spatial_unit = spatial_unit_from_nifti(nim.xyz_units);
-  info.time_unit = time_unit_from_nifti(nim.time_units);
+  info.spatial_unit = unit_from_nifti<SpatialUnit>(nim.xyz_units, kNiftiSpatialUnits);
+  info.time_unit = unit_from_nifti<TimeUnit>(nim.time_units, kNiftiTimeUnits);
   info.time_step = nim.dt;
   V4D_RETURN_ERROR_IF(!std::isfinite(nim.dt) || nim.dt < 0, ErrorCode::kCorrupt,
                       "pixdim[4] = " + format_double(nim.dt) +
@@ -486,8 +470,8 @@ Status fill_nifti_header(const VolumeInfo& info, nifti_image& nim) {
   nim.dy = nim.pixdim[2] = info.spacing[1];
   nim.dz = nim.pixdim[3] = info.spacing[2];
   nim.dt = nim.pixdim[4] = info.time_step;
-  nim.xyz_units = nifti_spatial_unit(info.spatial_unit);
-  nim.time_units = nifti_time_unit(info.time_unit);
+  nim.xyz_units = kNiftiSpatialUnits[static_cast<size_t>(info.spatial_unit)];
+  nim.time_units = kNiftiTimeUnits[static_cast<size_t>(info.time_unit)];
   nim.toffset = info.time_offset;
   nim.scl_slope = info.scale_slope;
   nim.scl_inter = info.scale_intercept;

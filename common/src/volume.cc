@@ -84,6 +84,9 @@ Status VolumeInfo::validate() const {
   auto bytes = voxels ? checked_mul(*voxels, voxel_size(type)) : std::nullopt;
   V4D_RETURN_ERROR_IF(!bytes || *bytes > (uint64_t{1} << 62), ErrorCode::kLimitExceeded,
                       "dims " + to_string(dims) + " give a volume too large to address");
+  V4D_RETURN_ERROR_IF(static_cast<size_t>(spatial_unit) >= std::size(kSpatialUnitNames) ||
+                          static_cast<size_t>(time_unit) >= std::size(kTimeUnitNames),
+                      ErrorCode::kInvalidArgument, "invalid spatial or time unit");
   for (double s : spacing) {
     V4D_RETURN_ERROR_IF(!std::isfinite(s) || s <= 0.0, ErrorCode::kInvalidArgument,
                         "voxel spacing must be finite and positive");

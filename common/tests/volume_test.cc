@@ -57,6 +57,13 @@ TEST(VolumeInfo, given_bad_fields_expect_rejected) {
   VolumeInfo bad_time;
   bad_time.time_step = -1;
   EXPECT_FALSE(bad_time.validate().ok());
+
+  VolumeInfo bad_unit;
+  bad_unit.time_unit = static_cast<TimeUnit>(7);
+  EXPECT_FALSE(bad_unit.validate().ok());
+  bad_unit.time_unit = TimeUnit::kSecond;
+  bad_unit.spatial_unit = static_cast<SpatialUnit>(4);
+  EXPECT_FALSE(bad_unit.validate().ok());
 }
 
 TEST(Volume, stores_x_fastest) {

@@ -9,25 +9,20 @@
 
 namespace v4d {
 
-struct ImageRgba8 {
+// An RGBA image with channels of type Channel.
+template <class Channel>
+struct ImageRgba {
   uint32_t width = 0, height = 0;
-  std::vector<uint8_t> pixels;  // 4·width·height
-  ImageRgba8() = default;
-  ImageRgba8(uint32_t w, uint32_t h) : width(w), height(h), pixels(size_t{4} * w * h, 0) {}
-  uint8_t* at(uint32_t x, uint32_t y) { return &pixels[(size_t{y} * width + x) * 4]; }
-  const uint8_t* at(uint32_t x, uint32_t y) const { return &pixels[(size_t{y} * width + x) * 4]; }
-  friend bool operator==(const ImageRgba8&, const ImageRgba8&) = default;
+  std::vector<Channel> pixels;  // 4·width·height
+  ImageRgba() = default;
+  ImageRgba(uint32_t w, uint32_t h) : width(w), height(h), pixels(size_t{4} * w * h, Channel{0}) {}
+  Channel* at(uint32_t x, uint32_t y) { return &pixels[(size_t{y} * width + x) * 4]; }
+  const Channel* at(uint32_t x, uint32_t y) const { return &pixels[(size_t{y} * width + x) * 4]; }
+  friend bool operator==(const ImageRgba&, const ImageRgba&) = default;
 };
 
-struct ImageRgbaF {
-  uint32_t width = 0, height = 0;
-  std::vector<float> pixels;  // 4·width·height
-  ImageRgbaF() = default;
-  ImageRgbaF(uint32_t w, uint32_t h) : width(w), height(h), pixels(size_t{4} * w * h, 0.0f) {}
-  float* at(uint32_t x, uint32_t y) { return &pixels[(size_t{y} * width + x) * 4]; }
-  const float* at(uint32_t x, uint32_t y) const { return &pixels[(size_t{y} * width + x) * 4]; }
-  friend bool operator==(const ImageRgbaF&, const ImageRgbaF&) = default;
-};
+using ImageRgba8 = ImageRgba<uint8_t>;  // 0..255 per channel (PNG, comparisons)
+using ImageRgbaF = ImageRgba<float>;    // linear, unbounded (OpenEXR, partial images)
 
 // Clamps to [0, 1] and rounds to nearest: v8 = round(255·clamp(v)).
 ImageRgba8 to_rgba8(const ImageRgbaF& image);
