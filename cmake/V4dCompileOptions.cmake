@@ -3,6 +3,9 @@
 add_library(v4d_compile_options INTERFACE)
 target_compile_options(v4d_compile_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow
                        -Wnon-virtual-dtor -Wcast-align -Wimplicit-fallthrough)
+# Bit-exact decoding across compilers and CPUs: no fused multiply-add contraction in the
+# floating-point paths that encoder and decoder must evaluate identically (quantized coding).
+target_compile_options(v4d_compile_options INTERFACE -ffp-contract=off)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   # GCC 12 reports false -Wrestrict overlaps inside std::string's operator+ at -O3 (GCC bug 105329).
   target_compile_options(v4d_compile_options INTERFACE -Wno-restrict)

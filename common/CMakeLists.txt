@@ -1,5 +1,6 @@
 add_library(v4d_common
   src/atomic_file.cc
+  src/block_coding.cc
   src/byte_io.cc
   src/crc32.cc
   src/deflate.cc

@@ -1,0 +1,48 @@
+// Payload codings for the voxels of one block (an MVD KeyBlock or a DLLO octant), shared by both
+// formats. Each coding has a stable numeric id written into files (spec/block_coding.md).
+//
+//   kRaw             voxels as stored, little-endian, x fastest.
+//   kPredictDeflate  lossless: each voxel minus its Lorenzo prediction from its neighbours (modular
+//                    integer arithmetic on the bit pattern, so f32 is lossless too), bytes shuffled
+//                    into planes, deflated.
+//   kQuantized       error-bounded: Lorenzo prediction from already *decoded* neighbours, the
+//                    residual quantized uniformly so that every decoded voxel is within
+//                    `max_error` (stored units) of the input, the codes deflated (after SZ).
+#ifndef V4D_BLOCK_CODING_H_
+#define V4D_BLOCK_CODING_H_
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "v4d/status.h"
+#include "v4d/volume.h"
+
+namespace v4d {
+
+enum class BlockCoding : uint8_t { kRaw = 0, kPredictDeflate = 1, kQuantized = 2 };
+bool is_valid_block_coding(uint8_t raw);
+const char* block_coding_name(BlockCoding coding);  // "raw", "predict-deflate", "quantized"
+
+struct EncodedBlock {
+  std::vector<uint8_t> payload;
+  // The voxels a decoder will produce from `payload` (bit-exact with decode_block).
+  std::vector<uint8_t> reconstruction;
+};
+
+// Encodes `voxels` (shape.voxel_count() voxels of `type`, x fastest). For kQuantized, every decoded
+// voxel differs from the input by at most max_error (≥ 0; for integer types the effective bound is
+// floor(max_error)); f32 input must be finite. Other codings ignore max_error.
+Result<EncodedBlock> encode_block(BlockCoding coding, VoxelType type, Dims shape,
+                                  std::span<const uint8_t> voxels, double max_error = 0,
+                                  int deflate_level = 6);
+
+// Decodes `payload` into `out` (exactly shape.voxel_count() · voxel_size(type) bytes). Validates
+// everything; `base_offset` is the file offset of payload[0] for error messages.
+Status decode_block(BlockCoding coding, VoxelType type, Dims shape,
+                    std::span<const uint8_t> payload, std::span<uint8_t> out,
+                    uint64_t base_offset = 0);
+
+}  // namespace v4d
+
+#endif  // V4D_BLOCK_CODING_H_

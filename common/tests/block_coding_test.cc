@@ -1,0 +1,161 @@
+#include "v4d/block_coding.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "v4d/metrics.h"
+
+namespace v4d {
+namespace {
+
+// A smooth field with noise, in the range of each type.
+std::vector<uint8_t> sample_block(VoxelType type, Dims s, uint32_t seed) {
+  Volume v(s, type);
+  uint32_t h = seed * 2654435761u + 1;
+  for (uint64_t i = 0; i < v.voxel_count(); ++i) {
+    h = h * 1103515245u + 12345u;
+    const double x = double(i % s.x), y = double((i / s.x) % s.y), z = double(i / (uint64_t{s.x} * s.y));
+    const double smooth = 0.5 + 0.3 * std::sin(0.3 * x + 0.2 * y) * std::cos(0.25 * z);
+    const double noise = ((h >> 8) % 1000) / 1000.0 * 0.04 - 0.02;
+    const double f = std::clamp(smooth + noise, 0.0, 1.0);
+    visit_voxel_type(type, [&](auto tag) {
+      using T = decltype(tag);
+      if constexpr (std::is_same_v<T, float>) {
+        v.voxels<T>()[i] = static_cast<float>(f * 100.0 - 20.0);
+      } else if constexpr (std::is_same_v<T, int16_t>) {
+        v.voxels<T>()[i] = static_cast<int16_t>(std::lround(f * 60000.0 - 30000.0));
+      } else {
+        v.voxels<T>()[i] = static_cast<T>(std::lround(f * std::numeric_limits<T>::max()));
+      }
+    });
+  }
+  return {v.bytes().begin(), v.bytes().end()};
+}
+
+double max_abs_diff(VoxelType type, std::span<const uint8_t> a, std::span<const uint8_t> b) {
+  return visit_voxel_type(type, [&](auto tag) {
+    using T = decltype(tag);
+    const size_t n = a.size() / sizeof(T);
+    ErrorAccumulator acc;
+    acc.add<T>({reinterpret_cast<const T*>(a.data()), n}, {reinterpret_cast<const T*>(b.data()), n});
+    return acc.stats().max_abs_error;
+  });
+}
+
+const VoxelType kTypes[] = {VoxelType::kU8, VoxelType::kU16, VoxelType::kI16, VoxelType::kF32};
+const Dims kShapes[] = {{1, 1, 1}, {5, 3, 2}, {16, 16, 16}, {7, 1, 9}};
+
+TEST(BlockCoding, given_lossless_codings_expect_bit_exact_round_trip) {
+  for (VoxelType type : kTypes) {
+    for (Dims s : kShapes) {
+      const auto voxels = sample_block(type, s, 3);
+      for (BlockCoding c : {BlockCoding::kRaw, BlockCoding::kPredictDeflate}) {
+        auto enc = encode_block(c, type, s, voxels);
+        ASSERT_TRUE(enc.ok()) << enc.status().to_string();
+        EXPECT_EQ(enc->reconstruction, voxels);
+        std::vector<uint8_t> out(voxels.size());
+        ASSERT_TRUE(decode_block(c, type, s, enc->payload, out).ok());
+        EXPECT_EQ(out, voxels) << block_coding_name(c) << " " << voxel_type_name(type) << " " << to_string(s);
+      }
+    }
+  }
+}
+
+TEST(BlockCoding, given_nan_and_infinity_expect_lossless_codings_keep_bits) {
+  std::vector<float> f = {1.0f, std::nanf("7"), -INFINITY, 0.0f, -0.0f, 3.5f, INFINITY, 1e-40f};
+  std::vector<uint8_t> bytes(f.size() * 4);
+  std::memcpy(bytes.data(), f.data(), bytes.size());
+  auto enc = encode_block(BlockCoding::kPredictDeflate, VoxelType::kF32, {2, 2, 2}, bytes);
+  ASSERT_TRUE(enc.ok());
+  std::vector<uint8_t> out(bytes.size());
+  ASSERT_TRUE(decode_block(BlockCoding::kPredictDeflate, VoxelType::kF32, {2, 2, 2}, enc->payload, out).ok());
+  EXPECT_EQ(out, bytes);
+  EXPECT_EQ(encode_block(BlockCoding::kQuantized, VoxelType::kF32, {2, 2, 2}, bytes, 0.1).status().code(),
+            ErrorCode::kInvalidArgument);
+}
+
+TEST(BlockCoding, given_smooth_data_expect_prediction_to_beat_raw) {
+  const Dims s{16, 16, 16};
+  Volume ramp(s, VoxelType::kU16);  // a linear ramp: Lorenzo predicts it exactly
+  for (uint32_t z = 0; z < s.z; ++z)
+    for (uint32_t y = 0; y < s.y; ++y)
+      for (uint32_t x = 0; x < s.x; ++x) ramp.voxels<uint16_t>()[ramp.index(x, y, z)] = 1000 + 7 * x + 3 * y + 11 * z;
+  auto enc = encode_block(BlockCoding::kPredictDeflate, VoxelType::kU16, s, ramp.bytes());
+  ASSERT_TRUE(enc.ok());
+  EXPECT_LT(enc->payload.size(), ramp.byte_size() / 20);
+  const auto noisy = sample_block(VoxelType::kU16, s, 1);
+  EXPECT_LT(encode_block(BlockCoding::kPredictDeflate, VoxelType::kU16, s, noisy)->payload.size(),
+            noisy.size());
+}
+
+TEST(BlockCoding, given_quantized_expect_every_voxel_within_the_bound) {
+  for (VoxelType type : kTypes) {
+    for (Dims s : kShapes) {
+      for (double bound : {0.0, 0.5, 1.0, 3.0, 40.0, 1000.0}) {
+        const auto voxels = sample_block(type, s, 11);
+        auto enc = encode_block(BlockCoding::kQuantized, type, s, voxels, bound);
+        ASSERT_TRUE(enc.ok()) << enc.status().to_string();
+        std::vector<uint8_t> out(voxels.size());
+        Status st = decode_block(BlockCoding::kQuantized, type, s, enc->payload, out);
+        ASSERT_TRUE(st.ok()) << st.to_string();
+        EXPECT_EQ(out, enc->reconstruction) << "the encoder's reconstruction is what a decoder gets";
+        const double effective = type == VoxelType::kF32 ? bound : std::floor(bound);
+        EXPECT_LE(max_abs_diff(type, voxels, out), effective)
+            << voxel_type_name(type) << " " << to_string(s) << " bound " << bound;
+      }
+    }
+  }
+}
+
+TEST(BlockCoding, given_larger_bound_expect_smaller_payload) {
+  const Dims s{16, 16, 16};
+  const auto voxels = sample_block(VoxelType::kU16, s, 5);
+  const size_t lossless = encode_block(BlockCoding::kPredictDeflate, VoxelType::kU16, s, voxels)->payload.size();
+  const size_t q100 = encode_block(BlockCoding::kQuantized, VoxelType::kU16, s, voxels, 100)->payload.size();
+  const size_t q1000 = encode_block(BlockCoding::kQuantized, VoxelType::kU16, s, voxels, 1000)->payload.size();
+  EXPECT_LT(q100, lossless);
+  EXPECT_LT(q1000, q100);
+}
+
+TEST(BlockCoding, given_damaged_payloads_expect_errors_never_crashes) {
+  const Dims s{6, 5, 4};
+  for (VoxelType type : kTypes) {
+    const auto voxels = sample_block(type, s, 2);
+    for (BlockCoding c : {BlockCoding::kRaw, BlockCoding::kPredictDeflate, BlockCoding::kQuantized}) {
+      const auto payload = encode_block(c, type, s, voxels, 2.0)->payload;
+      std::vector<uint8_t> out(voxels.size());
+      for (size_t cut = 0; cut < payload.size(); ++cut) {
+        EXPECT_FALSE(decode_block(c, type, s, std::span(payload).first(cut), out).ok())
+            << block_coding_name(c) << " cut at " << cut;
+      }
+      for (size_t i = 0; i < payload.size(); ++i) {
+        auto damaged = payload;
+        damaged[i] ^= 0xA5;
+        (void)decode_block(c, type, s, damaged, out);  // may decode other voxels, must not crash
+      }
+    }
+  }
+  std::vector<uint8_t> out(8);
+  EXPECT_EQ(decode_block(static_cast<BlockCoding>(9), VoxelType::kU8, {2, 2, 2}, out, out).code(),
+            ErrorCode::kCorrupt);
+}
+
+TEST(BlockCoding, given_hostile_quantizer_header_expect_corrupt) {
+  const Dims s{4, 4, 4};
+  const auto voxels = sample_block(VoxelType::kU16, s, 2);
+  auto payload = encode_block(BlockCoding::kQuantized, VoxelType::kU16, s, voxels, 4)->payload;
+  std::vector<uint8_t> out(voxels.size());
+  auto bad_q = payload;
+  const double half = 2.5;
+  std::memcpy(bad_q.data(), &half, 8);
+  EXPECT_EQ(decode_block(BlockCoding::kQuantized, VoxelType::kU16, s, bad_q, out).field(), "quantizer_bound");
+  auto bomb = payload;
+  const uint32_t huge = 0x7FFFFFFF;
+  std::memcpy(bomb.data() + 8, &huge, 4);
+  EXPECT_EQ(decode_block(BlockCoding::kQuantized, VoxelType::kU16, s, bomb, out).field(), "code_size");
+}
+
+}  // namespace
+}  // namespace v4d
