@@ -48,6 +48,7 @@ set(V4D_REAL_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/conformance/data/real" CACHE 
     "Cache folder for the real NIfTI test files")
 
 add_subdirectory(common)
+add_subdirectory(libmvd)
 add_subdirectory(tools)
 add_subdirectory(conformance)
 if(V4D_BUILD_BENCHMARKS)

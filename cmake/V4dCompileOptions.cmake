@@ -7,8 +7,9 @@ target_compile_options(v4d_compile_options INTERFACE -Wall -Wextra -Wpedantic -W
 # floating-point paths that encoder and decoder must evaluate identically (quantized coding).
 target_compile_options(v4d_compile_options INTERFACE -ffp-contract=off)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  # GCC 12 reports false -Wrestrict overlaps inside std::string's operator+ at -O3 (GCC bug 105329).
-  target_compile_options(v4d_compile_options INTERFACE -Wno-restrict)
+  # GCC 12 reports false -Wrestrict overlaps inside std::string's operator+ at -O3 (GCC bug
+  # 105329) and false -Wstringop-overflow in std::vector::insert (GCC bug 106199).
+  target_compile_options(v4d_compile_options INTERFACE -Wno-restrict -Wno-stringop-overflow)
 endif()
 if(V4D_WERROR)
   target_compile_options(v4d_compile_options INTERFACE -Werror)

@@ -1,0 +1,67 @@
+// The MVD encoder: cuts every volume into blocks, clusters the blocks of each group of volumes
+// (GOV) into KeyBlocks within an error bound (thesis ch. 4, one-pass BIRCH-like clustering), and
+// writes the file GOV by GOV (spec/mvd.md).
+//
+// Usage:
+//   mvd::EncoderOptions options;
+//   options.mode = mvd::ErrorMode::kMaxAbs;
+//   options.error_bound = 8;  // stored units
+//   mvd::EncodeStats stats;
+//   V4D_RETURN_IF_ERROR(mvd::encode(sequence, "out.mvd", options, &stats));
+#ifndef MVD_ENCODER_H_
+#define MVD_ENCODER_H_
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <vector>
+
+#include "mvd/types.h"
+#include "v4d/status.h"
+#include "v4d/thread_pool.h"
+#include "v4d/volume_sequence.h"
+
+namespace mvd {
+
+struct EncoderOptions {
+  ErrorMode mode = ErrorMode::kLossless;
+  // kMaxAbs: the largest |decoded − input| of any voxel, in stored units (≥ 0; integer types use
+  // its floor). kNed: the largest NED of any block. Ignored when lossless. (default 0)
+  double error_bound = 0;
+  // Block edge lengths in voxels, each 1..1024 (default 16×16×16).
+  v4d::Dims block{16, 16, 16};
+  // Steps per group of volumes, ≥ 1: the seek granularity and the encoder's memory (default 8).
+  uint32_t gov_length = 8;
+  // kMaxAbs: the share of the bound given to quantizing KeyBlock voxels, 0..1; the rest bounds the
+  // clustering (default 0.5).
+  double quantizer_share = 0.5;
+  int deflate_level = 6;             // zlib level 1..9 for payloads and tables (default 6)
+  v4d::ThreadPool* pool = nullptr;   // nullptr = v4d::default_thread_pool(); not owned
+  // Called after each step is read (steps done, steps total); may be empty.
+  std::function<void(uint32_t, uint32_t)> progress;
+};
+
+struct EncodeStats {
+  uint64_t input_bytes = 0;
+  uint64_t output_bytes = 0;
+  uint32_t govs = 0;
+  uint64_t blocks = 0;                 // block locations × steps
+  uint64_t empty_blocks = 0;           // all-zero blocks (no KeyBlock)
+  uint64_t homogeneous_keyblocks = 0;  // stored as one value
+  uint64_t voxel_keyblocks = 0;        // stored with a payload
+  double max_abs_error = 0;            // achieved, over every voxel
+  double max_ned = 0;                  // achieved, over every block
+};
+
+// Encodes `input` to `path` atomically. Deterministic: the same input and options give the same
+// bytes, whatever the thread count.
+v4d::Status encode(v4d::VolumeSequence& input, const std::filesystem::path& path,
+                   const EncoderOptions& options, EncodeStats* stats = nullptr);
+// The same, into memory.
+v4d::Result<std::vector<uint8_t>> encode_to_memory(v4d::VolumeSequence& input,
+                                                   const EncoderOptions& options,
+                                                   EncodeStats* stats = nullptr);
+
+}  // namespace mvd
+
+#endif  // MVD_ENCODER_H_

@@ -1,0 +1,576 @@
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+
+#include "format.h"
+#include "mvd/reader.h"
+#include "v4d/checked_math.h"
+#include "v4d/crc32.h"
+#include "v4d/deflate.h"
+#include "v4d/thread_pool.h"
+
+namespace mvd {
+
+using format::BlockGrid;
+using v4d::ByteReader;
+using v4d::ErrorCode;
+using v4d::Status;
+
+namespace {
+
+constexpr uint64_t kScanChunk = 1 << 20;
+
+struct LiveKeyBlock {
+  KeyBlockKind kind = KeyBlockKind::kVoxels;
+  v4d::Dims shape;
+  double value = 0;
+  std::vector<uint8_t> voxels;
+  uint32_t first_use = 0;
+  uint32_t last_volume_number = 0;
+  bool live = false;
+};
+
+// Is `v` a value of the voxel type (what a homogeneous KeyBlock must hold)?
+bool representable(double v, v4d::VoxelType type) {
+  switch (type) {
+    case v4d::VoxelType::kU8: return v >= 0 && v <= 255 && v == std::floor(v);
+    case v4d::VoxelType::kU16: return v >= 0 && v <= 65535 && v == std::floor(v);
+    case v4d::VoxelType::kI16: return v >= -32768 && v <= 32767 && v == std::floor(v);
+    case v4d::VoxelType::kF32:
+      return std::isfinite(v) && std::fabs(v) <= std::numeric_limits<float>::max() &&
+             static_cast<double>(static_cast<float>(v)) == v;
+  }
+  return false;
+}
+
+}  // namespace
+
+struct Reader::State {
+  std::unique_ptr<v4d::ByteSource> source;
+  ReaderOptions options;
+  FileInfo info;
+  std::unique_ptr<BlockGrid> grid;
+  size_t voxel_size = 0;
+
+  // Position in the stream.
+  int64_t gov = -1;           // index into info.govs of the loaded GOV
+  uint64_t record_offset = 0;  // file offset of the next step record
+  uint32_t next_step = 0;
+  bool have_frame = false;    // `table` holds a decoded step
+  bool frame_in_gov = false;  // that step is in the loaded GOV (changed flags compare within it)
+  std::vector<LiveKeyBlock> keyblocks;
+  uint32_t defined = 0;  // KeyBlocks defined so far in the loaded GOV
+  std::vector<uint32_t> table, previous_table;
+  std::vector<uint8_t> changed;
+  StepFrame frame;
+
+  Status load_index();
+  Status scan_govs();
+  Status validate_govs(const std::vector<GovInfo>& govs) const;
+  Status load_gov(size_t g);
+  Status read_step_record(bool decode_payloads_for_later, uint32_t live_from);
+  void invalidate() {
+    gov = -1;
+    have_frame = false;
+  }
+};
+
+namespace {
+
+Status table_entry_error(uint64_t offset, const std::string& message) {
+  return Status(ErrorCode::kCorrupt, message, static_cast<int64_t>(offset), "table");
+}
+
+}  // namespace
+
+Status Reader::State::validate_govs(const std::vector<GovInfo>& govs) const {
+  uint64_t end = info.header_size;
+  uint32_t next = 0;
+  for (const GovInfo& g : govs) {
+    V4D_RETURN_ERROR_IF(g.offset < end, ErrorCode::kCorrupt, "GOV offsets overlap or go backwards",
+                        static_cast<int64_t>(g.offset), "gov_offset");
+    V4D_RETURN_ERROR_IF(g.offset > info.file_size || g.size > info.file_size - g.offset,
+                        ErrorCode::kCorrupt, "GOV extends past the end of the file",
+                        static_cast<int64_t>(g.offset), "gov_size");
+    V4D_RETURN_ERROR_IF(g.first_step < next || g.step_count < 1 || g.step_count > info.gov_length ||
+                            uint64_t{g.first_step} + g.step_count > info.step_count,
+                        ErrorCode::kCorrupt, "GOV steps out of order or out of range",
+                        static_cast<int64_t>(g.offset), "gov_first_step");
+    end = g.offset + g.size;
+    next = g.first_step + g.step_count;
+  }
+  return v4d::ok_status();
+}
+
+Status Reader::State::load_index() {
+  const uint64_t size = info.file_size;
+  V4D_RETURN_ERROR_IF(size < info.header_size + format::kFooterSize, ErrorCode::kTruncated,
+                      "no room for a footer", static_cast<int64_t>(size), "footer");
+  V4D_ASSIGN_OR_RETURN(auto footer_bytes, v4d::read_range(*source, size - format::kFooterSize, format::kFooterSize));
+  V4D_ASSIGN_OR_RETURN(format::Footer footer, format::parse_footer(footer_bytes, size - format::kFooterSize));
+  V4D_RETURN_ERROR_IF(footer.index_offset < info.header_size ||
+                          footer.index_offset > size - format::kFooterSize ||
+                          footer.index_size != size - format::kFooterSize - footer.index_offset,
+                      ErrorCode::kCorrupt, "GOV index offset or size out of range",
+                      static_cast<int64_t>(size - format::kFooterSize), "index_offset");
+  V4D_ASSIGN_OR_RETURN(auto index_bytes, v4d::read_range(*source, footer.index_offset, footer.index_size));
+  V4D_ASSIGN_OR_RETURN(auto entries, format::parse_index(index_bytes, footer.index_offset));
+  std::vector<GovInfo> govs;
+  for (size_t i = 0; i < entries.size(); ++i) {
+    GovInfo g;
+    g.offset = entries[i].offset;
+    g.first_step = entries[i].first_step;
+    g.step_count = entries[i].step_count;
+    const uint64_t end = i + 1 < entries.size() ? entries[i + 1].offset : footer.index_offset;
+    g.size = end >= g.offset ? end - g.offset : 0;
+    govs.push_back(g);
+  }
+  V4D_RETURN_IF_ERROR(validate_govs(govs));
+  uint64_t steps = 0;
+  for (const GovInfo& g : govs) steps += g.step_count;
+  V4D_RETURN_ERROR_IF(steps != info.step_count, ErrorCode::kCorrupt,
+                      "the GOV index covers " + std::to_string(steps) + " of " +
+                          std::to_string(info.step_count) + " steps",
+                      static_cast<int64_t>(footer.index_offset), "gov_count");
+  info.govs = std::move(govs);
+  return v4d::ok_status();
+}
+
+// Finds GOVs without the index: each intact GOV header gives the offset of the next; after a
+// damaged one, the scan looks for the next GOV magic whose header checks out.
+Status Reader::State::scan_govs() {
+  info.govs.clear();
+  info.index_rebuilt = true;
+  uint64_t pos = info.header_size;
+  uint32_t expected_step = 0;
+  std::vector<uint8_t> buf;
+  while (pos + format::kGovHeaderSize <= info.file_size) {
+    V4D_ASSIGN_OR_RETURN(auto head, v4d::read_range(*source, pos, format::kGovHeaderSize));
+    auto g = format::parse_gov_header(head, pos);
+    if (g.ok() && g->gov_size <= info.file_size - pos && g->first_step >= expected_step &&
+        g->step_count <= info.gov_length && uint64_t{g->first_step} + g->step_count <= info.step_count) {
+      info.govs.push_back({pos, g->gov_size, g->first_step, g->step_count, g->keyblock_count});
+      expected_step = g->first_step + g->step_count;
+      pos += g->gov_size;
+      continue;
+    }
+    // Resynchronise: the next "MGOV" at or after pos + 1.
+    uint64_t from = pos + 1;
+    bool found = false;
+    while (from + 4 <= info.file_size && !found) {
+      const uint64_t n = std::min<uint64_t>(kScanChunk, info.file_size - from);
+      buf.resize(n);
+      V4D_RETURN_IF_ERROR(source->read(from, buf));
+      for (uint64_t i = 0; i + 4 <= n; ++i) {
+        if (buf[i] == 'M' && buf[i + 1] == 'G' && buf[i + 2] == 'O' && buf[i + 3] == 'V') {
+          pos = from + i;
+          found = true;
+          break;
+        }
+      }
+      if (!found) from += n > 3 ? n - 3 : n;  // overlap so a magic across chunks is seen
+    }
+    if (!found) break;
+  }
+  return v4d::ok_status();
+}
+
+Status Reader::State::load_gov(size_t g) {
+  invalidate();
+  const GovInfo& info_g = info.govs[g];
+  V4D_ASSIGN_OR_RETURN(auto head, v4d::read_range(*source, info_g.offset, format::kGovHeaderSize));
+  V4D_ASSIGN_OR_RETURN(format::GovHeader h, format::parse_gov_header(head, info_g.offset));
+  V4D_RETURN_ERROR_IF(h.first_step != info_g.first_step || h.step_count != info_g.step_count ||
+                          h.gov_size != info_g.size,
+                      ErrorCode::kCorrupt, "GOV header disagrees with the GOV index",
+                      static_cast<int64_t>(info_g.offset), "gov_header");
+  // Every KeyBlock record is at least 24 bytes: a count the GOV cannot hold is corrupt.
+  V4D_RETURN_ERROR_IF(uint64_t{h.keyblock_count} * format::kKeyBlockRecordHeaderSize > h.gov_size,
+                      ErrorCode::kCorrupt, "keyblock_count exceeds what the GOV can hold",
+                      static_cast<int64_t>(info_g.offset + 24), "keyblock_count");
+  info.govs[g].keyblock_count = h.keyblock_count;
+  keyblocks.clear();
+  keyblocks.resize(h.keyblock_count);
+  defined = 0;
+  gov = static_cast<int64_t>(g);
+  record_offset = info_g.offset + format::kGovHeaderSize;
+  next_step = h.first_step;
+  frame_in_gov = false;
+  return v4d::ok_status();
+}
+
+// Reads the step record at record_offset (step next_step). KeyBlocks whose last volume number is
+// before `live_from` are validated but their payloads skipped (a seek that will not need them).
+Status Reader::State::read_step_record(bool decode_all, uint32_t live_from) {
+  const GovInfo& g = info.govs[static_cast<size_t>(gov)];
+  const uint64_t gov_end = g.offset + g.size;
+  const uint64_t at = record_offset;
+  V4D_RETURN_ERROR_IF(at + format::kStepRecordHeaderSize > gov_end, ErrorCode::kCorrupt,
+                      "step record runs past the end of its GOV", static_cast<int64_t>(at), "step");
+  V4D_ASSIGN_OR_RETURN(auto head, v4d::read_range(*source, at, format::kStepRecordHeaderSize));
+  V4D_ASSIGN_OR_RETURN(format::StepRecordHeader s, format::parse_step_record_header(head, at));
+  V4D_RETURN_ERROR_IF(s.step != next_step, ErrorCode::kCorrupt,
+                      "step record for step " + std::to_string(s.step) + " where step " +
+                          std::to_string(next_step) + " belongs",
+                      static_cast<int64_t>(at), "step");
+  const uint64_t body = at + format::kStepRecordHeaderSize;
+  V4D_RETURN_ERROR_IF(s.table_size > gov_end - body || s.keyblocks_size > gov_end - body - s.table_size,
+                      ErrorCode::kCorrupt, "step record sizes run past the end of its GOV",
+                      static_cast<int64_t>(at + 12), "table_size");
+  V4D_RETURN_ERROR_IF(s.step + 1 == g.first_step + g.step_count && body + s.table_size + s.keyblocks_size != gov_end,
+                      ErrorCode::kCorrupt, "the last step record does not end its GOV",
+                      static_cast<int64_t>(at + 16), "keyblocks_size");
+  V4D_RETURN_ERROR_IF(s.new_keyblock_count > keyblocks.size() - defined ||
+                          uint64_t{s.new_keyblock_count} * format::kKeyBlockRecordHeaderSize > s.keyblocks_size,
+                      ErrorCode::kCorrupt, "new_keyblock_count out of range", static_cast<int64_t>(at + 4),
+                      "new_keyblock_count");
+  V4D_ASSIGN_OR_RETURN(auto payload, v4d::read_range(*source, body, uint64_t{s.table_size} + s.keyblocks_size));
+  uint32_t crc = v4d::crc32(std::span(head).first(24));
+  crc = v4d::crc32(payload, crc);
+  V4D_RETURN_ERROR_IF(crc != s.crc, ErrorCode::kChecksumMismatch,
+                      "step " + std::to_string(s.step) + " CRC-32 does not match", static_cast<int64_t>(at + 24),
+                      "step_crc32");
+
+  // The table.
+  const uint64_t nb = grid->block_count();
+  const uint64_t raw_size = nb * 4;
+  std::vector<uint8_t> raw;
+  const auto coded = std::span<const uint8_t>(payload).first(s.table_size);
+  if (s.table_coding == format::TableCoding::kRaw) {
+    V4D_RETURN_ERROR_IF(coded.size() != raw_size, ErrorCode::kCorrupt, "raw table has the wrong size",
+                        static_cast<int64_t>(at + 12), "table_size");
+    raw.assign(coded.begin(), coded.end());
+  } else {
+    V4D_RETURN_ERROR_IF(s.table_coding == format::TableCoding::kDeflateDelta && next_step == g.first_step,
+                        ErrorCode::kCorrupt, "a GOV's first table cannot be a delta", static_cast<int64_t>(at + 8),
+                        "table_coding");
+    raw.resize(raw_size);
+    V4D_RETURN_IF_ERROR(v4d::inflate_exact(coded, raw, body));
+  }
+  previous_table.swap(table);
+  table.resize(nb);
+  const bool delta = s.table_coding == format::TableCoding::kDeflateDelta;
+  for (uint64_t i = 0; i < nb; ++i) {
+    uint32_t e;
+    std::memcpy(&e, raw.data() + 4 * i, 4);
+    table[i] = delta ? e + previous_table[i] : e;
+  }
+
+  // Release KeyBlocks whose last volume number has passed.
+  for (LiveKeyBlock& k : keyblocks) {
+    if (k.live && k.last_volume_number < s.step) {
+      k.live = false;
+      std::vector<uint8_t>().swap(k.voxels);
+    }
+  }
+
+  // Table entries: empty, a live KeyBlock, or the next new one in order of first use.
+  const uint32_t first_new = defined, end_new = defined + s.new_keyblock_count;
+  uint32_t expected_new = first_new;
+  for (uint64_t i = 0; i < nb; ++i) {
+    const uint32_t e = table[i];
+    if (e == format::kEmptyBlock) continue;
+    if (e >= first_new) {
+      if (e == expected_new && e < end_new) {
+        ++expected_new;
+        continue;
+      }
+      if (e < expected_new) continue;
+      return table_entry_error(body, "table entry " + std::to_string(i) + " = " + std::to_string(e) +
+                                         ": KeyBlock index out of range or out of first-use order");
+    }
+    if (!keyblocks[e].live) {
+      return table_entry_error(body, "table entry " + std::to_string(i) + " references KeyBlock " +
+                                         std::to_string(e) + ", released after its last volume number");
+    }
+  }
+  V4D_RETURN_ERROR_IF(expected_new != end_new, ErrorCode::kCorrupt,
+                      "a new KeyBlock of step " + std::to_string(s.step) + " is never used there",
+                      static_cast<int64_t>(at + 4), "new_keyblock_count");
+
+  // The new KeyBlocks.
+  ByteReader r(std::span<const uint8_t>(payload).subspan(s.table_size), body + s.table_size);
+  const uint64_t last_step = uint64_t{g.first_step} + g.step_count - 1;
+  for (uint32_t k = first_new; k < end_new; ++k) {
+    const uint64_t record_at = r.offset();
+    format::KeyBlockRecordHeader h = format::read_keyblock_record_header(r, info.block);
+    if (!r.ok()) return r.status();
+    V4D_RETURN_ERROR_IF(h.last_volume_number < s.step || h.last_volume_number > last_step, ErrorCode::kCorrupt,
+                        "last volume number " + std::to_string(h.last_volume_number) + " outside steps " +
+                            std::to_string(s.step) + ".." + std::to_string(last_step),
+                        static_cast<int64_t>(record_at + 12), "last_volume_number");
+    LiveKeyBlock& kb = keyblocks[k];
+    kb.kind = static_cast<KeyBlockKind>(h.kind);
+    kb.shape = h.shape;
+    kb.first_use = s.step;
+    kb.last_volume_number = h.last_volume_number;
+    kb.live = true;
+    if (h.kind == format::KeyBlockKind::kHomogeneous) {
+      V4D_RETURN_ERROR_IF(!representable(h.value, info.volume.type), ErrorCode::kCorrupt,
+                          "homogeneous value is not a voxel value", static_cast<int64_t>(record_at + 16),
+                          "keyblock_value");
+      kb.value = h.value;
+    } else {
+      V4D_RETURN_ERROR_IF(h.payload_size > r.remaining(), ErrorCode::kCorrupt,
+                          "KeyBlock payload runs past its step record", static_cast<int64_t>(record_at + 16),
+                          "payload_size");
+      auto bytes = r.bytes(static_cast<size_t>(h.payload_size), "payload");
+      // A seek skips the payloads of KeyBlocks released before its target step: they stay
+      // live (for validating the tables on the way) but are never decoded.
+      kb.voxels.clear();
+      if (decode_all || h.last_volume_number >= live_from) {
+        kb.voxels.resize(h.shape.voxel_count() * voxel_size);
+        V4D_RETURN_IF_ERROR(v4d::decode_block(h.coding, info.volume.type, h.shape, bytes, kb.voxels,
+                                              record_at + format::kKeyBlockRecordHeaderSize));
+      }
+    }
+  }
+  V4D_RETURN_ERROR_IF(r.remaining() != 0, ErrorCode::kCorrupt, "bytes left after the step's KeyBlocks",
+                      static_cast<int64_t>(r.offset()), "keyblocks_size");
+  defined = end_new;
+
+  // Every referenced KeyBlock must have the shape of its location.
+  for (uint64_t i = 0; i < nb; ++i) {
+    const uint32_t e = table[i];
+    if (e == format::kEmptyBlock) continue;
+    V4D_RETURN_ERROR_IF(keyblocks[e].shape != grid->shape(i), ErrorCode::kCorrupt,
+                        "table entry " + std::to_string(i) + ": KeyBlock " + std::to_string(e) +
+                            " has another shape than its block",
+                        static_cast<int64_t>(body), "table");
+  }
+  record_offset = body + s.table_size + s.keyblocks_size;
+  ++next_step;
+  return v4d::ok_status();
+}
+
+Reader::Reader(std::unique_ptr<State> state) : state_(std::move(state)) {}
+Reader::~Reader() = default;
+
+v4d::Result<std::unique_ptr<Reader>> Reader::open(const std::filesystem::path& path, const ReaderOptions& options) {
+  auto source = v4d::open_file_source(path);
+  if (!source.ok()) return source.status();
+  auto reader = open(std::move(source).value(), options);
+  if (!reader.ok()) return reader.status().with_context("'" + path.string() + "'");
+  return reader;
+}
+
+v4d::Result<std::unique_ptr<Reader>> Reader::open(std::unique_ptr<v4d::ByteSource> source,
+                                                  const ReaderOptions& options) {
+  auto st = std::make_unique<State>();
+  st->options = options;
+  st->info.file_size = source->size();
+  st->source = std::move(source);
+  V4D_ASSIGN_OR_RETURN(auto fixed, v4d::read_range(*st->source, 0, format::kHeaderFixedSize));
+  V4D_ASSIGN_OR_RETURN(uint32_t header_size, format::parse_header_size(fixed));
+  V4D_ASSIGN_OR_RETURN(auto header_bytes, v4d::read_range(*st->source, 0, header_size));
+  V4D_ASSIGN_OR_RETURN(format::FileHeader h, format::parse_file_header(header_bytes));
+  st->info.volume = h.info;
+  st->info.step_count = h.step_count;
+  st->info.error_mode = h.error_mode;
+  st->info.error_bound = h.error_bound;
+  st->info.block = h.block;
+  st->info.gov_length = h.gov_length;
+  st->info.header_size = header_size;
+  st->info.version_minor = static_cast<uint16_t>(header_bytes[10] | (header_bytes[11] << 8));
+  st->voxel_size = v4d::voxel_size(h.info.type);
+  const uint64_t limit = v4d::effective_max_volume_bytes({options.max_volume_bytes, false});
+  V4D_RETURN_ERROR_IF(h.info.volume_bytes() > limit, ErrorCode::kLimitExceeded,
+                      "one volume needs " + std::to_string(h.info.volume_bytes()) + " bytes, above the limit of " +
+                          std::to_string(limit),
+                      16, "dims");
+  st->grid = std::make_unique<BlockGrid>(h.info.dims, h.block);
+  Status index = st->load_index();
+  if (!index.ok()) {
+    if (options.strict) return index;
+    V4D_RETURN_IF_ERROR(st->scan_govs());
+  }
+  return std::unique_ptr<Reader>(new Reader(std::move(st)));
+}
+
+const FileInfo& Reader::info() const { return state_->info; }
+uint64_t Reader::block_count() const { return state_->grid->block_count(); }
+v4d::Dims Reader::block_origin(uint64_t location) const { return state_->grid->origin(location); }
+v4d::Dims Reader::block_shape(uint64_t location) const { return state_->grid->shape(location); }
+
+Status Reader::seek(uint32_t t) {
+  State& s = *state_;
+  V4D_RETURN_ERROR_IF(t >= s.info.step_count, ErrorCode::kNotFound,
+                      "step " + std::to_string(t) + " of " + std::to_string(s.info.step_count));
+  auto it = std::upper_bound(s.info.govs.begin(), s.info.govs.end(), t,
+                             [](uint32_t step, const GovInfo& g) { return step < g.first_step; });
+  V4D_RETURN_ERROR_IF(it == s.info.govs.begin() || t >= std::prev(it)->first_step + std::prev(it)->step_count,
+                      ErrorCode::kNotFound, "step " + std::to_string(t) + " is in a GOV lost to damage");
+  const size_t g = static_cast<size_t>(std::prev(it) - s.info.govs.begin());
+  const bool continue_here = s.gov == static_cast<int64_t>(g) && s.next_step <= t;
+  if (!continue_here) {
+    Status loaded = s.load_gov(g);
+    if (!loaded.ok()) {
+      s.invalidate();
+      return loaded;
+    }
+  }
+  // Decode the records before t, keeping only the KeyBlocks still live at t.
+  while (s.next_step < t) {
+    Status read = s.read_step_record(false, t);
+    if (!read.ok()) {
+      s.invalidate();
+      return read;
+    }
+    s.have_frame = true;
+    s.frame_in_gov = true;
+  }
+  return v4d::ok_status();
+}
+
+v4d::Result<const StepFrame*> Reader::next() {
+  State& s = *state_;
+  if (s.next_step >= s.info.step_count) {
+    return Status(ErrorCode::kNotFound, "no step after " + std::to_string(s.info.step_count - 1));
+  }
+  const bool in_gov = s.gov >= 0 && s.next_step < s.info.govs[static_cast<size_t>(s.gov)].first_step +
+                                                     s.info.govs[static_cast<size_t>(s.gov)].step_count;
+  if (!in_gov) {
+    const uint32_t t = s.next_step;
+    const bool had_frame = s.have_frame;
+    V4D_RETURN_IF_ERROR(seek(t));
+    s.have_frame = had_frame;  // the previous table stays, for the changed flags
+  }
+  const bool compare = s.have_frame;
+  const bool same_gov = s.frame_in_gov;
+  Status read = s.read_step_record(true, 0);
+  if (!read.ok()) {
+    s.invalidate();
+    return read;
+  }
+  const uint64_t nb = s.grid->block_count();
+  s.changed.assign(nb, 1);
+  if (compare) {
+    for (uint64_t i = 0; i < nb; ++i) {
+      const bool both_empty = s.table[i] == kEmptyBlock && s.previous_table[i] == kEmptyBlock;
+      s.changed[i] = !(both_empty || (same_gov && s.table[i] == s.previous_table[i]));
+    }
+  }
+  s.have_frame = true;
+  s.frame_in_gov = true;
+  s.frame.step = s.next_step - 1;
+  s.frame.gov = static_cast<uint32_t>(s.gov);
+  s.frame.table = s.table;
+  s.frame.changed = s.changed;
+  return &s.frame;
+}
+
+v4d::Result<KeyBlockView> Reader::keyblock(uint32_t index) const {
+  const State& s = *state_;
+  V4D_RETURN_ERROR_IF(index >= s.keyblocks.size() || !s.keyblocks[index].live, ErrorCode::kNotFound,
+                      "KeyBlock " + std::to_string(index) + " is not live");
+  const LiveKeyBlock& k = s.keyblocks[index];
+  return KeyBlockView{k.kind, k.shape, k.value, k.voxels, k.first_use, k.last_volume_number};
+}
+
+Status Reader::reconstruct(v4d::Volume& out) const {
+  const State& s = *state_;
+  V4D_RETURN_ERROR_IF(!s.have_frame || s.gov < 0, ErrorCode::kInvalidArgument, "no step decoded yet");
+  const v4d::VolumeInfo& info = s.info.volume;
+  out.reshape(info.dims, info.type);
+  const size_t vs = s.voxel_size;
+  uint8_t* dst = out.bytes().data();
+  const v4d::Dims d = info.dims;
+  v4d::default_thread_pool().parallel_for(s.grid->block_count(), [&](size_t b) {
+    const v4d::Dims o = s.grid->origin(b), sh = s.grid->shape(b);
+    const uint32_t e = s.table[b];
+    std::vector<uint8_t> fill;
+    const uint8_t* src = nullptr;
+    if (e != kEmptyBlock && s.keyblocks[e].kind == KeyBlockKind::kVoxels) src = s.keyblocks[e].voxels.data();
+    if (e != kEmptyBlock && s.keyblocks[e].kind == KeyBlockKind::kHomogeneous) {
+      fill.resize(sh.x * vs);
+      v4d::visit_voxel_type(info.type, [&](auto tag) {
+        using T = decltype(tag);
+        const T v = static_cast<T>(s.keyblocks[e].value);
+        for (uint32_t x = 0; x < sh.x; ++x) std::memcpy(fill.data() + x * vs, &v, vs);
+      });
+    }
+    for (uint32_t z = 0; z < sh.z; ++z) {
+      for (uint32_t y = 0; y < sh.y; ++y) {
+        uint8_t* row = dst + ((uint64_t{o.z + z} * d.y + (o.y + y)) * d.x + o.x) * vs;
+        if (src != nullptr) {
+          std::memcpy(row, src + (uint64_t{z} * sh.y + y) * sh.x * vs, sh.x * vs);
+        } else if (!fill.empty()) {
+          std::memcpy(row, fill.data(), sh.x * vs);
+        } else {
+          std::memset(row, 0, sh.x * vs);
+        }
+      }
+    }
+  });
+  return v4d::ok_status();
+}
+
+size_t Reader::live_keyblocks() const {
+  size_t n = 0;
+  for (const LiveKeyBlock& k : state_->keyblocks) n += k.live;
+  return n;
+}
+
+uint64_t Reader::live_bytes() const {
+  uint64_t n = 0;
+  for (const LiveKeyBlock& k : state_->keyblocks) n += k.voxels.size();
+  return n;
+}
+
+bool VerifyReport::ok() const {
+  if (info.index_rebuilt || intact_steps != info.step_count) return false;
+  return std::all_of(govs.begin(), govs.end(), [](const GovCheck& g) { return g.status.ok(); });
+}
+
+v4d::Result<VerifyReport> verify(const std::filesystem::path& path, const ReaderOptions& options) {
+  V4D_ASSIGN_OR_RETURN(auto reader, Reader::open(path, options));
+  VerifyReport report;
+  report.info = reader->info();
+  v4d::Volume volume;
+  for (const GovInfo& g : report.info.govs) {
+    GovCheck check{g, reader->seek(g.first_step)};
+    for (uint32_t t = 0; t < g.step_count && check.status.ok(); ++t) {
+      auto frame = reader->next();
+      if (!frame.ok()) check.status = frame.status();
+      else check.status = reader->reconstruct(volume);
+    }
+    if (check.status.ok()) report.intact_steps += g.step_count;
+    report.govs.push_back(check);
+  }
+  report.info = reader->info();
+  return report;
+}
+
+namespace {
+
+class MvdSequence final : public v4d::VolumeSequence {
+ public:
+  explicit MvdSequence(std::unique_ptr<Reader> reader) : reader_(std::move(reader)) {}
+  const v4d::VolumeInfo& info() const override { return reader_->info().volume; }
+  uint32_t step_count() const override { return reader_->info().step_count; }
+  Status read_step(uint32_t t, v4d::Volume& out) override {
+    if (t != next_) V4D_RETURN_IF_ERROR(reader_->seek(t));
+    next_ = UINT32_MAX;
+    V4D_ASSIGN_OR_RETURN(const StepFrame* frame, reader_->next());
+    (void)frame;
+    V4D_RETURN_IF_ERROR(reader_->reconstruct(out));
+    next_ = t + 1;
+    return v4d::ok_status();
+  }
+
+ private:
+  std::unique_ptr<Reader> reader_;
+  uint32_t next_ = 0;
+};
+
+}  // namespace
+
+v4d::Result<std::unique_ptr<v4d::VolumeSequence>> open_sequence(const std::filesystem::path& path,
+                                                                const ReaderOptions& options) {
+  V4D_ASSIGN_OR_RETURN(auto reader, Reader::open(path, options));
+  return std::unique_ptr<v4d::VolumeSequence>(new MvdSequence(std::move(reader)));
+}
+
+}  // namespace mvd

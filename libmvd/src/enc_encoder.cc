@@ -1,0 +1,122 @@
+// The encoder driver: reads the input one GOV at a time, encodes each GOV (enc_gov.cc) and
+// writes header, GOVs, index and footer in file order, so a file cut short keeps every
+// complete GOV.
+#include <cmath>
+#include <string>
+
+#include "enc_gov.h"
+#include "format.h"
+#include "mvd/encoder.h"
+#include "v4d/atomic_file.h"
+
+namespace mvd {
+
+using v4d::ErrorCode;
+using v4d::Status;
+
+namespace {
+
+Status validate(const EncoderOptions& o) {
+  V4D_RETURN_ERROR_IF(static_cast<uint8_t>(o.mode) > 2, ErrorCode::kInvalidArgument, "unknown error mode");
+  V4D_RETURN_ERROR_IF(!std::isfinite(o.error_bound) || o.error_bound < 0, ErrorCode::kInvalidArgument,
+                      "the error bound must be finite and ≥ 0");
+  for (uint32_t e : {o.block.x, o.block.y, o.block.z}) {
+    V4D_RETURN_ERROR_IF(e < 1 || e > format::kMaxBlockEdge, ErrorCode::kInvalidArgument,
+                        "block edges must be 1..1024");
+  }
+  V4D_RETURN_ERROR_IF(o.gov_length < 1, ErrorCode::kInvalidArgument, "GOV length must be at least 1");
+  V4D_RETURN_ERROR_IF(!(o.quantizer_share >= 0 && o.quantizer_share <= 1), ErrorCode::kInvalidArgument,
+                      "quantizer share must be in 0..1");
+  V4D_RETURN_ERROR_IF(o.deflate_level < 1 || o.deflate_level > 9, ErrorCode::kInvalidArgument,
+                      "deflate level must be 1..9");
+  return v4d::ok_status();
+}
+
+// Encodes into `write`, a sink that receives the file's bytes in order.
+template <class Sink>
+Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& options, EncodeStats* stats, Sink&& write) {
+  V4D_RETURN_IF_ERROR(validate(options));
+  const v4d::VolumeInfo& info = input.info();
+  V4D_RETURN_IF_ERROR(info.validate());
+  const uint32_t steps = input.step_count();
+  V4D_RETURN_ERROR_IF(steps == 0, ErrorCode::kInvalidArgument, "cannot encode an empty sequence");
+  EncoderOptions effective = options;
+  if (options.mode == ErrorMode::kLossless) effective.error_bound = 0;
+  v4d::ThreadPool& pool = options.pool ? *options.pool : v4d::default_thread_pool();
+
+  format::FileHeader header;
+  header.info = info;
+  header.step_count = steps;
+  header.error_mode = effective.mode;
+  header.error_bound = effective.error_bound;
+  header.block = effective.block;
+  header.gov_length = std::min(effective.gov_length, steps);
+  const auto header_bytes = format::write_file_header(header);
+  V4D_RETURN_IF_ERROR(write(header_bytes));
+  uint64_t offset = header_bytes.size();
+
+  EncodeStats local;
+  const format::BlockGrid grid(info.dims, effective.block);
+  enc::GovBlocks gov(grid, info.type);
+  std::vector<format::IndexEntry> index;
+  v4d::Volume step;
+  for (uint32_t first = 0; first < steps; first += header.gov_length) {
+    const uint32_t count = std::min(header.gov_length, steps - first);
+    gov.clear();
+    for (uint32_t t = first; t < first + count; ++t) {
+      V4D_RETURN_IF_ERROR(input.read_step(t, step));
+      V4D_RETURN_ERROR_IF(step.dims() != info.dims || step.type() != info.type, ErrorCode::kInvalidArgument,
+                          "step " + std::to_string(t) + " does not match the sequence geometry");
+      if (options.mode != ErrorMode::kLossless && info.type == v4d::VoxelType::kF32) {
+        for (float v : step.voxels<float>()) {
+          V4D_RETURN_ERROR_IF(!std::isfinite(v), ErrorCode::kInvalidArgument,
+                              "step " + std::to_string(t) + " has NaN/Inf voxels: only --lossless keeps them");
+        }
+      }
+      gov.add_step(step, pool);
+      if (options.progress) options.progress(t + 1, steps);
+    }
+    V4D_ASSIGN_OR_RETURN(enc::GovResult r,
+                         enc::encode_gov(gov, static_cast<uint32_t>(index.size()), first, effective, pool));
+    V4D_RETURN_IF_ERROR(write(r.bytes));
+    index.push_back({offset, first, count});
+    offset += r.bytes.size();
+    local.empty_blocks += r.empty_blocks;
+    local.homogeneous_keyblocks += r.homogeneous;
+    local.voxel_keyblocks += r.voxel_keyblocks;
+    local.max_abs_error = std::max(local.max_abs_error, r.max_abs_error);
+    local.max_ned = std::max(local.max_ned, r.max_ned);
+  }
+  const auto index_bytes = format::write_index(index);
+  V4D_RETURN_IF_ERROR(write(index_bytes));
+  const auto footer = format::write_footer({offset, static_cast<uint32_t>(index_bytes.size())});
+  V4D_RETURN_IF_ERROR(write(footer));
+  local.govs = static_cast<uint32_t>(index.size());
+  local.blocks = grid.block_count() * steps;
+  local.input_bytes = info.volume_bytes() * steps;
+  local.output_bytes = offset + index_bytes.size() + footer.size();
+  if (stats) *stats = local;
+  return v4d::ok_status();
+}
+
+}  // namespace
+
+Status encode(v4d::VolumeSequence& input, const std::filesystem::path& path, const EncoderOptions& options,
+              EncodeStats* stats) {
+  V4D_ASSIGN_OR_RETURN(v4d::AtomicFile file, v4d::AtomicFile::create(path));
+  V4D_RETURN_IF_ERROR(encode_into(input, options, stats,
+                                  [&](std::span<const uint8_t> bytes) { return file.write(bytes); }));
+  return file.commit();
+}
+
+v4d::Result<std::vector<uint8_t>> encode_to_memory(v4d::VolumeSequence& input, const EncoderOptions& options,
+                                                   EncodeStats* stats) {
+  std::vector<uint8_t> out;
+  V4D_RETURN_IF_ERROR(encode_into(input, options, stats, [&](std::span<const uint8_t> bytes) {
+    out.insert(out.end(), bytes.begin(), bytes.end());
+    return v4d::ok_status();
+  }));
+  return out;
+}
+
+}  // namespace mvd

@@ -1,0 +1,60 @@
+// Encoder internals: one GOV of input held block-major, its clustering into KeyBlocks, and its
+// serialization into GOV bytes (spec/mvd.md §GOV).
+#ifndef V4D_LIBMVD_SRC_ENC_GOV_H_
+#define V4D_LIBMVD_SRC_ENC_GOV_H_
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "format.h"
+#include "mvd/encoder.h"
+#include "v4d/volume.h"
+
+namespace mvd::enc {
+
+// The steps of one GOV, each block's voxels contiguous (block-major), so that clustering and
+// coding read blocks without strides.
+class GovBlocks {
+ public:
+  GovBlocks(const format::BlockGrid& grid, v4d::VoxelType type);
+  // Appends a step (dims and type must match the grid).
+  void add_step(const v4d::Volume& volume, v4d::ThreadPool& pool);
+  void clear() { data_.clear(); steps_ = 0; }
+
+  uint32_t steps() const { return steps_; }
+  const format::BlockGrid& grid() const { return grid_; }
+  v4d::VoxelType type() const { return type_; }
+  // Bytes of block b of step t.
+  std::span<const uint8_t> block(uint32_t t, uint64_t b) const {
+    const uint64_t begin = t * step_bytes_ + offsets_[b];
+    return {data_.data() + begin, static_cast<size_t>(offsets_[b + 1] - offsets_[b])};
+  }
+  template <class T> std::span<const T> voxels(uint32_t t, uint64_t b) const {
+    auto bytes = block(t, b);
+    return {reinterpret_cast<const T*>(bytes.data()), bytes.size() / sizeof(T)};
+  }
+
+ private:
+  format::BlockGrid grid_;
+  v4d::VoxelType type_;
+  std::vector<uint64_t> offsets_;  // byte offset of each block within a step, plus the end
+  uint64_t step_bytes_ = 0;
+  std::vector<uint8_t> data_;
+  uint32_t steps_ = 0;
+};
+
+struct GovResult {
+  std::vector<uint8_t> bytes;  // the GOV: header and step records
+  uint32_t keyblock_count = 0;
+  uint64_t empty_blocks = 0, homogeneous = 0, voxel_keyblocks = 0;
+  double max_abs_error = 0, max_ned = 0;
+};
+
+// Clusters and serializes one GOV whose first step is `first_step`.
+v4d::Result<GovResult> encode_gov(const GovBlocks& gov, uint32_t gov_index, uint32_t first_step,
+                                  const EncoderOptions& options, v4d::ThreadPool& pool);
+
+}  // namespace mvd::enc
+
+#endif  // V4D_LIBMVD_SRC_ENC_GOV_H_

@@ -1,0 +1,362 @@
+#include "format.h"
+
+#include <cmath>
+#include <cstring>
+
+#include "v4d/checked_math.h"
+#include "v4d/crc32.h"
+
+namespace mvd {
+
+const char* error_mode_name(ErrorMode mode) {
+  switch (mode) {
+    case ErrorMode::kLossless: return "lossless";
+    case ErrorMode::kMaxAbs: return "max-abs";
+    case ErrorMode::kNed: return "ned";
+  }
+  return "invalid";
+}
+
+namespace format {
+
+using v4d::ByteReader;
+using v4d::ByteWriter;
+using v4d::ErrorCode;
+using v4d::Status;
+
+namespace {
+
+void write_magic(ByteWriter& w, const std::array<uint8_t, 8>& magic) { w.bytes(magic); }
+
+// Appends the CRC-32 of everything written so far.
+void seal(ByteWriter& w) { w.u32(v4d::crc32(w.data())); }
+
+// Checks that the last 4 bytes of `bytes` are the CRC-32 of the rest.
+bool crc_ok(std::span<const uint8_t> bytes) {
+  if (bytes.size() < 4) return false;
+  const auto body = bytes.first(bytes.size() - 4);
+  ByteReader r(bytes.subspan(bytes.size() - 4));
+  return r.u32("crc32") == v4d::crc32(body);
+}
+
+}  // namespace
+
+std::vector<uint8_t> write_file_header(const FileHeader& h) {
+  ByteWriter w;
+  write_magic(w, kFileMagic);
+  w.u16(kVersionMajor);
+  w.u16(kVersionMinor);
+  w.u32(0);  // header_size, patched below
+  w.u32(h.info.dims.x);
+  w.u32(h.info.dims.y);
+  w.u32(h.info.dims.z);
+  w.u32(h.step_count);
+  w.u8(static_cast<uint8_t>(h.info.type));
+  w.u8(static_cast<uint8_t>(h.error_mode));
+  w.u16(static_cast<uint16_t>(h.block.x));
+  w.u16(static_cast<uint16_t>(h.block.y));
+  w.u16(static_cast<uint16_t>(h.block.z));
+  w.u32(h.gov_length);
+  w.u32(0);  // reserved
+  w.f64(h.error_bound);
+  for (double s : h.info.spacing) w.f64(s);
+  w.u8(static_cast<uint8_t>(h.info.spatial_unit));
+  w.u8(static_cast<uint8_t>(h.info.time_unit));
+  w.zeros(6);  // reserved
+  for (const auto& row : h.info.voxel_to_world) {
+    for (double v : row) w.f64(v);
+  }
+  w.f64(h.info.time_step);
+  w.f64(h.info.time_offset);
+  w.f64(h.info.scale_slope);
+  w.f64(h.info.scale_intercept);
+  w.u32(static_cast<uint32_t>(h.info.metadata.size()));
+  for (const auto& [key, value] : h.info.metadata) {
+    w.u32(static_cast<uint32_t>(key.size()));
+    w.bytes({reinterpret_cast<const uint8_t*>(key.data()), key.size()});
+    w.u32(static_cast<uint32_t>(value.size()));
+    w.bytes({reinterpret_cast<const uint8_t*>(value.data()), value.size()});
+  }
+  w.patch_u32(12, static_cast<uint32_t>(w.size() + 4));
+  seal(w);
+  return w.take();
+}
+
+v4d::Result<uint32_t> parse_header_size(std::span<const uint8_t> fixed) {
+  ByteReader r(fixed);
+  auto magic = r.bytes(8, "magic");
+  if (!r.ok()) return r.status();
+  V4D_RETURN_ERROR_IF(std::memcmp(magic.data(), kFileMagic.data(), 8) != 0, ErrorCode::kCorrupt,
+                      "not an MVD file (bad magic)", 0, "magic");
+  const uint16_t major = r.u16("version_major");
+  (void)r.u16("version_minor");  // minor versions are backward compatible: any is read
+  const uint32_t size = r.u32("header_size");
+  if (!r.ok()) return r.status();
+  V4D_RETURN_ERROR_IF(major != kVersionMajor, ErrorCode::kUnsupported,
+                      "MVD major version " + std::to_string(major) + " (this decoder reads 1)", 8,
+                      "version_major");
+  V4D_RETURN_ERROR_IF(size < kHeaderFixedSize + 4 || size > kMaxHeaderSize, ErrorCode::kCorrupt,
+                      "header_size " + std::to_string(size) + " out of range", 12, "header_size");
+  return size;
+}
+
+v4d::Result<FileHeader> parse_file_header(std::span<const uint8_t> bytes) {
+  V4D_ASSIGN_OR_RETURN(uint32_t size, parse_header_size(bytes));
+  V4D_RETURN_ERROR_IF(bytes.size() < size, ErrorCode::kTruncated, "file header is cut short",
+                      static_cast<int64_t>(bytes.size()), "header_size");
+  bytes = bytes.first(size);
+  V4D_RETURN_ERROR_IF(!crc_ok(bytes), ErrorCode::kChecksumMismatch,
+                      "file header CRC-32 does not match", size - 4, "header_crc32");
+  FileHeader h;
+  ByteReader r(bytes);
+  r.skip(16, "magic");
+  h.info.dims.x = r.u32("dims_x");
+  h.info.dims.y = r.u32("dims_y");
+  h.info.dims.z = r.u32("dims_z");
+  h.step_count = r.u32("step_count");
+  const uint8_t type = r.u8("voxel_type");
+  const uint8_t mode = r.u8("error_mode");
+  h.block.x = r.u16("block_x");
+  h.block.y = r.u16("block_y");
+  h.block.z = r.u16("block_z");
+  h.gov_length = r.u32("gov_length");
+  r.reserved_zero(r.u32("reserved0"), "reserved0");
+  h.error_bound = r.f64("error_bound");
+  for (double& s : h.info.spacing) s = r.f64("spacing");
+  const uint8_t spatial_unit = r.u8("spatial_unit");
+  const uint8_t time_unit = r.u8("time_unit");
+  for (int i = 0; i < 6; ++i) r.reserved_zero(r.u8("reserved1"), "reserved1");
+  for (auto& row : h.info.voxel_to_world) {
+    for (double& v : row) v = r.f64("voxel_to_world");
+  }
+  h.info.time_step = r.f64("time_step");
+  h.info.time_offset = r.f64("time_offset");
+  h.info.scale_slope = r.f64("scale_slope");
+  h.info.scale_intercept = r.f64("scale_intercept");
+  if (!r.ok()) return r.status();
+  r.check(h.info.dims.x >= 1 && h.info.dims.y >= 1 && h.info.dims.z >= 1, ErrorCode::kCorrupt,
+          "dims", "every dim must be at least 1");
+  r.check(h.step_count >= 1, ErrorCode::kCorrupt, "step_count", "step_count must be at least 1");
+  r.check(v4d::is_valid_voxel_type(type), ErrorCode::kCorrupt, "voxel_type", "unknown voxel type");
+  r.check(mode <= 2, ErrorCode::kCorrupt, "error_mode", "unknown error mode");
+  r.check(h.block.x >= 1 && h.block.y >= 1 && h.block.z >= 1 && h.block.x <= kMaxBlockEdge &&
+              h.block.y <= kMaxBlockEdge && h.block.z <= kMaxBlockEdge,
+          ErrorCode::kCorrupt, "block", "block edges must be 1..1024");
+  r.check(h.gov_length >= 1, ErrorCode::kCorrupt, "gov_length", "gov_length must be at least 1");
+  r.check(std::isfinite(h.error_bound) && h.error_bound >= 0 && (mode != 0 || h.error_bound == 0),
+          ErrorCode::kCorrupt, "error_bound", "error bound must be finite, ≥ 0, and 0 when lossless");
+  r.check(spatial_unit <= 3 && time_unit <= 6, ErrorCode::kCorrupt, "units", "unknown unit code");
+  if (!r.ok()) return r.status();
+  h.info.type = static_cast<v4d::VoxelType>(type);
+  h.error_mode = static_cast<ErrorMode>(mode);
+  h.info.spatial_unit = static_cast<v4d::SpatialUnit>(spatial_unit);
+  h.info.time_unit = static_cast<v4d::TimeUnit>(time_unit);
+  const uint32_t count = r.u32("metadata_count");
+  // Each entry takes at least 8 bytes: a count above what the header holds is corrupt.
+  r.check(uint64_t{count} * 8 <= r.remaining(), ErrorCode::kCorrupt, "metadata_count",
+          "more metadata entries than the header can hold");
+  for (uint32_t i = 0; i < count && r.ok(); ++i) {
+    auto key = r.bytes(r.u32("metadata_key_size"), "metadata_key");
+    auto value = r.bytes(r.u32("metadata_value_size"), "metadata_value");
+    if (!r.ok()) break;
+    std::string k(key.begin(), key.end());
+    r.check(!h.info.metadata.contains(k), ErrorCode::kCorrupt, "metadata_key", "duplicate metadata key");
+    h.info.metadata[k] = std::string(value.begin(), value.end());
+  }
+  r.check(r.remaining() == 4, ErrorCode::kCorrupt, "header_size",
+          "header_size does not match the header's contents");
+  if (!r.ok()) return r.status();
+  Status valid = h.info.validate();
+  V4D_RETURN_ERROR_IF(!valid.ok(), ErrorCode::kCorrupt, "invalid geometry: " + valid.message(), 16, "dims");
+  return h;
+}
+
+std::vector<uint8_t> write_gov_header(const GovHeader& g) {
+  ByteWriter w;
+  w.u32(kGovMagic);
+  w.u32(g.gov_index);
+  w.u32(g.first_step);
+  w.u32(g.step_count);
+  w.u64(g.gov_size);
+  w.u32(g.keyblock_count);
+  w.zeros(16);  // reserved
+  seal(w);
+  return w.take();
+}
+
+v4d::Result<GovHeader> parse_gov_header(std::span<const uint8_t> bytes, uint64_t offset) {
+  ByteReader r(bytes.first(std::min(bytes.size(), kGovHeaderSize)), offset);
+  GovHeader g;
+  const uint32_t magic = r.u32("gov_magic");
+  if (!r.ok()) return r.status();
+  V4D_RETURN_ERROR_IF(magic != kGovMagic, ErrorCode::kCorrupt, "no GOV header here (bad magic)",
+                      static_cast<int64_t>(offset), "gov_magic");
+  g.gov_index = r.u32("gov_index");
+  g.first_step = r.u32("first_step");
+  g.step_count = r.u32("step_count");
+  g.gov_size = r.u64("gov_size");
+  g.keyblock_count = r.u32("keyblock_count");
+  for (int i = 0; i < 4; ++i) r.reserved_zero(r.u32("reserved"), "reserved");
+  (void)r.u32("gov_header_crc32");
+  if (!r.ok()) return r.status();
+  V4D_RETURN_ERROR_IF(!crc_ok(bytes.first(kGovHeaderSize)), ErrorCode::kChecksumMismatch,
+                      "GOV header CRC-32 does not match", static_cast<int64_t>(offset + 44),
+                      "gov_header_crc32");
+  V4D_RETURN_ERROR_IF(g.step_count < 1, ErrorCode::kCorrupt, "a GOV must hold at least one step",
+                      static_cast<int64_t>(offset + 12), "step_count");
+  V4D_RETURN_ERROR_IF(g.gov_size < kGovHeaderSize + g.step_count * uint64_t{kStepRecordHeaderSize},
+                      ErrorCode::kCorrupt, "gov_size too small for its steps",
+                      static_cast<int64_t>(offset + 16), "gov_size");
+  return g;
+}
+
+void write_step_record_header(ByteWriter& w, const StepRecordHeader& s) {
+  w.u32(s.step);
+  w.u32(s.new_keyblock_count);
+  w.u8(static_cast<uint8_t>(s.table_coding));
+  w.zeros(3);
+  w.u32(s.table_size);
+  w.u64(s.keyblocks_size);
+  w.u32(s.crc);
+}
+
+v4d::Result<StepRecordHeader> parse_step_record_header(std::span<const uint8_t> bytes, uint64_t offset) {
+  ByteReader r(bytes, offset);
+  StepRecordHeader s;
+  s.step = r.u32("step");
+  s.new_keyblock_count = r.u32("new_keyblock_count");
+  const uint8_t coding = r.u8("table_coding");
+  for (int i = 0; i < 3; ++i) r.reserved_zero(r.u8("reserved"), "reserved");
+  s.table_size = r.u32("table_size");
+  s.keyblocks_size = r.u64("keyblocks_size");
+  s.crc = r.u32("step_crc32");
+  r.check(coding <= 2, ErrorCode::kCorrupt, "table_coding", "unknown table coding");
+  if (!r.ok()) return r.status();
+  s.table_coding = static_cast<TableCoding>(coding);
+  return s;
+}
+
+void write_keyblock_record_header(ByteWriter& w, const KeyBlockRecordHeader& k) {
+  w.u8(static_cast<uint8_t>(k.kind));
+  w.u8(k.kind == KeyBlockKind::kVoxels ? static_cast<uint8_t>(k.coding) : 0);
+  w.u16(0);
+  w.u16(static_cast<uint16_t>(k.shape.x));
+  w.u16(static_cast<uint16_t>(k.shape.y));
+  w.u16(static_cast<uint16_t>(k.shape.z));
+  w.u16(0);
+  w.u32(k.last_volume_number);
+  if (k.kind == KeyBlockKind::kHomogeneous) {
+    w.f64(k.value);
+  } else {
+    w.u64(k.payload_size);
+  }
+}
+
+KeyBlockRecordHeader read_keyblock_record_header(ByteReader& r, v4d::Dims block) {
+  KeyBlockRecordHeader k;
+  const uint8_t kind = r.u8("keyblock_kind");
+  const uint8_t coding = r.u8("keyblock_coding");
+  r.reserved_zero(r.u16("reserved"), "reserved");
+  k.shape.x = r.u16("shape_x");
+  k.shape.y = r.u16("shape_y");
+  k.shape.z = r.u16("shape_z");
+  r.reserved_zero(r.u16("reserved"), "reserved");
+  k.last_volume_number = r.u32("last_volume_number");
+  const uint64_t tail = r.u64("keyblock_value");
+  if (!r.ok()) return k;
+  r.check(kind == 1 || kind == 2, ErrorCode::kCorrupt, "keyblock_kind", "unknown KeyBlock kind");
+  r.check(kind == 2 ? v4d::is_valid_block_coding(coding) : coding == 0, ErrorCode::kCorrupt,
+          "keyblock_coding", "unknown KeyBlock coding");
+  r.check(k.shape.x >= 1 && k.shape.y >= 1 && k.shape.z >= 1 && k.shape.x <= block.x &&
+              k.shape.y <= block.y && k.shape.z <= block.z,
+          ErrorCode::kCorrupt, "shape", "KeyBlock shape outside 1..block size");
+  k.kind = static_cast<KeyBlockKind>(kind);
+  k.coding = static_cast<v4d::BlockCoding>(coding);
+  if (k.kind == KeyBlockKind::kHomogeneous) {
+    std::memcpy(&k.value, &tail, 8);
+  } else {
+    k.payload_size = tail;
+  }
+  return k;
+}
+
+std::vector<uint8_t> write_index(const std::vector<IndexEntry>& entries) {
+  ByteWriter w;
+  w.u32(kIndexMagic);
+  w.u32(static_cast<uint32_t>(entries.size()));
+  for (const IndexEntry& e : entries) {
+    w.u64(e.offset);
+    w.u32(e.first_step);
+    w.u32(e.step_count);
+  }
+  seal(w);
+  return w.take();
+}
+
+v4d::Result<std::vector<IndexEntry>> parse_index(std::span<const uint8_t> bytes, uint64_t offset) {
+  ByteReader r(bytes, offset);
+  const uint32_t magic = r.u32("index_magic");
+  const uint32_t count = r.u32("gov_count");
+  if (!r.ok()) return r.status();
+  V4D_RETURN_ERROR_IF(magic != kIndexMagic, ErrorCode::kCorrupt, "no GOV index here (bad magic)",
+                      static_cast<int64_t>(offset), "index_magic");
+  V4D_RETURN_ERROR_IF(bytes.size() != 8 + uint64_t{count} * kIndexEntrySize + 4, ErrorCode::kCorrupt,
+                      "index_size does not match gov_count", static_cast<int64_t>(offset + 4), "gov_count");
+  V4D_RETURN_ERROR_IF(!crc_ok(bytes), ErrorCode::kChecksumMismatch, "GOV index CRC-32 does not match",
+                      static_cast<int64_t>(offset + bytes.size() - 4), "index_crc32");
+  std::vector<IndexEntry> entries(count);
+  for (IndexEntry& e : entries) {
+    e.offset = r.u64("gov_offset");
+    e.first_step = r.u32("gov_first_step");
+    e.step_count = r.u32("gov_step_count");
+  }
+  if (!r.ok()) return r.status();
+  return entries;
+}
+
+std::vector<uint8_t> write_footer(const Footer& f) {
+  ByteWriter w;
+  w.u64(f.index_offset);
+  w.u32(f.index_size);
+  w.u32(v4d::crc32(w.data()));
+  w.bytes(kFooterMagic);
+  return w.take();
+}
+
+v4d::Result<Footer> parse_footer(std::span<const uint8_t> bytes, uint64_t offset) {
+  V4D_RETURN_ERROR_IF(bytes.size() != kFooterSize, ErrorCode::kTruncated, "no room for a footer",
+                      static_cast<int64_t>(offset), "footer");
+  V4D_RETURN_ERROR_IF(std::memcmp(bytes.data() + 16, kFooterMagic.data(), 8) != 0, ErrorCode::kCorrupt,
+                      "no footer (the file does not end with the footer magic)",
+                      static_cast<int64_t>(offset + 16), "footer_magic");
+  V4D_RETURN_ERROR_IF(!crc_ok(bytes.first(16)), ErrorCode::kChecksumMismatch,
+                      "footer CRC-32 does not match", static_cast<int64_t>(offset + 12), "footer_crc32");
+  ByteReader r(bytes, offset);
+  Footer f;
+  f.index_offset = r.u64("index_offset");
+  f.index_size = r.u32("index_size");
+  return f;
+}
+
+BlockGrid::BlockGrid(v4d::Dims volume_dims, v4d::Dims block_dims)
+    : volume(volume_dims),
+      block(block_dims),
+      count{(volume_dims.x + block_dims.x - 1) / block_dims.x,
+            (volume_dims.y + block_dims.y - 1) / block_dims.y,
+            (volume_dims.z + block_dims.z - 1) / block_dims.z} {}
+
+v4d::Dims BlockGrid::origin(uint64_t i) const {
+  const uint32_t bx = static_cast<uint32_t>(i % count.x);
+  const uint32_t by = static_cast<uint32_t>((i / count.x) % count.y);
+  const uint32_t bz = static_cast<uint32_t>(i / (uint64_t{count.x} * count.y));
+  return {bx * block.x, by * block.y, bz * block.z};
+}
+
+v4d::Dims BlockGrid::shape(uint64_t i) const {
+  const v4d::Dims o = origin(i);
+  return {std::min(block.x, volume.x - o.x), std::min(block.y, volume.y - o.y),
+          std::min(block.z, volume.z - o.z)};
+}
+
+}  // namespace format
+}  // namespace mvd

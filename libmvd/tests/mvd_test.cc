@@ -1,0 +1,361 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+
+#include "mvd/encoder.h"
+#include "mvd/reader.h"
+#include "v4d/byte_source.h"
+#include "v4d/crc32.h"
+#include "v4d/metrics.h"
+#include "v4d/phantom.h"
+
+namespace mvd {
+namespace {
+
+using v4d::Dims;
+using v4d::ErrorCode;
+using v4d::Status;
+using v4d::Volume;
+using v4d::VoxelType;
+
+std::vector<Volume> phantom_steps(v4d::PhantomKind kind, VoxelType type, Dims dims, uint32_t steps,
+                                  double noise = -1) {
+  v4d::PhantomOptions o;
+  o.kind = kind;
+  o.type = type;
+  o.dims = dims;
+  o.steps = steps;
+  o.noise = noise;
+  o.period_steps = 4;
+  auto seq = v4d::make_phantom(o);
+  std::vector<Volume> out(steps);
+  for (uint32_t t = 0; t < steps; ++t) EXPECT_TRUE((*seq)->read_step(t, out[t]).ok());
+  return out;
+}
+
+std::unique_ptr<v4d::InMemorySequence> as_sequence(const std::vector<Volume>& steps) {
+  v4d::VolumeInfo info;
+  info.dims = steps[0].dims();
+  info.type = steps[0].type();
+  info.spacing = {0.5, 0.75, 2.0};
+  info.voxel_to_world = v4d::scaling_affine(info.spacing);
+  info.voxel_to_world[0][3] = -12.5;
+  info.time_step = 0.25;
+  info.scale_slope = 2;
+  info.metadata["source"] = "mvd test";
+  return std::move(v4d::InMemorySequence::create(info, steps)).value();
+}
+
+std::unique_ptr<Reader> open_bytes(std::vector<uint8_t> bytes, ReaderOptions options = {}) {
+  auto r = Reader::open(v4d::make_memory_source(std::move(bytes)), options);
+  EXPECT_TRUE(r.ok()) << r.status().to_string();
+  return r.ok() ? std::move(r).value() : nullptr;
+}
+
+std::vector<Volume> decode_all(Reader& reader) {
+  std::vector<Volume> out;
+  while (true) {
+    auto frame = reader.next();
+    if (!frame.ok()) {
+      EXPECT_EQ(frame.status().code(), ErrorCode::kNotFound) << frame.status().to_string();
+      break;
+    }
+    Volume v;
+    EXPECT_TRUE(reader.reconstruct(v).ok());
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
+EncoderOptions options_for(ErrorMode mode, double bound, Dims block = {8, 8, 8}, uint32_t gov = 4) {
+  EncoderOptions o;
+  o.mode = mode;
+  o.error_bound = bound;
+  o.block = block;
+  o.gov_length = gov;
+  return o;
+}
+
+const VoxelType kTypes[] = {VoxelType::kU8, VoxelType::kU16, VoxelType::kI16, VoxelType::kF32};
+
+TEST(Mvd, given_lossless_expect_bit_exact_round_trip_for_every_type_and_geometry) {
+  for (VoxelType type : kTypes) {
+    // 37×29×13 with 8×8×8 blocks: partial edge blocks on every axis; 6 steps in GOVs of 4.
+    const auto steps = phantom_steps(v4d::PhantomKind::kHeart, type, {37, 29, 13}, 6, 0.0);
+    auto seq = as_sequence(steps);
+    EncodeStats stats;
+    auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kLossless, 0), &stats);
+    ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
+    EXPECT_EQ(stats.govs, 2u);
+    EXPECT_EQ(stats.max_abs_error, 0.0);
+    EXPECT_GT(stats.empty_blocks, 0u);
+    auto reader = open_bytes(*bytes);
+    ASSERT_TRUE(reader);
+    EXPECT_TRUE(reader->info().volume == seq->info());
+    EXPECT_FALSE(reader->info().index_rebuilt);
+    const auto decoded = decode_all(*reader);
+    ASSERT_EQ(decoded.size(), steps.size());
+    for (size_t t = 0; t < steps.size(); ++t) EXPECT_TRUE(decoded[t] == steps[t]) << v4d::voxel_type_name(type) << " step " << t;
+  }
+}
+
+TEST(Mvd, given_periodic_data_expect_keyblocks_shared_across_time) {
+  const auto steps = phantom_steps(v4d::PhantomKind::kHeart, VoxelType::kU16, {48, 48, 16}, 8, 0.0);
+  auto seq = as_sequence(steps);
+  EncodeStats stats;
+  auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kLossless, 0, {8, 8, 8}, 8), &stats);
+  ASSERT_TRUE(bytes.ok());
+  // Without noise the beat recurs exactly after 4 steps: steps 4..7 reuse the KeyBlocks of 0..3.
+  EXPECT_LT(stats.voxel_keyblocks + stats.homogeneous_keyblocks, (stats.blocks - stats.empty_blocks) / 2);
+  EXPECT_LT(bytes->size(), steps[0].byte_size() * 8 / 4);
+}
+
+class MvdBound : public ::testing::TestWithParam<std::tuple<VoxelType, double>> {};
+
+TEST_P(MvdBound, given_max_abs_bound_expect_every_voxel_within_it) {
+  const auto [type, fraction] = GetParam();
+  const double bound = fraction * v4d::phantom_full_scale(type);
+  const auto steps = phantom_steps(v4d::PhantomKind::kVessels, type, {40, 36, 20}, 6);
+  auto seq = as_sequence(steps);
+  EncodeStats stats;
+  auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kMaxAbs, bound), &stats);
+  ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
+  const double effective = type == VoxelType::kF32 ? bound : std::floor(bound);
+  EXPECT_LE(stats.max_abs_error, effective);
+  auto reader = open_bytes(*bytes);
+  const auto decoded = decode_all(*reader);
+  ASSERT_EQ(decoded.size(), steps.size());
+  for (size_t t = 0; t < steps.size(); ++t) {
+    auto err = v4d::compare_volumes(steps[t], decoded[t]);
+    ASSERT_TRUE(err.ok());
+    EXPECT_LE(err->max_abs_error, effective) << v4d::voxel_type_name(type) << " step " << t;
+  }
+  if (effective > 0) {
+    auto lossless = encode_to_memory(*seq, options_for(ErrorMode::kLossless, 0));
+    EXPECT_LT(bytes->size(), lossless->size()) << "a bound must buy a smaller file";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(TypesAndBounds, MvdBound,
+                         ::testing::Combine(::testing::ValuesIn(kTypes), ::testing::Values(0.0, 0.001, 0.01, 0.05)));
+
+TEST(Mvd, given_ned_bound_expect_every_block_within_it) {
+  const auto steps = phantom_steps(v4d::PhantomKind::kAbdomen, VoxelType::kU16, {33, 30, 17}, 5);
+  auto seq = as_sequence(steps);
+  const double bound = 2.0;  // NED in stored units: sqrt(Σ Δ²) / M
+  EncodeStats stats;
+  auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kNed, bound), &stats);
+  ASSERT_TRUE(bytes.ok());
+  EXPECT_LE(stats.max_ned, bound);
+  auto reader = open_bytes(*bytes);
+  const auto decoded = decode_all(*reader);
+  ASSERT_EQ(decoded.size(), steps.size());
+  for (size_t t = 0; t < steps.size(); ++t) {
+    for (uint64_t b = 0; b < reader->block_count(); ++b) {
+      const Dims o = reader->block_origin(b), s = reader->block_shape(b);
+      std::vector<uint16_t> a, c;
+      for (uint32_t z = 0; z < s.z; ++z)
+        for (uint32_t y = 0; y < s.y; ++y)
+          for (uint32_t x = 0; x < s.x; ++x) {
+            const uint64_t i = steps[t].index(o.x + x, o.y + y, o.z + z);
+            a.push_back(steps[t].voxels<uint16_t>()[i]);
+            c.push_back(decoded[t].voxels<uint16_t>()[i]);
+          }
+      EXPECT_LE(v4d::normalized_euclidean_distance<uint16_t>(a, c), bound) << "step " << t << " block " << b;
+    }
+  }
+}
+
+TEST(Mvd, given_same_input_expect_same_bytes_whatever_the_thread_count) {
+  const auto steps = phantom_steps(v4d::PhantomKind::kVessels, VoxelType::kU16, {40, 40, 24}, 5);
+  auto seq = as_sequence(steps);
+  v4d::ThreadPool one(1), three(3);
+  auto o = options_for(ErrorMode::kMaxAbs, 20);
+  o.pool = &one;
+  auto a = encode_to_memory(*seq, o);
+  o.pool = &three;
+  auto b = encode_to_memory(*seq, o);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(*a, *b);
+}
+
+TEST(Mvd, given_random_seeks_expect_the_same_steps_as_a_linear_decode) {
+  const auto steps = phantom_steps(v4d::PhantomKind::kHeart, VoxelType::kI16, {30, 30, 10}, 11);
+  auto seq = as_sequence(steps);
+  auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kMaxAbs, 30, {8, 8, 4}, 3));
+  ASSERT_TRUE(bytes.ok());
+  auto linear = decode_all(*open_bytes(*bytes));
+  auto reader = open_bytes(*bytes);
+  std::mt19937 rng(7);
+  Volume v;
+  for (int i = 0; i < 40; ++i) {
+    const uint32_t t = rng() % steps.size();
+    Status sought = reader->seek(t);
+    ASSERT_TRUE(sought.ok()) << "seek " << t << ": " << sought.to_string();
+    auto frame = reader->next();
+    ASSERT_TRUE(frame.ok());
+    EXPECT_EQ((*frame)->step, t);
+    ASSERT_TRUE(reader->reconstruct(v).ok());
+    EXPECT_TRUE(v == linear[t]) << "step " << t;
+  }
+  EXPECT_EQ(reader->seek(11).code(), ErrorCode::kNotFound);
+}
+
+TEST(Mvd, given_block_api_expect_changed_flags_and_keyblock_views_consistent) {
+  const auto steps = phantom_steps(v4d::PhantomKind::kVessels, VoxelType::kU16, {32, 32, 16}, 4, 0.0);
+  auto seq = as_sequence(steps);
+  auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kLossless, 0, {8, 8, 8}, 4));
+  auto reader = open_bytes(*bytes);
+  auto first = reader->next();
+  ASSERT_TRUE(first.ok());
+  EXPECT_TRUE(std::all_of((*first)->changed.begin(), (*first)->changed.end(), [](uint8_t c) { return c == 1; }));
+  auto second = reader->next();
+  ASSERT_TRUE(second.ok());
+  size_t changed = 0;
+  for (uint64_t b = 0; b < reader->block_count(); ++b) {
+    changed += (*second)->changed[b];
+    const uint32_t e = (*second)->table[b];
+    if (e == kEmptyBlock) continue;
+    auto kb = reader->keyblock(e);
+    ASSERT_TRUE(kb.ok());
+    EXPECT_EQ(kb->shape, reader->block_shape(b));
+    EXPECT_LE(kb->first_use, 1u);
+    EXPECT_GE(kb->last_volume_number, 1u);
+  }
+  EXPECT_LT(changed, reader->block_count() / 2) << "only the bolus moves";
+  EXPECT_GT(changed, 0u);
+}
+
+TEST(Mvd, given_keyblocks_past_their_last_volume_expect_them_released) {
+  // Noise-free vessels: most blocks stay put all GOV long, the bolus blocks change every step.
+  const auto steps = phantom_steps(v4d::PhantomKind::kAbdomen, VoxelType::kU8, {32, 32, 16}, 8);
+  auto seq = as_sequence(steps);
+  auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kLossless, 0, {8, 8, 8}, 8));
+  auto reader = open_bytes(*bytes);
+  size_t most = 0;
+  for (int t = 0; t < 8; ++t) {
+    ASSERT_TRUE(reader->next().ok());
+    most = std::max(most, reader->live_keyblocks());
+  }
+  // Abdomen changes everywhere: each step's KeyBlocks die with it, so the pool never holds more
+  // than about one step's worth.
+  EXPECT_LE(most, 2 * reader->block_count());
+}
+
+// --- damage ------------------------------------------------------------------------------------
+
+std::vector<uint8_t> small_file(uint32_t steps = 8, uint32_t gov = 2) {
+  auto volumes = phantom_steps(v4d::PhantomKind::kHeart, VoxelType::kU16, {24, 20, 12}, steps);
+  auto seq = as_sequence(volumes);
+  return std::move(encode_to_memory(*seq, options_for(ErrorMode::kMaxAbs, 10, {8, 8, 8}, gov))).value();
+}
+
+TEST(MvdDamage, given_truncation_expect_every_complete_gov_still_decodes) {
+  const auto bytes = small_file();
+  auto full = open_bytes(bytes);
+  const auto govs = full->info().govs;
+  const auto reference = decode_all(*full);
+  ASSERT_EQ(govs.size(), 4u);
+  for (size_t cut = govs[0].offset; cut < bytes.size(); cut += 37) {
+    std::vector<uint8_t> part(bytes.begin(), bytes.begin() + static_cast<ptrdiff_t>(cut));
+    auto reader = Reader::open(v4d::make_memory_source(part));
+    ASSERT_TRUE(reader.ok()) << "cut " << cut << ": " << reader.status().to_string();
+    EXPECT_TRUE((*reader)->info().index_rebuilt);
+    size_t complete = 0;
+    for (const GovInfo& g : govs) complete += g.offset + g.size <= cut;
+    EXPECT_EQ((*reader)->info().govs.size(), complete) << "cut " << cut;
+    Volume v;
+    for (const GovInfo& g : (*reader)->info().govs) {
+      ASSERT_TRUE((*reader)->seek(g.first_step).ok());
+      for (uint32_t t = g.first_step; t < g.first_step + g.step_count; ++t) {
+        ASSERT_TRUE((*reader)->next().ok());
+        ASSERT_TRUE((*reader)->reconstruct(v).ok());
+        EXPECT_TRUE(v == reference[t]) << "cut " << cut << " step " << t;
+      }
+    }
+  }
+  ReaderOptions strict;
+  strict.strict = true;
+  EXPECT_FALSE(Reader::open(v4d::make_memory_source(std::vector<uint8_t>(bytes.begin(), bytes.end() - 1)), strict).ok());
+}
+
+TEST(MvdDamage, given_flipped_bytes_expect_errors_and_untouched_govs_bit_exact) {
+  const auto bytes = small_file();
+  auto full = open_bytes(bytes);
+  const auto govs = full->info().govs;
+  const auto reference = decode_all(*full);
+  for (size_t i = 0; i < bytes.size(); i += 7) {
+    auto damaged = bytes;
+    damaged[i] ^= 0x40;
+    auto reader = Reader::open(v4d::make_memory_source(damaged));
+    if (!reader.ok()) {
+      EXPECT_LT(i, govs[0].offset) << "only header damage may refuse the whole file";
+      continue;
+    }
+    Volume v;
+    for (const GovInfo& g : (*reader)->info().govs) {
+      const bool touched = i >= g.offset && i < g.offset + g.size;
+      if (!(*reader)->seek(g.first_step).ok()) {
+        EXPECT_TRUE(touched) << "byte " << i;
+        continue;
+      }
+      for (uint32_t t = g.first_step; t < g.first_step + g.step_count; ++t) {
+        auto frame = (*reader)->next();
+        if (!frame.ok()) {
+          EXPECT_TRUE(touched) << "byte " << i << " step " << t << ": " << frame.status().to_string();
+          break;
+        }
+        ASSERT_TRUE((*reader)->reconstruct(v).ok());
+        EXPECT_TRUE(v == reference[t]) << "byte " << i << " flipped, step " << t << " decoded wrong voxels";
+      }
+    }
+  }
+}
+
+TEST(MvdHostile, given_bad_header_fields_expect_clear_errors) {
+  const auto bytes = small_file(2, 2);
+  auto expect_error = [&](size_t offset, uint8_t value, ErrorCode code, const char* field) {
+    auto damaged = bytes;
+    damaged[offset] = value;
+    auto r = Reader::open(v4d::make_memory_source(damaged));
+    ASSERT_FALSE(r.ok()) << "byte " << offset;
+    EXPECT_EQ(r.status().code(), code) << r.status().to_string();
+    if (field) {
+      EXPECT_EQ(r.status().field(), field) << r.status().to_string();
+    }
+  };
+  expect_error(0, 0x88, ErrorCode::kCorrupt, "magic");
+  expect_error(8, 2, ErrorCode::kUnsupported, "version_major");
+  expect_error(20, 0x7F, ErrorCode::kChecksumMismatch, "header_crc32");
+  EXPECT_EQ(Reader::open(v4d::make_memory_source({})).status().code(), ErrorCode::kTruncated);
+  EXPECT_EQ(Reader::open(v4d::make_memory_source(std::vector<uint8_t>(bytes.begin(), bytes.begin() + 100))).status().code(),
+            ErrorCode::kTruncated);
+}
+
+// Re-seals a header after editing it, to reach the field checks behind the CRC.
+std::vector<uint8_t> reseal_header(std::vector<uint8_t> bytes) {
+  uint32_t size;
+  std::memcpy(&size, bytes.data() + 12, 4);
+  const uint32_t crc = v4d::crc32(std::span(bytes).first(size - 4));
+  std::memcpy(bytes.data() + size - 4, &crc, 4);
+  return bytes;
+}
+
+TEST(MvdHostile, given_sealed_but_invalid_header_fields_expect_the_field_named) {
+  const auto bytes = small_file(2, 2);
+  struct Case { size_t offset; uint8_t value; const char* field; };
+  for (Case c : {Case{44, 1, "reserved0"}, Case{16, 0, "dims"}, Case{32, 9, "voxel_type"}, Case{33, 7, "error_mode"},
+                 Case{82, 1, "reserved1"}}) {
+    auto damaged = bytes;
+    if (c.field == std::string("dims")) std::memset(damaged.data() + 16, 0, 4);
+    else damaged[c.offset] = c.value;
+    auto r = Reader::open(v4d::make_memory_source(reseal_header(damaged)));
+    ASSERT_FALSE(r.ok()) << c.field;
+    EXPECT_EQ(r.status().field(), c.field) << r.status().to_string();
+  }
+}
+
+}  // namespace
+}  // namespace mvd
