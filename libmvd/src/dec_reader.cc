@@ -330,6 +330,11 @@ Status Reader::State::read_step_record(bool decode_all, uint32_t live_from) {
   V4D_RETURN_ERROR_IF(r.remaining() != 0, ErrorCode::kCorrupt, "bytes left after the step's KeyBlocks",
                       static_cast<int64_t>(r.offset()), "keyblocks_size");
   defined = end_new;
+  frame.record_size = format::kStepRecordHeaderSize + s.table_size + s.keyblocks_size;
+  frame.new_homogeneous = frame.new_voxels = 0;
+  for (uint32_t k = first_new; k < end_new; ++k) {
+    (keyblocks[k].kind == KeyBlockKind::kHomogeneous ? frame.new_homogeneous : frame.new_voxels)++;
+  }
 
   // Every referenced KeyBlock must have the shape of its location.
   for (uint64_t i = 0; i < nb; ++i) {

@@ -79,6 +79,43 @@ case $case_name in
     V4D_THREADS=1 "$v4d" phantom heart h2.json --size 20,20,10,3 --seed 5 >/dev/null || fail "1 thread"
     cmp -s h1.raw h2.raw || fail "the phantom depends on the thread count"
     ;;
+  mvd_encode_decode_within_bound)
+    expect_exit 0 "$v4d" phantom vessels v.nii.gz --size 48,40,24,6
+    expect_exit 0 "$v4d" encode v.nii.gz v.mvd --max-error 12 --block 16,16,8 --gov 4 --quiet
+    expect_in 'ratio' out; expect_in 'max abs error' out
+    expect_exit 0 "$v4d" verify v.mvd; expect_in '6 of 6 steps intact: ok' out
+    expect_exit 0 "$v4d" metrics v.nii.gz v.mvd --max-error 12
+    expect_exit 0 "$v4d" decode v.mvd back.nii.gz
+    expect_exit 0 "$v4d" metrics v.nii.gz back.nii.gz --max-error 12
+    expect_exit 0 "$v4d" decode v.mvd one.nii --time 5
+    expect_exit 0 "$v4d" info one.nii; expect_in 'steps:       1' out
+    expect_exit 0 "$v4d" decode v.mvd part.json --range 2:5
+    expect_exit 0 "$v4d" info part.json; expect_in 'steps:       3' out
+    expect_exit 1 "$v4d" decode v.mvd x.nii --time 6
+    ;;
+  mvd_lossless_and_info)
+    expect_exit 0 "$v4d" encode heart h.mvd --lossless --size 40,40,16,8 --threads 1 --quiet
+    expect_exit 0 "$v4d" encode heart h2.mvd --lossless --size 40,40,16,8 --threads 2 --quiet
+    cmp -s h.mvd h2.mvd || fail "the MVD bytes depend on the thread count"
+    expect_exit 0 "$v4d" metrics heart h.mvd --size 40,40,16,8 --max-error 0
+    expect_exit 0 "$v4d" info h.mvd; expect_in 'error bound: lossless 0' out; expect_in 'KeyBlocks:' out
+    expect_exit 0 "$v4d" info h.mvd --json
+    /usr/bin/python3 -c "import json,sys; j=json.load(open('out')); assert j['steps']==8 and j['format']=='mvd', j" \
+      || fail "info --json is not the expected JSON"
+    ;;
+  mvd_damage_reported)
+    expect_exit 0 "$v4d" encode abdomen a.mvd --max-error 40 --size 32,32,16,6 --gov 2 --quiet
+    size=$(stat -c %s a.mvd)
+    head -c $((size * 2 / 3)) a.mvd > cut.mvd
+    expect_exit 1 "$v4d" verify cut.mvd; expect_in 'found by scanning' out; expect_in 'DAMAGED' out
+    expect_in 'GOV steps 0..1 at byte' out
+    expect_exit 1 "$v4d" verify cut.mvd --strict
+    head -c 100 a.mvd > stub.mvd
+    expect_exit 1 "$v4d" info stub.mvd; expect_in 'truncated' err
+    expect_exit 2 "$v4d" encode a.mvd b.nii
+    expect_exit 2 "$v4d" encode heart b.mvd --lossless --max-error 3
+    expect_exit 2 "$v4d" encode heart b.mvd --block 0,4,4
+    ;;
   *)
     fail "unknown case $case_name"
     ;;

@@ -2,6 +2,7 @@
 
 #include "args.h"
 #include "commands.h"
+#include "sequence_input.h"
 #include "v4d/sequence_io.h"
 
 namespace v4d::cli {
@@ -18,7 +19,7 @@ int run_convert(int argc, char** argv) {
 
   ReadOptions options;
   options.allow_non_finite = args->has("--allow-nonfinite");
-  auto source = open_sequence(in, options);
+  auto source = open_input(in, std::nullopt, options);
   if (!source.ok()) return fail(kName, source.status());
   if (Status s = write_sequence(**source, out); !s.ok()) return fail(kName, s);
   std::printf("wrote %s: %s x %u steps, %s\n", out.c_str(),

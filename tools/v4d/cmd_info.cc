@@ -1,27 +1,21 @@
 #include <cstdio>
+#include <nlohmann/json.hpp>
 
 #include "args.h"
 #include "commands.h"
+#include "mvd/reader.h"
+#include "sequence_input.h"
 #include "v4d/sequence_io.h"
 
 namespace v4d::cli {
+namespace {
 
-int run_info(int argc, char** argv) {
-  constexpr const char* kName = "info";
-  auto args = Args::parse(argc, argv, {});
-  if (!args.ok()) return usage_error(kName, args.status().message());
-  if (args->wants_help()) return print_usage(kName);
-  if (args->positional().size() != 1) return usage_error(kName, "expected one FILE");
-  auto source = open_sequence(args->positional()[0]);
-  if (!source.ok()) return fail(kName, source.status());
-  const VolumeInfo& info = (*source)->info();
-  const uint32_t steps = (*source)->step_count();
-  std::printf("file:        %s\n", args->positional()[0].c_str());
+void print_volume_info(const VolumeInfo& info, uint32_t steps) {
   std::printf("dims:        %s\n", to_string(info.dims).c_str());
   std::printf("steps:       %u\n", steps);
   std::printf("voxel type:  %s\n", voxel_type_name(info.type));
-  std::printf("spacing:     %.9g x %.9g x %.9g %s\n", info.spacing[0], info.spacing[1],
-              info.spacing[2], spatial_unit_name(info.spatial_unit));
+  std::printf("spacing:     %.9g x %.9g x %.9g %s\n", info.spacing[0], info.spacing[1], info.spacing[2],
+              spatial_unit_name(info.spatial_unit));
   std::printf("time step:   %.9g %s (offset %.9g)\n", info.time_step, time_unit_name(info.time_unit),
               info.time_offset);
   if (info.scale_slope != 0) {
@@ -37,9 +31,104 @@ int run_info(int argc, char** argv) {
   std::printf("data size:   %llu bytes (%llu per step)\n",
               static_cast<unsigned long long>(info.volume_bytes() * steps),
               static_cast<unsigned long long>(info.volume_bytes()));
-  for (const auto& [key, value] : info.metadata) {
-    std::printf("metadata:    %s = %s\n", key.c_str(), value.c_str());
+  for (const auto& [key, value] : info.metadata) std::printf("metadata:    %s = %s\n", key.c_str(), value.c_str());
+}
+
+int mvd_info(const std::string& path, bool json) {
+  constexpr const char* kName = "info";
+  auto reader = mvd::Reader::open(path);
+  if (!reader.ok()) return fail(kName, reader.status());
+  mvd::Reader& r = **reader;
+  const mvd::FileInfo& fi = r.info();
+  nlohmann::json steps = nlohmann::json::array();
+  uint64_t homogeneous = 0, voxels = 0, empty = 0;
+  Status status;
+  for (const mvd::GovInfo& g : fi.govs) {
+    status = r.seek(g.first_step);
+    for (uint32_t t = 0; t < g.step_count && status.ok(); ++t) {
+      auto frame = r.next();
+      if (!frame.ok()) {
+        status = frame.status();
+        break;
+      }
+      uint64_t empty_here = 0;
+      for (uint32_t e : (*frame)->table) empty_here += e == mvd::kEmptyBlock;
+      homogeneous += (*frame)->new_homogeneous;
+      voxels += (*frame)->new_voxels;
+      empty += empty_here;
+      steps.push_back({{"step", (*frame)->step}, {"bytes", (*frame)->record_size},
+                       {"new_homogeneous", (*frame)->new_homogeneous}, {"new_voxels", (*frame)->new_voxels},
+                       {"empty_blocks", empty_here}});
+    }
+    if (!status.ok()) break;
   }
+  const VolumeInfo& v = fi.volume;
+  if (json) {
+    nlohmann::json j;
+    j["file"] = path;
+    j["format"] = "mvd";
+    j["version"] = "1." + std::to_string(fi.version_minor);
+    j["file_size"] = fi.file_size;
+    j["dims"] = {v.dims.x, v.dims.y, v.dims.z};
+    j["steps"] = fi.step_count;
+    j["voxel_type"] = voxel_type_name(v.type);
+    j["spacing"] = v.spacing;
+    j["voxel_to_world"] = v.voxel_to_world;
+    j["time_step"] = v.time_step;
+    j["time_unit"] = time_unit_name(v.time_unit);
+    j["error_mode"] = mvd::error_mode_name(fi.error_mode);
+    j["error_bound"] = fi.error_bound;
+    j["block"] = {fi.block.x, fi.block.y, fi.block.z};
+    j["gov_length"] = fi.gov_length;
+    j["index_rebuilt"] = fi.index_rebuilt;
+    j["govs"] = nlohmann::json::array();
+    for (const auto& g : fi.govs) {
+      j["govs"].push_back({{"offset", g.offset}, {"bytes", g.size}, {"first_step", g.first_step},
+                           {"step_count", g.step_count}, {"keyblocks", g.keyblock_count}});
+    }
+    j["keyblocks"] = {{"homogeneous", homogeneous}, {"voxels", voxels}, {"empty_block_uses", empty}};
+    j["steps_detail"] = steps;
+    j["metadata"] = v.metadata;
+    if (!status.ok()) j["error"] = status.to_string();
+    std::printf("%s\n", j.dump(2).c_str());
+  } else {
+    std::printf("file:        %s (MVD 1.%u, %llu bytes)\n", path.c_str(), fi.version_minor,
+                static_cast<unsigned long long>(fi.file_size));
+    print_volume_info(v, fi.step_count);
+    std::printf("error bound: %s %.9g\n", mvd::error_mode_name(fi.error_mode), fi.error_bound);
+    std::printf("blocks:      %ux%ux%u, %llu per step\n", fi.block.x, fi.block.y, fi.block.z,
+                static_cast<unsigned long long>(r.block_count()));
+    std::printf("GOVs:        %zu of up to %u steps%s\n", fi.govs.size(), fi.gov_length,
+                fi.index_rebuilt ? " (index rebuilt by scanning)" : "");
+    for (const auto& g : fi.govs) {
+      std::printf("  steps %u..%u: %llu bytes at %llu, %u KeyBlocks\n", g.first_step, g.first_step + g.step_count - 1,
+                  static_cast<unsigned long long>(g.size), static_cast<unsigned long long>(g.offset), g.keyblock_count);
+    }
+    std::printf("KeyBlocks:   %llu with voxels, %llu homogeneous; %llu empty block uses\n",
+                static_cast<unsigned long long>(voxels), static_cast<unsigned long long>(homogeneous),
+                static_cast<unsigned long long>(empty));
+    for (const auto& s : steps) {
+      std::printf("  step %u: %llu bytes\n", s["step"].get<uint32_t>(), static_cast<unsigned long long>(s["bytes"].get<uint64_t>()));
+    }
+  }
+  if (!status.ok()) return fail(kName, status);
+  return kExitOk;
+}
+
+}  // namespace
+
+int run_info(int argc, char** argv) {
+  constexpr const char* kName = "info";
+  auto args = Args::parse(argc, argv, {}, {"--json"});
+  if (!args.ok()) return usage_error(kName, args.status().message());
+  if (args->wants_help()) return print_usage(kName);
+  if (args->positional().size() != 1) return usage_error(kName, "expected one FILE");
+  const std::string& path = args->positional()[0];
+  if (is_mvd_path(path)) return mvd_info(path, args->has("--json"));
+  auto source = open_sequence(path);
+  if (!source.ok()) return fail(kName, source.status());
+  std::printf("file:        %s\n", path.c_str());
+  print_volume_info((*source)->info(), (*source)->step_count());
   return kExitOk;
 }
 

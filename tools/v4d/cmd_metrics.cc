@@ -5,6 +5,7 @@
 #include "commands.h"
 #include "v4d/image_io.h"
 #include "v4d/metrics.h"
+#include "sequence_input.h"
 #include "v4d/sequence_io.h"
 
 namespace v4d::cli {
@@ -42,7 +43,7 @@ int compare_images(const Args& args) {
 
 int run_metrics(int argc, char** argv) {
   constexpr const char* kName = "metrics";
-  auto args = Args::parse(argc, argv, {"--peak", "--max-error", "--threshold"});
+  auto args = Args::parse(argc, argv, {"--peak", "--max-error", "--threshold", "--size"});
   if (!args.ok()) return usage_error(kName, args.status().message());
   if (args->wants_help()) return print_usage(kName);
   if (args->positional().size() != 2) return usage_error(kName, "expected REF and TEST");
@@ -60,9 +61,9 @@ int run_metrics(int argc, char** argv) {
     if (!v.ok() || *v < 0) return usage_error(kName, "--max-error takes a number ≥ 0");
     max_error = *v;
   }
-  auto ref = open_sequence(args->positional()[0]);
+  auto ref = open_input(args->positional()[0], args->value("--size"));
   if (!ref.ok()) return fail(kName, ref.status());
-  auto test = open_sequence(args->positional()[1]);
+  auto test = open_input(args->positional()[1], args->value("--size"));
   if (!test.ok()) return fail(kName, test.status());
   if ((*ref)->step_count() != (*test)->step_count()) {
     return fail(kName, Status(ErrorCode::kInvalidArgument,

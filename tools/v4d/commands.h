@@ -24,6 +24,9 @@ int run_phantom(int argc, char** argv);
 int run_convert(int argc, char** argv);
 int run_info(int argc, char** argv);
 int run_metrics(int argc, char** argv);
+int run_encode(int argc, char** argv);
+int run_decode(int argc, char** argv);
+int run_verify(int argc, char** argv);
 
 // Prints "v4d NAME: <error>" to stderr and returns kExitFailure.
 int fail(const char* command, const Status& status);

@@ -27,16 +27,43 @@ constexpr Command kCommands[] = {
      "                     scaling, timing and metadata are kept, voxels bit-exactly\n"
      "  --allow-nonfinite  pass NaN/Inf f32 voxels through (default: reject them)\n",
      run_convert},
-    {"info", "print the geometry, timing and metadata of a 4D file",
-     "usage: v4d info FILE\n"
-     "  FILE  .nii, .nii.gz, .hdr (NIfTI) or .json (raw + sidecar)\n",
+    {"encode", "encode a 4D sequence (file or phantom name) as MVD, lossless or error-bounded",
+     "usage: v4d encode IN OUT.mvd [--lossless | --max-error E | --ned D] [--block X,Y,Z]\n"
+     "                  [--gov N] [--threads N] [--quantizer-share F] [--size X,Y,Z,T] [--quiet]\n"
+     "  IN                 .nii, .nii.gz, .json, .mvd, or a phantom: vessels, heart, abdomen\n"
+     "  --lossless         bit-exact (default): only identical blocks share a KeyBlock\n"
+     "  --max-error E      every decoded voxel within E of the input (stored units)\n"
+     "  --ned D            every block within D of the input in the thesis's NED\n"
+     "  --block X,Y,Z      block size in voxels (default 16,16,16)\n"
+     "  --gov N            steps per group of volumes: seek granularity (default 8)\n"
+     "  --threads N        worker threads (default: one per core)\n"
+     "  --quantizer-share  --max-error: share of E for quantizing KeyBlocks (default 0.5)\n"
+     "  --size X,Y,Z,T     size of a phantom input (default 128,128,64,10)\n",
+     run_encode},
+    {"decode", "decode an MVD file (all steps, one, or a range) to NIfTI or raw + JSON",
+     "usage: v4d decode IN.mvd OUT [--time T | --range A:B]\n"
+     "  OUT        .nii, .nii.gz or .json\n"
+     "  --time T   only step T\n"
+     "  --range    steps A..B-1\n",
+     run_decode},
+    {"info", "print the geometry, timing and metadata of a 4D file (for MVD: GOVs, KeyBlocks)",
+     "usage: v4d info FILE [--json]\n"
+     "  FILE    .nii, .nii.gz, .hdr (NIfTI), .json (raw + sidecar) or .mvd\n"
+     "  --json  MVD: print the report as JSON\n",
      run_info},
+    {"verify", "check every GOV of an MVD file; report which are intact",
+     "usage: v4d verify FILE.mvd [--strict]\n"
+     "  --strict  a missing or damaged footer / GOV index is an error\n"
+     "  exit status 0 only if every step decodes\n",
+     run_verify},
     {"metrics", "compare two 4D files (max abs error, RMSE, PSNR) or two PNG images (E_A, E_T)",
-     "usage: v4d metrics REF TEST [--peak P] [--max-error E] [--threshold T]\n"
-     "  REF, TEST    two sequences of equal geometry, or two PNG images of equal size\n"
+     "usage: v4d metrics REF TEST [--peak P] [--max-error E] [--threshold T] [--size X,Y,Z,T]\n"
+     "  REF, TEST    two sequences of equal geometry (files, .mvd or phantom names), or two PNG\n"
+     "               images of equal size\n"
      "  --peak       PSNR peak value (default: the reference's value range)\n"
      "  --max-error  exit with status 1 if any voxel differs by more than E\n"
-     "  --threshold  images: E_T threshold T on the 0..255 scale (default 5)\n",
+     "  --threshold  images: E_T threshold T on the 0..255 scale (default 5)\n"
+     "  --size       size of a phantom input\n",
      run_metrics},
 };
 

@@ -84,6 +84,9 @@ struct StepFrame {
   // Per location: 1 if its content may differ from the previous step returned (a different
   // KeyBlock, a new GOV, or no previous step), 0 if it is certainly the same.
   std::span<const uint8_t> changed;
+  uint64_t record_size = 0;        // bytes of this step's record in the file
+  uint32_t new_homogeneous = 0;    // KeyBlocks first used at this step, by kind
+  uint32_t new_voxels = 0;
 };
 
 class Reader {

@@ -1,0 +1,41 @@
+#include "sequence_input.h"
+
+#include <filesystem>
+
+#include "args.h"
+#include "mvd/reader.h"
+#include "v4d/phantom.h"
+#include "v4d/sequence_io.h"
+
+namespace v4d::cli {
+
+bool is_mvd_path(const std::string& path) {
+  return path.size() > 4 && path.compare(path.size() - 4, 4, ".mvd") == 0;
+}
+
+Result<std::unique_ptr<VolumeSequence>> open_input(const std::string& input,
+                                                   const std::optional<std::string>& size,
+                                                   const ReadOptions& options) {
+  if (is_mvd_path(input)) {
+    mvd::ReaderOptions mo;
+    mo.max_volume_bytes = options.max_volume_bytes;
+    return mvd::open_sequence(input, mo);
+  }
+  std::error_code ec;
+  if (!std::filesystem::exists(input, ec)) {
+    if (auto kind = parse_phantom_kind(input); kind.ok()) {
+      PhantomOptions p;
+      p.kind = *kind;
+      if (size) {
+        V4D_ASSIGN_OR_RETURN(auto list, parse_uint_list(*size, "--size"));
+        V4D_RETURN_ERROR_IF(list.size() != 4, ErrorCode::kInvalidArgument, "--size takes X,Y,Z,T");
+        p.dims = Dims{list[0], list[1], list[2]};
+        p.steps = list[3];
+      }
+      return make_phantom(p);
+    }
+  }
+  return open_sequence(input, options);
+}
+
+}  // namespace v4d::cli

@@ -1,0 +1,24 @@
+// Opening the input of a tool command: a NIfTI or raw + JSON file, an MVD file, or a built-in
+// phantom by name ("vessels", "heart", "abdomen", optionally sized with "--size X,Y,Z,T").
+#ifndef V4D_TOOLS_SEQUENCE_INPUT_H_
+#define V4D_TOOLS_SEQUENCE_INPUT_H_
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "v4d/status.h"
+#include "v4d/volume_sequence.h"
+
+namespace v4d::cli {
+
+bool is_mvd_path(const std::string& path);
+
+// `size` is the --size value for phantoms (X,Y,Z,T), if given.
+Result<std::unique_ptr<VolumeSequence>> open_input(const std::string& input,
+                                                   const std::optional<std::string>& size = std::nullopt,
+                                                   const ReadOptions& options = {});
+
+}  // namespace v4d::cli
+
+#endif  // V4D_TOOLS_SEQUENCE_INPUT_H_
