@@ -127,6 +127,9 @@ Status Reader::State::load_index() {
     g.size = end >= g.offset ? end - g.offset : 0;
     govs.push_back(g);
   }
+  V4D_RETURN_ERROR_IF(!govs.empty() && govs[0].offset != info.header_size, ErrorCode::kCorrupt,
+                      "the first GOV does not follow the header", static_cast<int64_t>(footer.index_offset + 8),
+                      "gov_offset");
   V4D_RETURN_IF_ERROR(validate_govs(govs));
   uint64_t steps = 0;
   for (const GovInfo& g : govs) steps += g.step_count;
