@@ -33,8 +33,33 @@ template <> struct Bits<uint16_t> { using type = uint16_t; };
 template <> struct Bits<int16_t> { using type = uint16_t; };
 template <> struct Bits<float> { using type = uint32_t; };
 
+// Predictors (spec/block_coding.md): coding 1 uses none or Lorenzo; coding 2 Lorenzo or the
+// average of the face neighbours already visited (which suits noise better).
+enum class Predictor : uint8_t { kNone = 0, kLorenzo = 1, kFaceAverage = 2 };
+
+// floor(a / b) for b > 0.
+int64_t floor_div(int64_t a, int64_t b) { return a / b - ((a % b != 0) && (a < 0)); }
+
+// Prediction from decoded neighbours for coding 2, as Acc (int64 for integer voxels, double for f32).
+template <class T, class Acc>
+Acc predict(const T* v, Dims s, uint32_t x, uint32_t y, uint32_t z, Predictor predictor) {
+  if (predictor == Predictor::kLorenzo) return lorenzo<T, Acc>(v, s, x, y, z);
+  const size_t i = (size_t{z} * s.y + y) * s.x + x;
+  Acc sum{0};
+  int count = 0;
+  if (x > 0) sum += static_cast<Acc>(v[i - 1]), ++count;
+  if (y > 0) sum += static_cast<Acc>(v[i - s.x]), ++count;
+  if (z > 0) sum += static_cast<Acc>(v[i - size_t{s.x} * s.y]), ++count;
+  if (count == 0) return Acc{0};
+  if constexpr (std::is_floating_point_v<Acc>) {
+    return sum / count;
+  } else {
+    return floor_div(sum, count);
+  }
+}
+
 template <class T>
-std::vector<uint8_t> predict_shuffle(std::span<const uint8_t> voxels, Dims s) {
+std::vector<uint8_t> predict_shuffle(std::span<const uint8_t> voxels, Dims s, Predictor predictor) {
   using U = typename Bits<T>::type;
   const size_t n = s.voxel_count();
   std::vector<U> bits(n);
@@ -44,7 +69,8 @@ std::vector<uint8_t> predict_shuffle(std::span<const uint8_t> voxels, Dims s) {
   for (uint32_t z = 0; z < s.z; ++z) {
     for (uint32_t y = 0; y < s.y; ++y) {
       for (uint32_t x = 0; x < s.x; ++x, ++i) {
-        const U residual = static_cast<U>(bits[i] - lorenzo<U, U>(bits.data(), s, x, y, z));
+        const U p = predictor == Predictor::kLorenzo ? lorenzo<U, U>(bits.data(), s, x, y, z) : U{0};
+        const U residual = static_cast<U>(bits[i] - p);
         for (size_t b = 0; b < sizeof(U); ++b) shuffled[b * n + i] = static_cast<uint8_t>(residual >> (8 * b));
       }
     }
@@ -53,7 +79,7 @@ std::vector<uint8_t> predict_shuffle(std::span<const uint8_t> voxels, Dims s) {
 }
 
 template <class T>
-void unshuffle_unpredict(std::span<const uint8_t> shuffled, Dims s, std::span<uint8_t> out) {
+void unshuffle_unpredict(std::span<const uint8_t> shuffled, Dims s, Predictor predictor, std::span<uint8_t> out) {
   using U = typename Bits<T>::type;
   const size_t n = s.voxel_count();
   std::vector<U> bits(n);
@@ -63,11 +89,27 @@ void unshuffle_unpredict(std::span<const uint8_t> shuffled, Dims s, std::span<ui
       for (uint32_t x = 0; x < s.x; ++x, ++i) {
         U residual = 0;
         for (size_t b = 0; b < sizeof(U); ++b) residual |= static_cast<U>(U{shuffled[b * n + i]} << (8 * b));
-        bits[i] = static_cast<U>(residual + lorenzo<U, U>(bits.data(), s, x, y, z));
+        const U p = predictor == Predictor::kLorenzo ? lorenzo<U, U>(bits.data(), s, x, y, z) : U{0};
+        bits[i] = static_cast<U>(residual + p);
       }
     }
   }
   std::memcpy(out.data(), bits.data(), n * sizeof(U));
+}
+
+// Order-0 entropy of the byte planes, in bits: a cheap stand-in for the deflated size that picks
+// the predictor without deflating twice.
+double plane_entropy_bits(std::span<const uint8_t> shuffled, size_t planes) {
+  const size_t n = shuffled.size() / planes;
+  double bits = 0;
+  for (size_t p = 0; p < planes; ++p) {
+    std::array<uint32_t, 256> histogram{};
+    for (size_t i = 0; i < n; ++i) ++histogram[shuffled[p * n + i]];
+    for (uint32_t c : histogram) {
+      if (c > 0) bits += c * std::log2(static_cast<double>(n) / c);
+    }
+  }
+  return bits;
 }
 
 void put_varint(std::vector<uint8_t>& out, uint32_t v) {
@@ -99,14 +141,15 @@ int64_t unzigzag(uint32_t c) { return static_cast<int64_t>(c >> 1) ^ -static_cas
 
 // Quantized coding of integer voxels: bin width 2q + 1 around the prediction from decoded values.
 template <class T>
-void quantize_int(std::span<const T> v, Dims s, int64_t q, std::vector<uint8_t>& codes, std::span<T> decoded) {
+void quantize_int(std::span<const T> v, Dims s, int64_t q, Predictor predictor, std::vector<uint8_t>& codes,
+                  std::span<T> decoded) {
   const int64_t bin = 2 * q + 1;
   constexpr int64_t lo = std::numeric_limits<T>::min(), hi = std::numeric_limits<T>::max();
   size_t i = 0;
   for (uint32_t z = 0; z < s.z; ++z) {
     for (uint32_t y = 0; y < s.y; ++y) {
       for (uint32_t x = 0; x < s.x; ++x, ++i) {
-        const int64_t pred = std::clamp(lorenzo<T, int64_t>(decoded.data(), s, x, y, z), lo, hi);
+        const int64_t pred = std::clamp(predict<T, int64_t>(decoded.data(), s, x, y, z, predictor), lo, hi);
         const int64_t r = static_cast<int64_t>(v[i]) - pred;
         const int64_t k = r >= 0 ? (r + q) / bin : -((-r + q) / bin);
         decoded[i] = static_cast<T>(std::clamp(pred + k * bin, lo, hi));
@@ -117,7 +160,7 @@ void quantize_int(std::span<const T> v, Dims s, int64_t q, std::vector<uint8_t>&
 }
 
 template <class T>
-bool dequantize_int(std::span<const uint8_t> codes, Dims s, int64_t q, std::span<T> out) {
+bool dequantize_int(std::span<const uint8_t> codes, Dims s, int64_t q, Predictor predictor, std::span<T> out) {
   const int64_t bin = 2 * q + 1;
   constexpr int64_t lo = std::numeric_limits<T>::min(), hi = std::numeric_limits<T>::max();
   size_t i = 0, pos = 0;
@@ -126,7 +169,7 @@ bool dequantize_int(std::span<const uint8_t> codes, Dims s, int64_t q, std::span
       for (uint32_t x = 0; x < s.x; ++x, ++i) {
         uint32_t c;
         if (!get_varint(codes, pos, c)) return false;
-        const int64_t pred = std::clamp(lorenzo<T, int64_t>(out.data(), s, x, y, z), lo, hi);
+        const int64_t pred = std::clamp(predict<T, int64_t>(out.data(), s, x, y, z, predictor), lo, hi);
         out[i] = static_cast<T>(std::clamp(pred + unzigzag(c) * bin, lo, hi));
       }
     }
@@ -141,12 +184,13 @@ constexpr double kMaxBins = 1 << 30;
 // double → float when representable (a cast out of float's range is undefined behaviour).
 bool fits_float(double d) { return std::fabs(d) <= std::numeric_limits<float>::max(); }
 
-void quantize_f32(std::span<const float> v, Dims s, double q, std::vector<uint8_t>& codes, std::span<float> decoded) {
+void quantize_f32(std::span<const float> v, Dims s, double q, Predictor predictor, std::vector<uint8_t>& codes,
+                  std::span<float> decoded) {
   size_t i = 0;
   for (uint32_t z = 0; z < s.z; ++z) {
     for (uint32_t y = 0; y < s.y; ++y) {
       for (uint32_t x = 0; x < s.x; ++x, ++i) {
-        const double pred = lorenzo<float, double>(decoded.data(), s, x, y, z);
+        const double pred = predict<float, double>(decoded.data(), s, x, y, z, predictor);
         const double t = q > 0 ? (static_cast<double>(v[i]) - pred) / (2 * q) : kMaxBins;
         if (std::fabs(t) < kMaxBins) {
           const int64_t k = std::llround(t);
@@ -167,7 +211,7 @@ void quantize_f32(std::span<const float> v, Dims s, double q, std::vector<uint8_
   }
 }
 
-bool dequantize_f32(std::span<const uint8_t> codes, Dims s, double q, std::span<float> out) {
+bool dequantize_f32(std::span<const uint8_t> codes, Dims s, double q, Predictor predictor, std::span<float> out) {
   size_t i = 0, pos = 0;
   for (uint32_t z = 0; z < s.z; ++z) {
     for (uint32_t y = 0; y < s.y; ++y) {
@@ -182,7 +226,7 @@ bool dequantize_f32(std::span<const uint8_t> codes, Dims s, double q, std::span<
           out[i] = std::bit_cast<float>(b);
           continue;
         }
-        const double pred = lorenzo<float, double>(out.data(), s, x, y, z);
+        const double pred = predict<float, double>(out.data(), s, x, y, z, predictor);
         const double d = pred + 2 * q * static_cast<double>(unzigzag(c - 1));
         if (!fits_float(d)) return false;
         out[i] = static_cast<float>(d);
@@ -208,56 +252,143 @@ const char* block_coding_name(BlockCoding coding) {
   return "invalid";
 }
 
-Result<EncodedBlock> encode_block(BlockCoding coding, VoxelType type, Dims shape,
-                                  std::span<const uint8_t> voxels, double max_error,
-                                  int deflate_level) {
+namespace {
+
+// A coding candidate before deflate: the bytes to deflate and the header that precedes them.
+struct Candidate {
+  BlockCoding coding = BlockCoding::kPredictDeflate;
+  std::vector<uint8_t> header;    // payload bytes before the zlib stream
+  std::vector<uint8_t> to_deflate;
+  std::vector<uint8_t> reconstruction;
+  double bits = std::numeric_limits<double>::infinity();  // order-0 estimate of the deflated size
+};
+
+// Coding 1: the cheaper of no prediction and Lorenzo.
+Candidate lossless_candidate(VoxelType type, Dims shape, std::span<const uint8_t> voxels) {
+  Candidate best;
+  const size_t planes = voxel_size(type);
+  for (Predictor p : {Predictor::kNone, Predictor::kLorenzo}) {
+    auto shuffled = visit_voxel_type(type, [&](auto tag) { return predict_shuffle<decltype(tag)>(voxels, shape, p); });
+    const double bits = plane_entropy_bits(shuffled, planes);
+    if (bits < best.bits) {
+      best.bits = bits;
+      best.header = {static_cast<uint8_t>(p)};
+      best.to_deflate = std::move(shuffled);
+    }
+  }
+  best.coding = BlockCoding::kPredictDeflate;
+  best.reconstruction.assign(voxels.begin(), voxels.end());
+  return best;
+}
+
+// Coding 2: the cheaper of the Lorenzo and face-average predictors. Precondition: finite f32.
+Candidate quantized_candidate(VoxelType type, Dims shape, std::span<const uint8_t> voxels, double max_error) {
+  const size_t n = shape.voxel_count();
+  double q = max_error;
+  if (type != VoxelType::kF32) q = std::floor(std::min(max_error, 65535.0));
+  Candidate best;
+  best.coding = BlockCoding::kQuantized;
+  std::vector<uint8_t> codes, rec(voxels.size());
+  for (Predictor p : {Predictor::kLorenzo, Predictor::kFaceAverage}) {
+    codes.clear();
+    codes.reserve(n * 2);
+    visit_voxel_type(type, [&](auto tag) {
+      using T = decltype(tag);
+      std::span<const T> v(reinterpret_cast<const T*>(voxels.data()), n);
+      std::span<T> r(reinterpret_cast<T*>(rec.data()), n);
+      if constexpr (std::is_same_v<T, float>) {
+        quantize_f32(v, shape, q, p, codes, r);
+      } else {
+        quantize_int<T>(v, shape, static_cast<int64_t>(q), p, codes, r);
+      }
+    });
+    const double bits = plane_entropy_bits(codes, 1);
+    if (bits < best.bits) {
+      best.bits = bits;
+      ByteWriter w;
+      w.f64(q);
+      w.u8(static_cast<uint8_t>(p));
+      w.zeros(3);
+      w.u32(static_cast<uint32_t>(codes.size()));
+      best.header = w.take();
+      best.to_deflate.swap(codes);
+      best.reconstruction.swap(rec);
+      rec.resize(voxels.size());
+    }
+  }
+  return best;
+}
+
+Result<EncodedBlock> finish(Candidate c, int deflate_level) {
+  V4D_ASSIGN_OR_RETURN(std::vector<uint8_t> packed, deflate_compress(c.to_deflate, deflate_level));
+  EncodedBlock out;
+  out.payload = std::move(c.header);
+  out.payload.insert(out.payload.end(), packed.begin(), packed.end());
+  out.reconstruction = std::move(c.reconstruction);
+  return out;
+}
+
+Status check_block_input(VoxelType type, Dims shape, std::span<const uint8_t> voxels) {
   const uint64_t n = shape.voxel_count();
   V4D_RETURN_ERROR_IF(n == 0 || voxels.size() != n * voxel_size(type), ErrorCode::kInvalidArgument,
                       "block voxels do not match the block shape");
-  EncodedBlock out;
+  return ok_status();
+}
+
+bool all_finite(VoxelType type, std::span<const uint8_t> voxels) {
+  if (type != VoxelType::kF32) return true;
+  for (size_t i = 0; i + 4 <= voxels.size(); i += 4) {
+    float f;
+    std::memcpy(&f, voxels.data() + i, 4);
+    if (!std::isfinite(f)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+Result<EncodedBlock> encode_block(BlockCoding coding, VoxelType type, Dims shape,
+                                  std::span<const uint8_t> voxels, double max_error,
+                                  int deflate_level) {
+  V4D_RETURN_IF_ERROR(check_block_input(type, shape, voxels));
   switch (coding) {
-    case BlockCoding::kRaw:
+    case BlockCoding::kRaw: {
+      EncodedBlock out;
       out.payload.assign(voxels.begin(), voxels.end());
       out.reconstruction = out.payload;
       return out;
-    case BlockCoding::kPredictDeflate: {
-      const auto shuffled = visit_voxel_type(type, [&](auto tag) {
-        return predict_shuffle<decltype(tag)>(voxels, shape);
-      });
-      V4D_ASSIGN_OR_RETURN(out.payload, deflate_compress(shuffled, deflate_level));
-      out.reconstruction.assign(voxels.begin(), voxels.end());
-      return out;
     }
-    case BlockCoding::kQuantized: break;
+    case BlockCoding::kPredictDeflate:
+      return finish(lossless_candidate(type, shape, voxels), deflate_level);
+    case BlockCoding::kQuantized:
+      break;
   }
   V4D_RETURN_ERROR_IF(!std::isfinite(max_error) || max_error < 0, ErrorCode::kInvalidArgument,
                       "quantized coding needs a finite max_error ≥ 0");
-  std::vector<uint8_t> codes;
-  codes.reserve(n * 2);
-  out.reconstruction.resize(voxels.size());
-  double q = max_error;
-  Status status;
-  visit_voxel_type(type, [&](auto tag) {
-    using T = decltype(tag);
-    std::span<const T> v(reinterpret_cast<const T*>(voxels.data()), n);
-    std::span<T> rec(reinterpret_cast<T*>(out.reconstruction.data()), n);
-    if constexpr (std::is_same_v<T, float>) {
-      for (float f : v) {
-        if (!std::isfinite(f)) status = Status(ErrorCode::kInvalidArgument, "quantized coding needs finite f32 voxels");
-      }
-      if (status.ok()) quantize_f32(v, shape, q, codes, rec);
-    } else {
-      q = std::floor(std::min(max_error, 65535.0));
-      quantize_int<T>(v, shape, static_cast<int64_t>(q), codes, rec);
-    }
-  });
-  V4D_RETURN_IF_ERROR(status);
-  V4D_ASSIGN_OR_RETURN(std::vector<uint8_t> packed, deflate_compress(codes, deflate_level));
-  ByteWriter w;
-  w.f64(q);
-  w.u32(static_cast<uint32_t>(codes.size()));
-  w.bytes(packed);
-  out.payload = w.take();
+  V4D_RETURN_ERROR_IF(!all_finite(type, voxels), ErrorCode::kInvalidArgument,
+                      "quantized coding needs finite f32 voxels");
+  return finish(quantized_candidate(type, shape, voxels, max_error), deflate_level);
+}
+
+Result<AutoEncodedBlock> encode_block_auto(VoxelType type, Dims shape, std::span<const uint8_t> voxels,
+                                           double max_error, int deflate_level) {
+  V4D_RETURN_IF_ERROR(check_block_input(type, shape, voxels));
+  V4D_RETURN_ERROR_IF(!std::isfinite(max_error) || max_error < 0, ErrorCode::kInvalidArgument,
+                      "max_error must be finite and ≥ 0");
+  Candidate best = lossless_candidate(type, shape, voxels);
+  const bool can_quantize = type == VoxelType::kF32 ? max_error > 0 : max_error >= 1;
+  if (can_quantize && all_finite(type, voxels)) {
+    Candidate q = quantized_candidate(type, shape, voxels, max_error);
+    if (q.bits < best.bits) best = std::move(q);
+  }
+  AutoEncodedBlock out;
+  out.coding = best.coding;
+  V4D_ASSIGN_OR_RETURN(out.block, finish(std::move(best), deflate_level));
+  if (out.block.payload.size() >= voxels.size()) {  // incompressible: raw is smaller and exact
+    out.coding = BlockCoding::kRaw;
+    out.block.payload.assign(voxels.begin(), voxels.end());
+    out.block.reconstruction.assign(voxels.begin(), voxels.end());
+  }
   return out;
 }
 
@@ -276,9 +407,13 @@ Status decode_block(BlockCoding coding, VoxelType type, Dims shape,
       std::memcpy(out.data(), payload.data(), out.size());
       return ok_status();
     case BlockCoding::kPredictDeflate: {
+      V4D_RETURN_ERROR_IF(payload.empty() || payload[0] > 1, ErrorCode::kCorrupt,
+                          payload.empty() ? "empty predict-deflate payload" : "unknown predictor",
+                          static_cast<int64_t>(base_offset), "predictor");
+      const auto predictor = static_cast<Predictor>(payload[0]);
       std::vector<uint8_t> shuffled(out.size());
-      V4D_RETURN_IF_ERROR(inflate_exact(payload, shuffled, base_offset));
-      visit_voxel_type(type, [&](auto tag) { unshuffle_unpredict<decltype(tag)>(shuffled, shape, out); });
+      V4D_RETURN_IF_ERROR(inflate_exact(payload.subspan(1), shuffled, base_offset + 1));
+      visit_voxel_type(type, [&](auto tag) { unshuffle_unpredict<decltype(tag)>(shuffled, shape, predictor, out); });
       return ok_status();
     }
     case BlockCoding::kQuantized: break;
@@ -288,29 +423,35 @@ Status decode_block(BlockCoding coding, VoxelType type, Dims shape,
   }
   ByteReader r(payload, base_offset);
   const double q = r.f64("quantizer_bound");
+  const uint8_t predictor = r.u8("predictor");
+  r.reserved_zero(r.u8("reserved"), "reserved");
+  r.reserved_zero(r.u16("reserved"), "reserved");
   const uint32_t code_bytes = r.u32("code_size");
   if (!r.ok()) return r.status();
   const bool integer = type != VoxelType::kF32;
   V4D_RETURN_ERROR_IF(!std::isfinite(q) || q < 0 || (integer && (q != std::floor(q) || q > 65535)),
                       ErrorCode::kCorrupt, "quantizer bound must be finite, ≥ 0 (an integer ≤ 65535 for integer voxels)",
                       static_cast<int64_t>(base_offset), "quantizer_bound");
+  V4D_RETURN_ERROR_IF(predictor != 1 && predictor != 2, ErrorCode::kCorrupt, "unknown predictor",
+                      static_cast<int64_t>(base_offset + 8), "predictor");
   V4D_RETURN_ERROR_IF(code_bytes < n || code_bytes > max_code_bytes(n), ErrorCode::kCorrupt,
                       "code size " + std::to_string(code_bytes) + " is impossible for " +
                           std::to_string(n) + " voxels",
-                      static_cast<int64_t>(base_offset + 8), "code_size");
+                      static_cast<int64_t>(base_offset + 12), "code_size");
   std::vector<uint8_t> codes(code_bytes);
-  V4D_RETURN_IF_ERROR(inflate_exact(payload.subspan(12), codes, base_offset + 12));
+  V4D_RETURN_IF_ERROR(inflate_exact(payload.subspan(16), codes, base_offset + 16));
+  const auto p = static_cast<Predictor>(predictor);
   bool ok = visit_voxel_type(type, [&](auto tag) {
     using T = decltype(tag);
     std::span<T> dst(reinterpret_cast<T*>(out.data()), n);
     if constexpr (std::is_same_v<T, float>) {
-      return dequantize_f32(codes, shape, q, dst);
+      return dequantize_f32(codes, shape, q, p, dst);
     } else {
-      return dequantize_int<T>(codes, shape, static_cast<int64_t>(q), dst);
+      return dequantize_int<T>(codes, shape, static_cast<int64_t>(q), p, dst);
     }
   });
   V4D_RETURN_ERROR_IF(!ok, ErrorCode::kCorrupt, "quantized code stream is malformed",
-                      static_cast<int64_t>(base_offset + 12), "codes");
+                      static_cast<int64_t>(base_offset + 16), "codes");
   return ok_status();
 }
 

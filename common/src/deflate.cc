@@ -3,6 +3,8 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <array>
+#include <memory>
 #include <limits>
 #include <string>
 
@@ -12,13 +14,67 @@ namespace {
 // zlib counts in uInt (32 bits): feed larger buffers in pieces.
 constexpr size_t kMaxChunk = std::numeric_limits<uInt>::max();
 
+// Setting up a deflate stream allocates and clears ~270 KiB; for the small buffers of block
+// payloads that costs more than the compression. Each thread keeps one stream per level and
+// resets it between uses (same output as a fresh stream: deflateReset restarts the state).
+class DeflateStreams {
+ public:
+  ~DeflateStreams() {
+    for (auto& s : streams_) {
+      if (s) deflateEnd(s.get());
+    }
+  }
+  z_stream* get(int level) {
+    auto& s = streams_[level];
+    if (!s) {
+      s = std::make_unique<z_stream>();
+      if (deflateInit(s.get(), level) != Z_OK) {
+        s.reset();
+        return nullptr;
+      }
+    } else if (deflateReset(s.get()) != Z_OK) {
+      return nullptr;
+    }
+    return s.get();
+  }
+
+ private:
+  std::array<std::unique_ptr<z_stream>, 10> streams_;
+};
+
+class InflateStream {
+ public:
+  ~InflateStream() {
+    if (stream_) inflateEnd(stream_.get());
+  }
+  z_stream* get() {
+    if (!stream_) {
+      stream_ = std::make_unique<z_stream>();
+      if (inflateInit(stream_.get()) != Z_OK) {
+        stream_.reset();
+        return nullptr;
+      }
+    } else if (inflateReset(stream_.get()) != Z_OK) {
+      return nullptr;
+    }
+    return stream_.get();
+  }
+
+ private:
+  std::unique_ptr<z_stream> stream_;
+};
+
+thread_local DeflateStreams t_deflate;
+thread_local InflateStream t_inflate;
+
 }  // namespace
 
 Result<std::vector<uint8_t>> deflate_compress(std::span<const uint8_t> data, int level) {
   V4D_RETURN_ERROR_IF(level < 0 || level > 9, ErrorCode::kInvalidArgument,
                       "deflate level must be 0..9, got " + std::to_string(level));
-  z_stream zs{};
-  V4D_RETURN_ERROR_IF(deflateInit(&zs, level) != Z_OK, ErrorCode::kInternal, "deflateInit failed");
+  z_stream* stream = t_deflate.get(level);
+  V4D_RETURN_ERROR_IF(stream == nullptr, ErrorCode::kInternal, "deflateInit failed");
+  z_stream& zs = *stream;
   std::vector<uint8_t> out(deflateBound(&zs, static_cast<uLong>(std::min(data.size(), kMaxChunk))) + 64);
   size_t in_pos = 0, out_pos = 0;
   int rc = Z_OK;
@@ -33,21 +89,20 @@ Result<std::vector<uint8_t>> deflate_compress(std::span<const uint8_t> data, int
     const bool last = in_pos + in_chunk == data.size();
     rc = deflate(&zs, last ? Z_FINISH : Z_NO_FLUSH);
     if (rc != Z_OK && rc != Z_STREAM_END && rc != Z_BUF_ERROR) {
-      deflateEnd(&zs);
       return Status(ErrorCode::kInternal, "deflate failed: " + std::to_string(rc));
     }
     in_pos += in_chunk - zs.avail_in;
     out_pos += out_chunk - zs.avail_out;
   }
-  deflateEnd(&zs);
   out.resize(out_pos);
   return out;
 }
 
 Status inflate_exact(std::span<const uint8_t> compressed, std::span<uint8_t> out,
                      uint64_t base_offset) {
-  z_stream zs{};
-  V4D_RETURN_ERROR_IF(inflateInit(&zs) != Z_OK, ErrorCode::kInternal, "inflateInit failed");
+  z_stream* stream = t_inflate.get();
+  V4D_RETURN_ERROR_IF(stream == nullptr, ErrorCode::kInternal, "inflateInit failed");
+  z_stream& zs = *stream;
   size_t in_pos = 0, out_pos = 0;
   int rc = Z_OK;
   uint8_t overflow_probe = 0;
@@ -66,7 +121,6 @@ Status inflate_exact(std::span<const uint8_t> compressed, std::span<uint8_t> out
     const size_t produced = out_chunk - zs.avail_out;
     in_pos += consumed;
     if (out_full && produced > 0) {
-      inflateEnd(&zs);
       return Status(ErrorCode::kCorrupt,
                     "deflate stream inflates past its declared size of " + std::to_string(out.size()),
                     static_cast<int64_t>(base_offset + in_pos));
@@ -75,17 +129,14 @@ Status inflate_exact(std::span<const uint8_t> compressed, std::span<uint8_t> out
     if (rc == Z_STREAM_END) break;
     if (rc == Z_NEED_DICT || rc == Z_DATA_ERROR || rc == Z_MEM_ERROR || rc == Z_STREAM_ERROR) {
       std::string why = zs.msg ? zs.msg : "invalid deflate stream";
-      inflateEnd(&zs);
       return Status(ErrorCode::kCorrupt, "deflate: " + why,
                     static_cast<int64_t>(base_offset + in_pos));
     }
     if (consumed == 0 && produced == 0) {  // no progress: input exhausted inside the stream
-      inflateEnd(&zs);
       return Status(ErrorCode::kTruncated, "deflate stream ends early",
                     static_cast<int64_t>(base_offset + in_pos));
     }
   }
-  inflateEnd(&zs);
   V4D_RETURN_ERROR_IF(out_pos != out.size(), ErrorCode::kCorrupt,
                       "deflate stream inflates to " + std::to_string(out_pos) +
                           " bytes, declared " + std::to_string(out.size()),

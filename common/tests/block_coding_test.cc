@@ -153,7 +153,7 @@ TEST(BlockCoding, given_hostile_quantizer_header_expect_corrupt) {
   EXPECT_EQ(decode_block(BlockCoding::kQuantized, VoxelType::kU16, s, bad_q, out).field(), "quantizer_bound");
   auto bomb = payload;
   const uint32_t huge = 0x7FFFFFFF;
-  std::memcpy(bomb.data() + 8, &huge, 4);
+  std::memcpy(bomb.data() + 12, &huge, 4);
   EXPECT_EQ(decode_block(BlockCoding::kQuantized, VoxelType::kU16, s, bomb, out).field(), "code_size");
 }
 

@@ -427,15 +427,11 @@ v4d::Result<KeyBlock> make_keyblock(const Clusterer<T>& clusterer, const Cluster
   }
 
   const std::span<const uint8_t> bytes(reinterpret_cast<const uint8_t*>(k.data()), n * sizeof(T));
-  const bool quantize = options.mode == ErrorMode::kMaxAbs && clusterer.quantizer_bound() > 0;
-  kb.coding = quantize ? v4d::BlockCoding::kQuantized : v4d::BlockCoding::kPredictDeflate;
-  V4D_ASSIGN_OR_RETURN(v4d::EncodedBlock enc,
-                       v4d::encode_block(kb.coding, gov.type(), shape, bytes, clusterer.quantizer_bound(),
-                                         options.deflate_level));
-  if (!quantize && enc.payload.size() >= bytes.size()) {  // incompressible: store it raw
-    kb.coding = v4d::BlockCoding::kRaw;
-    enc.payload.assign(bytes.begin(), bytes.end());
-  }
+  const double q = options.mode == ErrorMode::kMaxAbs ? clusterer.quantizer_bound() : 0.0;
+  V4D_ASSIGN_OR_RETURN(v4d::AutoEncodedBlock chosen,
+                       v4d::encode_block_auto(gov.type(), shape, bytes, q, options.deflate_level));
+  kb.coding = chosen.coding;
+  v4d::EncodedBlock& enc = chosen.block;
   kb.payload = std::move(enc.payload);
   const T* decoded = reinterpret_cast<const T*>(enc.reconstruction.data());
   for (const Member& m : members) {
@@ -455,15 +451,9 @@ template <class T>
 v4d::Result<KeyBlock> make_exact_keyblock(const GovBlocks& gov, const Member& m, int level) {
   KeyBlock kb;
   kb.shape = gov.grid().shape(m.b);
-  auto bytes = gov.block(m.t, m.b);
-  V4D_ASSIGN_OR_RETURN(v4d::EncodedBlock enc, v4d::encode_block(v4d::BlockCoding::kPredictDeflate, gov.type(),
-                                                                kb.shape, bytes, 0, level));
-  kb.coding = v4d::BlockCoding::kPredictDeflate;
-  kb.payload = std::move(enc.payload);
-  if (kb.payload.size() >= bytes.size()) {
-    kb.coding = v4d::BlockCoding::kRaw;
-    kb.payload.assign(bytes.begin(), bytes.end());
-  }
+  V4D_ASSIGN_OR_RETURN(v4d::AutoEncodedBlock chosen, v4d::encode_block_auto(gov.type(), kb.shape, gov.block(m.t, m.b), 0, level));
+  kb.coding = chosen.coding;
+  kb.payload = std::move(chosen.block.payload);
   return kb;
 }
 

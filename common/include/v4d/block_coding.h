@@ -37,6 +37,16 @@ Result<EncodedBlock> encode_block(BlockCoding coding, VoxelType type, Dims shape
                                   std::span<const uint8_t> voxels, double max_error = 0,
                                   int deflate_level = 6);
 
+// The coding a caller would want: the smallest (by an entropy estimate, deflating only the
+// winner) of the lossless coding and, when max_error allows (≥ 1 for integer voxels, > 0 for
+// finite f32), the quantized one; raw when neither compresses.
+struct AutoEncodedBlock {
+  BlockCoding coding = BlockCoding::kRaw;
+  EncodedBlock block;
+};
+Result<AutoEncodedBlock> encode_block_auto(VoxelType type, Dims shape, std::span<const uint8_t> voxels,
+                                           double max_error, int deflate_level = 6);
+
 // Decodes `payload` into `out` (exactly shape.voxel_count() · voxel_size(type) bytes). Validates
 // everything; `base_offset` is the file offset of payload[0] for error messages.
 Status decode_block(BlockCoding coding, VoxelType type, Dims shape,
