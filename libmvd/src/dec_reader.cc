@@ -293,9 +293,17 @@ Status Reader::State::read_step_record(bool decode_all, uint32_t live_from) {
                       "a new KeyBlock of step " + std::to_string(s.step) + " is never used there",
                       static_cast<int64_t>(at + 4), "new_keyblock_count");
 
-  // The new KeyBlocks.
+  // The new KeyBlocks: headers checked in order, then the payloads decoded in parallel (each into
+  // its own KeyBlock, so the result does not depend on the thread count).
   ByteReader r(std::span<const uint8_t>(payload).subspan(s.table_size), body + s.table_size);
   const uint64_t last_step = uint64_t{g.first_step} + g.step_count - 1;
+  struct PendingPayload {
+    uint32_t keyblock;
+    v4d::BlockCoding coding;
+    std::span<const uint8_t> bytes;
+    uint64_t offset;
+  };
+  std::vector<PendingPayload> pending;
   for (uint32_t k = first_new; k < end_new; ++k) {
     const uint64_t record_at = r.offset();
     format::KeyBlockRecordHeader h = format::read_keyblock_record_header(r, info.block);
@@ -310,6 +318,7 @@ Status Reader::State::read_step_record(bool decode_all, uint32_t live_from) {
     kb.first_use = s.step;
     kb.last_volume_number = h.last_volume_number;
     kb.live = true;
+    kb.voxels.clear();
     if (h.kind == format::KeyBlockKind::kHomogeneous) {
       V4D_RETURN_ERROR_IF(!representable(h.value, info.volume.type), ErrorCode::kCorrupt,
                           "homogeneous value is not a voxel value", static_cast<int64_t>(record_at + 16),
@@ -320,16 +329,21 @@ Status Reader::State::read_step_record(bool decode_all, uint32_t live_from) {
                           "KeyBlock payload runs past its step record", static_cast<int64_t>(record_at + 16),
                           "payload_size");
       auto bytes = r.bytes(static_cast<size_t>(h.payload_size), "payload");
-      // A seek skips the payloads of KeyBlocks released before its target step: they stay
-      // live (for validating the tables on the way) but are never decoded.
-      kb.voxels.clear();
+      // A seek skips the payloads of KeyBlocks released before its target step: they stay live
+      // (for validating the tables on the way) but are never decoded.
       if (decode_all || h.last_volume_number >= live_from) {
-        kb.voxels.resize(h.shape.voxel_count() * voxel_size);
-        V4D_RETURN_IF_ERROR(v4d::decode_block(h.coding, info.volume.type, h.shape, bytes, kb.voxels,
-                                              record_at + format::kKeyBlockRecordHeaderSize));
+        pending.push_back({k, h.coding, bytes, record_at + format::kKeyBlockRecordHeaderSize});
       }
     }
   }
+  std::vector<Status> decoded(pending.size());
+  v4d::default_thread_pool().parallel_for(pending.size(), [&](size_t i) {
+    const PendingPayload& p = pending[i];
+    LiveKeyBlock& kb = keyblocks[p.keyblock];
+    kb.voxels.resize(kb.shape.voxel_count() * voxel_size);
+    decoded[i] = v4d::decode_block(p.coding, info.volume.type, kb.shape, p.bytes, kb.voxels, p.offset);
+  });
+  for (const Status& st : decoded) V4D_RETURN_IF_ERROR(st);
   V4D_RETURN_ERROR_IF(r.remaining() != 0, ErrorCode::kCorrupt, "bytes left after the step's KeyBlocks",
                       static_cast<int64_t>(r.offset()), "keyblocks_size");
   defined = end_new;

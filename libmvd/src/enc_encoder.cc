@@ -58,6 +58,7 @@ Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& options, En
   EncodeStats local;
   const format::BlockGrid grid(info.dims, effective.block);
   enc::GovBlocks gov(grid, info.type);
+  gov.reserve(header.gov_length);
   std::vector<format::IndexEntry> index;
   v4d::Volume step;
   for (uint32_t first = 0; first < steps; first += header.gov_length) {

@@ -32,8 +32,8 @@ GovBlocks::GovBlocks(const BlockGrid& grid, VoxelType type) : grid_(grid), type_
 }
 
 void GovBlocks::add_step(const v4d::Volume& volume, v4d::ThreadPool& pool) {
-  data_.resize((steps_ + 1) * step_bytes_);
-  uint8_t* dst = data_.data() + steps_ * step_bytes_;
+  reserve(steps_ + 1);  // normally done once per GOV by the caller
+  uint8_t* dst = data_.get() + steps_ * step_bytes_;
   const uint8_t* src = volume.bytes().data();
   const size_t vs = v4d::voxel_size(type_);
   const Dims d = grid_.volume;

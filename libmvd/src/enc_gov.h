@@ -4,6 +4,8 @@
 #define V4D_LIBMVD_SRC_ENC_GOV_H_
 
 #include <cstdint>
+#include <cstring>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -18,9 +20,17 @@ namespace mvd::enc {
 class GovBlocks {
  public:
   GovBlocks(const format::BlockGrid& grid, v4d::VoxelType type);
+  // Makes room for `steps` steps (uninitialized: every byte is written by add_step).
+  void reserve(uint32_t steps) {
+    if (steps <= capacity_) return;
+    std::unique_ptr<uint8_t[]> grown(new uint8_t[uint64_t{steps} * step_bytes_]);
+    if (steps_ > 0) std::memcpy(grown.get(), data_.get(), uint64_t{steps_} * step_bytes_);
+    data_ = std::move(grown);
+    capacity_ = steps;
+  }
   // Appends a step (dims and type must match the grid).
   void add_step(const v4d::Volume& volume, v4d::ThreadPool& pool);
-  void clear() { data_.clear(); steps_ = 0; }
+  void clear() { steps_ = 0; }
 
   uint32_t steps() const { return steps_; }
   const format::BlockGrid& grid() const { return grid_; }
@@ -28,7 +38,7 @@ class GovBlocks {
   // Bytes of block b of step t.
   std::span<const uint8_t> block(uint32_t t, uint64_t b) const {
     const uint64_t begin = t * step_bytes_ + offsets_[b];
-    return {data_.data() + begin, static_cast<size_t>(offsets_[b + 1] - offsets_[b])};
+    return {data_.get() + begin, static_cast<size_t>(offsets_[b + 1] - offsets_[b])};
   }
   template <class T> std::span<const T> voxels(uint32_t t, uint64_t b) const {
     auto bytes = block(t, b);
@@ -40,7 +50,8 @@ class GovBlocks {
   v4d::VoxelType type_;
   std::vector<uint64_t> offsets_;  // byte offset of each block within a step, plus the end
   uint64_t step_bytes_ = 0;
-  std::vector<uint8_t> data_;
+  std::unique_ptr<uint8_t[]> data_;
+  uint32_t capacity_ = 0;  // steps data_ can hold
   uint32_t steps_ = 0;
 };
 
