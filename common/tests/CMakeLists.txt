@@ -1,3 +1,8 @@
+# Helpers shared by the tests of every library (temp folders, NIfTI header comparison).
+add_library(v4d_test_util STATIC test_util.cc)
+target_include_directories(v4d_test_util PUBLIC .)
+target_link_libraries(v4d_test_util PUBLIC v4d::common GTest::gtest PRIVATE NIFTI2::nifti2 v4d_compile_options)
+
 v4d_add_test(v4d_common_test
   SOURCES
     atomic_file_test.cc
@@ -11,16 +16,15 @@ v4d_add_test(v4d_common_test
     phantom_test.cc
     raw_io_test.cc
     status_test.cc
-    test_util.cc
     thread_pool_test.cc
     volume_test.cc
-  LIBS v4d::common NIFTI2::nifti2)
+  LIBS v4d::common v4d_test_util NIFTI2::nifti2)
 
 # Real NIfTI files from Debian's python3-nibabel, fetched into a git-ignored cache by the
 # fixture below; the tests fail (not skip) when the files are missing.
 v4d_add_test(v4d_real_data_test
-  SOURCES real_data_test.cc test_util.cc
-  LIBS v4d::common NIFTI2::nifti2
+  SOURCES real_data_test.cc
+  LIBS v4d::common v4d_test_util NIFTI2::nifti2
   PROPERTIES FIXTURES_REQUIRED real_data)
 target_compile_definitions(v4d_real_data_test PRIVATE
   V4D_REAL_DATA_DIR="${V4D_REAL_DATA_DIR}")
