@@ -1,0 +1,256 @@
+// Side-by-side compression table: MVD against what users would pick instead — zlib -6 (the
+// content of a .nii.gz), zstd -3 and -19, ZFP (reversible, and fixed-accuracy at the same max-abs
+// bound as MVD; per 3D volume and as one 4D array) — on the built-in phantoms and, when given,
+// real NIfTI files. Every codec runs on the same voxels in the same process; times are wall
+// clock on this machine, so read the ratios between rows, not the absolute figures.
+//
+// usage: v4d_codec_compare [--size X,Y,Z,T] [FILE.nii[.gz] ...]
+#include <zfp.h>
+#include <zstd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "mvd/encoder.h"
+#include "mvd/reader.h"
+#include "v4d/byte_source.h"
+#include "v4d/deflate.h"
+#include "v4d/metrics.h"
+#include "v4d/nifti_io.h"
+#include "v4d/phantom.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+struct Row {
+  std::string codec;
+  size_t bytes = 0;
+  double max_abs = 0, psnr = INFINITY, encode_s = 0, decode_s = 0;
+};
+
+struct Dataset {
+  std::string name;
+  std::unique_ptr<v4d::InMemorySequence> seq;
+  std::vector<uint8_t> raw;  // all steps, concatenated
+  double range = 0;
+};
+
+v4d::ErrorStats error_of(const Dataset& d, const std::vector<Dataset>&, const std::vector<v4d::Volume>& decoded) {
+  v4d::ErrorAccumulator acc;
+  for (uint32_t t = 0; t < d.seq->step_count(); ++t) (void)acc.add(d.seq->step(t), decoded[t]);
+  return acc.stats();
+}
+
+// Voxels as float (exact for ≤ 16-bit integers), and back with rounding and clamping.
+std::vector<float> to_float(const v4d::Volume& v) {
+  std::vector<float> f(v.voxel_count());
+  for (uint64_t i = 0; i < v.voxel_count(); ++i) f[i] = static_cast<float>(v.value_at(i));
+  return f;
+}
+
+void from_float(const float* f, v4d::Volume& v) {
+  v4d::visit_voxel_type(v.type(), [&](auto tag) {
+    using T = decltype(tag);
+    auto out = v.voxels<T>();
+    for (size_t i = 0; i < out.size(); ++i) {
+      if constexpr (std::is_same_v<T, float>) {
+        out[i] = f[i];
+      } else {
+        out[i] = static_cast<T>(std::clamp<double>(std::nearbyint(f[i]), std::numeric_limits<T>::min(),
+                                                   std::numeric_limits<T>::max()));
+      }
+    }
+  });
+}
+
+// ZFP over `count` fields of nx·ny·nz(·nw) floats; tolerance < 0 = reversible.
+Row zfp_row(const Dataset& d, double tolerance, bool as_4d) {
+  Row row;
+  row.codec = std::string("ZFP ") + (tolerance < 0 ? "reversible" : "accuracy") + (as_4d ? " 4D" : " 3D");
+  const v4d::Dims dims = d.seq->info().dims;
+  const uint32_t steps = d.seq->step_count();
+  std::vector<float> all;
+  for (uint32_t t = 0; t < steps; ++t) {
+    auto f = to_float(d.seq->step(t));
+    all.insert(all.end(), f.begin(), f.end());
+  }
+  const size_t per_field = as_4d ? all.size() : all.size() / steps;
+  const size_t fields = as_4d ? 1 : steps;
+  std::vector<std::vector<uint8_t>> packed(fields);
+  auto make_field = [&](float* p) {
+    return as_4d ? zfp_field_4d(p, zfp_type_float, dims.x, dims.y, dims.z, steps)
+                 : zfp_field_3d(p, zfp_type_float, dims.x, dims.y, dims.z);
+  };
+  auto t0 = Clock::now();
+  for (size_t i = 0; i < fields; ++i) {
+    zfp_field* field = make_field(all.data() + i * per_field);
+    zfp_stream* zfp = zfp_stream_open(nullptr);
+    if (tolerance < 0) zfp_stream_set_reversible(zfp);
+    else zfp_stream_set_accuracy(zfp, tolerance);
+    packed[i].resize(zfp_stream_maximum_size(zfp, field));
+    bitstream* stream = stream_open(packed[i].data(), packed[i].size());
+    zfp_stream_set_bit_stream(zfp, stream);
+    zfp_stream_rewind(zfp);
+    packed[i].resize(zfp_compress(zfp, field));
+    row.bytes += packed[i].size();
+    stream_close(stream);
+    zfp_stream_close(zfp);
+    zfp_field_free(field);
+  }
+  row.encode_s = seconds_since(t0);
+  std::vector<float> out(all.size());
+  t0 = Clock::now();
+  for (size_t i = 0; i < fields; ++i) {
+    zfp_field* field = make_field(out.data() + i * per_field);
+    zfp_stream* zfp = zfp_stream_open(nullptr);
+    if (tolerance < 0) zfp_stream_set_reversible(zfp);
+    else zfp_stream_set_accuracy(zfp, tolerance);
+    bitstream* stream = stream_open(packed[i].data(), packed[i].size());
+    zfp_stream_set_bit_stream(zfp, stream);
+    zfp_stream_rewind(zfp);
+    zfp_decompress(zfp, field);
+    stream_close(stream);
+    zfp_stream_close(zfp);
+    zfp_field_free(field);
+  }
+  row.decode_s = seconds_since(t0);
+  std::vector<v4d::Volume> decoded(steps, v4d::Volume(dims, d.seq->info().type));
+  for (uint32_t t = 0; t < steps; ++t) from_float(out.data() + size_t{t} * (all.size() / steps), decoded[t]);
+  const auto e = error_of(d, {}, decoded);
+  row.max_abs = e.max_abs_error;
+  row.psnr = e.psnr_db;
+  return row;
+}
+
+Row byte_codec_row(const Dataset& d, const std::string& name,
+                   const std::function<std::vector<uint8_t>(const std::vector<uint8_t>&)>& pack,
+                   const std::function<void(const std::vector<uint8_t>&, std::vector<uint8_t>&)>& unpack) {
+  Row row;
+  row.codec = name;
+  auto t0 = Clock::now();
+  const auto packed = pack(d.raw);
+  row.encode_s = seconds_since(t0);
+  row.bytes = packed.size();
+  std::vector<uint8_t> out(d.raw.size());
+  t0 = Clock::now();
+  unpack(packed, out);
+  row.decode_s = seconds_since(t0);
+  row.max_abs = out == d.raw ? 0 : INFINITY;
+  return row;
+}
+
+Row mvd_row(const Dataset& d, mvd::ErrorMode mode, double bound) {
+  Row row;
+  row.codec = mode == mvd::ErrorMode::kLossless ? "MVD lossless" : "MVD max-abs";
+  mvd::EncoderOptions o;
+  o.mode = mode;
+  o.error_bound = bound;
+  auto t0 = Clock::now();
+  auto file = mvd::encode_to_memory(*d.seq, o);
+  row.encode_s = seconds_since(t0);
+  row.bytes = file->size();
+  std::vector<v4d::Volume> decoded(d.seq->step_count());
+  t0 = Clock::now();
+  auto reader = mvd::Reader::open(v4d::make_memory_source(std::move(file).value()));
+  for (auto& v : decoded) {
+    (void)(*reader)->next();
+    (void)(*reader)->reconstruct(v);
+  }
+  row.decode_s = seconds_since(t0);
+  const auto e = error_of(d, {}, decoded);
+  row.max_abs = e.max_abs_error;
+  row.psnr = e.psnr_db;
+  return row;
+}
+
+void print_rows(const Dataset& d, const std::vector<Row>& rows) {
+  const double raw = static_cast<double>(d.raw.size());
+  std::printf("\n### %s (%s, %u steps, %s, %.1f MB raw)\n\n", d.name.c_str(), v4d::to_string(d.seq->info().dims).c_str(),
+              d.seq->step_count(), v4d::voxel_type_name(d.seq->info().type), raw / 1e6);
+  std::printf("| codec | ratio | R %% | max abs error | PSNR dB | encode MB/s | decode MB/s |\n");
+  std::printf("| --- | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+  for (const Row& r : rows) {
+    std::printf("| %s | %.2f | %.1f | %.4g | %s | %.1f | %.1f |\n", r.codec.c_str(), raw / r.bytes,
+                (1 - r.bytes / raw) * 100, r.max_abs,
+                std::isinf(r.psnr) ? "∞" : std::to_string(r.psnr).substr(0, 6).c_str(), raw / 1e6 / r.encode_s,
+                raw / 1e6 / r.decode_s);
+  }
+}
+
+void run(Dataset& d) {
+  for (uint32_t t = 0; t < d.seq->step_count(); ++t) {
+    auto b = d.seq->step(t).bytes();
+    d.raw.insert(d.raw.end(), b.begin(), b.end());
+  }
+  v4d::ErrorAccumulator range;
+  for (uint32_t t = 0; t < d.seq->step_count(); ++t) (void)range.add(d.seq->step(t), d.seq->step(t));
+  d.range = range.stats().ref_max - range.stats().ref_min;
+  const double bound = std::floor(0.01 * d.range);
+  std::vector<Row> rows;
+  rows.push_back(byte_codec_row(d, "zlib -6 (.nii.gz)", [](const auto& in) { return *v4d::deflate_compress(in, 6); },
+                                [](const auto& in, auto& out) { (void)v4d::inflate_exact(in, out); }));
+  for (int level : {3, 19}) {
+    rows.push_back(byte_codec_row(
+        d, "zstd -" + std::to_string(level),
+        [level](const auto& in) {
+          std::vector<uint8_t> out(ZSTD_compressBound(in.size()));
+          out.resize(ZSTD_compress(out.data(), out.size(), in.data(), in.size(), level));
+          return out;
+        },
+        [](const auto& in, auto& out) { ZSTD_decompress(out.data(), out.size(), in.data(), in.size()); }));
+  }
+  rows.push_back(zfp_row(d, -1, false));
+  rows.push_back(mvd_row(d, mvd::ErrorMode::kLossless, 0));
+  rows.push_back(zfp_row(d, bound, false));
+  rows.push_back(zfp_row(d, bound, true));
+  rows.push_back(mvd_row(d, mvd::ErrorMode::kMaxAbs, bound));
+  print_rows(d, rows);
+  std::printf("\nBound for the lossy rows: max-abs %.0f stored units (1%% of the value range %.0f).\n", bound, d.range);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  v4d::Dims dims{160, 160, 48};
+  uint32_t steps = 8;
+  std::vector<std::string> files;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--size") == 0 && i + 1 < argc) {
+      unsigned x, y, z, t;
+      if (std::sscanf(argv[++i], "%u,%u,%u,%u", &x, &y, &z, &t) == 4) dims = {x, y, z}, steps = t;
+    } else {
+      files.emplace_back(argv[i]);
+    }
+  }
+  std::printf("## Compression, MVD against zlib, zstd and ZFP (same process, same voxels)\n");
+  for (auto kind : {v4d::PhantomKind::kVessels, v4d::PhantomKind::kHeart, v4d::PhantomKind::kAbdomen}) {
+    v4d::PhantomOptions o;
+    o.kind = kind;
+    o.dims = dims;
+    o.steps = steps;
+    Dataset d;
+    d.name = std::string("phantom ") + v4d::phantom_kind_name(kind);
+    d.seq = std::move(v4d::read_all(**v4d::make_phantom(o))).value();
+    run(d);
+  }
+  for (const auto& f : files) {
+    auto seq = v4d::open_nifti(f);
+    if (!seq.ok()) {
+      std::fprintf(stderr, "%s\n", seq.status().to_string().c_str());
+      return 1;
+    }
+    Dataset d;
+    d.name = std::filesystem::path(f).filename().string();
+    d.seq = std::move(v4d::read_all(**seq)).value();
+    run(d);
+  }
+  return 0;
+}
