@@ -243,6 +243,20 @@ uint64_t max_code_bytes(uint64_t n) { return n * 9; }
 
 bool is_valid_block_coding(uint8_t raw) { return raw <= 2; }
 
+uint64_t max_decoded_bytes(BlockCoding coding, uint64_t payload_size, VoxelType type) {
+  constexpr uint64_t kDeflateExpansion = 1032, kSlack = 1024;
+  const uint64_t cap = uint64_t{1} << 40;
+  payload_size = std::min(payload_size, cap);
+  switch (coding) {
+    case BlockCoding::kRaw: return payload_size;
+    case BlockCoding::kPredictDeflate: return payload_size * kDeflateExpansion + kSlack;
+    case BlockCoding::kQuantized:
+      // At least one code byte per voxel.
+      return (payload_size * kDeflateExpansion + kSlack) * voxel_size(type);
+  }
+  return 0;
+}
+
 const char* block_coding_name(BlockCoding coding) {
   switch (coding) {
     case BlockCoding::kRaw: return "raw";

@@ -159,3 +159,22 @@ TEST(BlockCoding, given_hostile_quantizer_header_expect_corrupt) {
 
 }  // namespace
 }  // namespace v4d
+
+namespace v4d {
+namespace {
+
+TEST(BlockCoding, given_payload_size_expect_decoded_size_capped_by_what_deflate_can_expand) {
+  EXPECT_EQ(max_decoded_bytes(BlockCoding::kRaw, 100, VoxelType::kU16), 100u);
+  EXPECT_LT(max_decoded_bytes(BlockCoding::kPredictDeflate, 10, VoxelType::kU16), 12000u);
+  // Every real payload fits its cap.
+  const Dims s{16, 16, 16};
+  std::vector<uint8_t> zeros(s.voxel_count() * 2, 0);
+  for (BlockCoding c : {BlockCoding::kRaw, BlockCoding::kPredictDeflate, BlockCoding::kQuantized}) {
+    auto enc = encode_block(c, VoxelType::kU16, s, zeros, 3);
+    ASSERT_TRUE(enc.ok());
+    EXPECT_GE(max_decoded_bytes(c, enc->payload.size(), VoxelType::kU16), zeros.size()) << block_coding_name(c);
+  }
+}
+
+}  // namespace
+}  // namespace v4d

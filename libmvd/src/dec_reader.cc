@@ -241,6 +241,11 @@ Status Reader::State::read_step_record(bool decode_all, uint32_t live_from) {
   const uint64_t raw_size = nb * 4;
   std::vector<uint8_t> raw;
   const auto coded = std::span<const uint8_t>(payload).first(s.table_size);
+  // An inflated table is at most 1032 times its deflated size: refuse bigger claims before
+  // allocating (a hostile grid of 1-voxel blocks could otherwise ask for gigabytes).
+  V4D_RETURN_ERROR_IF(s.table_coding != format::TableCoding::kRaw && raw_size > uint64_t{s.table_size} * 1032 + 1024,
+                      ErrorCode::kCorrupt, "the table cannot inflate to the block grid's size",
+                      static_cast<int64_t>(at + 12), "table_size");
   if (s.table_coding == format::TableCoding::kRaw) {
     V4D_RETURN_ERROR_IF(coded.size() != raw_size, ErrorCode::kCorrupt, "raw table has the wrong size",
                         static_cast<int64_t>(at + 12), "table_size");
@@ -328,6 +333,10 @@ Status Reader::State::read_step_record(bool decode_all, uint32_t live_from) {
       V4D_RETURN_ERROR_IF(h.payload_size > r.remaining(), ErrorCode::kCorrupt,
                           "KeyBlock payload runs past its step record", static_cast<int64_t>(record_at + 16),
                           "payload_size");
+      V4D_RETURN_ERROR_IF(h.shape.voxel_count() * voxel_size >
+                              v4d::max_decoded_bytes(h.coding, h.payload_size, info.volume.type),
+                          ErrorCode::kCorrupt, "KeyBlock payload too small for its shape",
+                          static_cast<int64_t>(record_at + 16), "payload_size");
       auto bytes = r.bytes(static_cast<size_t>(h.payload_size), "payload");
       // A seek skips the payloads of KeyBlocks released before its target step: they stay live
       // (for validating the tables on the way) but are never decoded.

@@ -47,6 +47,10 @@ struct AutoEncodedBlock {
 Result<AutoEncodedBlock> encode_block_auto(VoxelType type, Dims shape, std::span<const uint8_t> voxels,
                                            double max_error, int deflate_level = 6);
 
+// The most bytes of voxels a payload of `payload_size` bytes can decode to in `coding` (deflate
+// expands at most 1032:1): decoders check a block's declared size against it before allocating.
+uint64_t max_decoded_bytes(BlockCoding coding, uint64_t payload_size, VoxelType type);
+
 // Decodes `payload` into `out` (exactly shape.voxel_count() · voxel_size(type) bytes). Validates
 // everything; `base_offset` is the file offset of payload[0] for error messages.
 Status decode_block(BlockCoding coding, VoxelType type, Dims shape,
