@@ -1,16 +1,11 @@
 #include "v4d/raw_io.h"
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <bit>
-#include <cerrno>
-#include <cstring>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "v4d/atomic_file.h"
+#include "v4d/byte_source.h"
 #include "v4d/checked_math.h"
 
 namespace v4d {
@@ -148,11 +143,10 @@ Status parse_sidecar(const json& j, const std::filesystem::path& path, VolumeInf
 
 class RawSequence final : public VolumeSequence {
  public:
-  RawSequence(int fd, VolumeInfo info, uint32_t steps, std::filesystem::path data_path,
+  RawSequence(std::unique_ptr<ByteSource> data, VolumeInfo info, uint32_t steps, std::filesystem::path data_path,
               ReadOptions options)
-      : fd_(fd), info_(std::move(info)), steps_(steps), data_path_(std::move(data_path)),
+      : data_(std::move(data)), info_(std::move(info)), steps_(steps), data_path_(std::move(data_path)),
         options_(options) {}
-  ~RawSequence() override { ::close(fd_); }
 
   const VolumeInfo& info() const override { return info_; }
   uint32_t step_count() const override { return steps_; }
@@ -161,29 +155,13 @@ class RawSequence final : public VolumeSequence {
     V4D_RETURN_ERROR_IF(t >= steps_, ErrorCode::kNotFound,
                         "step " + std::to_string(t) + " of " + std::to_string(steps_));
     out.reshape(info_.dims, info_.type);
-    const auto dst = out.bytes();
-    const uint64_t offset = uint64_t{t} * dst.size();
-    size_t done = 0;
-    while (done < dst.size()) {
-      const ssize_t n = ::pread(fd_, dst.data() + done, dst.size() - done,
-                                static_cast<off_t>(offset + done));
-      if (n < 0 && errno == EINTR) continue;
-      if (n < 0) {
-        return Status(ErrorCode::kIoError,
-                      "read failed on '" + data_path_.string() + "': " + std::strerror(errno));
-      }
-      if (n == 0) {
-        return Status(ErrorCode::kTruncated,
-                      "'" + data_path_.string() + "' ends inside step " + std::to_string(t),
-                      static_cast<int64_t>(offset + done));
-      }
-      done += static_cast<size_t>(n);
-    }
+    Status read = data_->read(uint64_t{t} * out.byte_size(), out.bytes());
+    if (!read.ok()) return read.with_context("'" + data_path_.string() + "', step " + std::to_string(t));
     return check_finite(out, t, options_);
   }
 
  private:
-  int fd_;
+  std::unique_ptr<ByteSource> data_;
   VolumeInfo info_;
   uint32_t steps_;
   std::filesystem::path data_path_;
@@ -210,26 +188,16 @@ Result<std::unique_ptr<VolumeSequence>> open_raw(const std::filesystem::path& si
   const auto total = checked_mul(info.volume_bytes(), steps);
   V4D_RETURN_ERROR_IF(!total, ErrorCode::kLimitExceeded, "data size overflows 64 bits");
 
-  const int fd = ::open(data_path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) {
-    return Status(errno == ENOENT ? ErrorCode::kNotFound : ErrorCode::kIoError,
-                  "cannot open '" + data_path.string() + "': " + std::strerror(errno));
-  }
-  struct stat st {};
-  if (::fstat(fd, &st) != 0) {
-    ::close(fd);
-    return Status(ErrorCode::kIoError, "cannot stat '" + data_path.string() + "'");
-  }
-  const uint64_t size = static_cast<uint64_t>(st.st_size);
+  V4D_ASSIGN_OR_RETURN(std::unique_ptr<ByteSource> data, open_file_source(data_path));
+  const uint64_t size = data->size();
   if (size != *total) {
-    ::close(fd);
     return Status(size < *total ? ErrorCode::kTruncated : ErrorCode::kCorrupt,
                   "'" + data_path.string() + "' is " + std::to_string(size) +
                       " bytes; the sidecar describes " + std::to_string(*total),
                   static_cast<int64_t>(std::min(size, *total)));
   }
   return std::unique_ptr<VolumeSequence>(
-      new RawSequence(fd, std::move(info), steps, std::move(data_path), options));
+      new RawSequence(std::move(data), std::move(info), steps, std::move(data_path), options));
 }
 
 Status write_raw(VolumeSequence& sequence, const std::filesystem::path& sidecar_path) {
