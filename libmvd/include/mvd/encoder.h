@@ -35,7 +35,9 @@ struct EncoderOptions {
   // kMaxAbs: the share of the bound given to quantizing KeyBlock voxels, 0..1; the rest bounds the
   // clustering (default 0.5).
   double quantizer_share = 0.5;
-  int deflate_level = 6;             // zlib level 1..9 for payloads and tables (default 6)
+  // zlib level 1..9 for payloads and tables (default 4: measured 1.4–2× faster than 6 on the
+  // phantoms for 1.5–2.5 % larger payloads).
+  int deflate_level = 4;
   v4d::ThreadPool* pool = nullptr;   // nullptr = v4d::default_thread_pool(); not owned
   // Called after each step is read (steps done, steps total); may be empty.
   std::function<void(uint32_t, uint32_t)> progress;
