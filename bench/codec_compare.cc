@@ -43,7 +43,7 @@ struct Dataset {
   double range = 0;
 };
 
-v4d::ErrorStats error_of(const Dataset& d, const std::vector<Dataset>&, const std::vector<v4d::Volume>& decoded) {
+v4d::ErrorStats error_of(const Dataset& d, const std::vector<v4d::Volume>& decoded) {
   v4d::ErrorAccumulator acc;
   for (uint32_t t = 0; t < d.seq->step_count(); ++t) (void)acc.add(d.seq->step(t), decoded[t]);
   return acc.stats();
@@ -124,7 +124,7 @@ Row zfp_row(const Dataset& d, double tolerance, bool as_4d) {
   row.decode_s = seconds_since(t0);
   std::vector<v4d::Volume> decoded(steps, v4d::Volume(dims, d.seq->info().type));
   for (uint32_t t = 0; t < steps; ++t) from_float(out.data() + size_t{t} * (all.size() / steps), decoded[t]);
-  const auto e = error_of(d, {}, decoded);
+  const auto e = error_of(d, decoded);
   row.max_abs = e.max_abs_error;
   row.psnr = e.psnr_db;
   return row;
@@ -165,7 +165,7 @@ Row mvd_row(const Dataset& d, mvd::ErrorMode mode, double bound) {
     (void)(*reader)->reconstruct(v);
   }
   row.decode_s = seconds_since(t0);
-  const auto e = error_of(d, {}, decoded);
+  const auto e = error_of(d, decoded);
   row.max_abs = e.max_abs_error;
   row.psnr = e.psnr_db;
   return row;

@@ -230,7 +230,7 @@ class Clusterer {
     const uint32_t cls = shape_class(shape, grid_.block);
     const auto block = gov_.template voxels<T>(t, b);
     const double limit = cluster_limit_[cls];
-    if (options_.mode == ErrorMode::kLossless || limit < 0) return place_exact(t, b, cls, block);
+    if (options_.mode == ErrorMode::kLossless || limit < 0) return place_exact(t, b, cls);
 
     const Features f = features_of(block.data(), shape, layouts_[cls]);
     const double m = static_cast<double>(block.size());
@@ -271,7 +271,9 @@ class Clusterer {
     return best;
   }
 
-  uint32_t place_exact(uint32_t t, uint64_t b, uint32_t cls, std::span<const T> block) {
+  // Lossless (or a bound too tight to share anything): only bit-identical blocks share a
+  // KeyBlock, found by a hash of the bytes and confirmed byte by byte.
+  uint32_t place_exact(uint32_t t, uint64_t b, uint32_t cls) {
     auto bytes = gov_.block(t, b);
     const uint64_t key = (uint64_t{v4d::crc32(bytes)} << 3) | cls;
     auto& bucket = exact_[key];
@@ -283,7 +285,6 @@ class Clusterer {
         return id;
       }
     }
-    (void)block;
     Cluster c;
     c.shape_class = cls;
     c.first_t = t;

@@ -26,8 +26,6 @@ using v4d::Status;
 
 namespace {
 
-void write_magic(ByteWriter& w, const std::array<uint8_t, 8>& magic) { w.bytes(magic); }
-
 // Appends the CRC-32 of everything written so far.
 void seal(ByteWriter& w) { w.u32(v4d::crc32(w.data())); }
 
@@ -43,7 +41,7 @@ bool crc_ok(std::span<const uint8_t> bytes) {
 
 std::vector<uint8_t> write_file_header(const FileHeader& h) {
   ByteWriter w;
-  write_magic(w, kFileMagic);
+  w.bytes(kFileMagic);
   w.u16(kVersionMajor);
   w.u16(kVersionMinor);
   w.u32(0);  // header_size, patched below
