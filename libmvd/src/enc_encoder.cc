@@ -25,8 +25,8 @@ Status validate(const EncoderOptions& o) {
                         "block edges must be 1..1024");
   }
   V4D_RETURN_ERROR_IF(o.gov_length < 1, ErrorCode::kInvalidArgument, "GOV length must be at least 1");
-  V4D_RETURN_ERROR_IF(!(o.quantizer_share >= 0 && o.quantizer_share <= 1), ErrorCode::kInvalidArgument,
-                      "quantizer share must be in 0..1");
+  V4D_RETURN_ERROR_IF(!(o.quantizer_share <= 1) || std::isnan(o.quantizer_share), ErrorCode::kInvalidArgument,
+                      "quantizer share must be in 0..1 (or < 0 for automatic)");
   V4D_RETURN_ERROR_IF(o.deflate_level < 1 || o.deflate_level > 9, ErrorCode::kInvalidArgument,
                       "deflate level must be 1..9");
   return v4d::ok_status();

@@ -475,10 +475,45 @@ v4d::Result<std::pair<format::TableCoding, std::vector<uint8_t>>> encode_table(
   return best;
 }
 
+// The automatic quantizer share: sample the L∞ distance between blocks at the same location in
+// successive steps. If the median is beyond what clustering with half the budget could accept
+// (2·limit, see Clusterer::place), blocks will not share KeyBlocks and the whole bound is better
+// spent on quantization.
+template <class T>
+double automatic_quantizer_share(const GovBlocks& gov, double bound) {
+  const uint64_t nb = gov.grid().block_count();
+  if (gov.steps() < 2 || nb == 0) return 0.5;
+  const bool integer = !std::is_same_v<T, float>;
+  const double half = integer ? std::floor(bound * 0.5) : bound * 0.5;
+  const double reach = 2 * ((bound - half) - (integer ? 0.5 : 0.0));
+  const uint64_t stride = std::max<uint64_t>(1, nb * (gov.steps() - 1) / 256);
+  std::vector<double> distances;
+  for (uint64_t k = 0; k < nb * (gov.steps() - 1); k += stride) {
+    const uint32_t t = static_cast<uint32_t>(1 + k / nb);
+    const uint64_t b = k % nb;
+    auto a = gov.template voxels<T>(t, b), p = gov.template voxels<T>(t - 1, b);
+    double d = 0;
+    bool empty = true;
+    for (size_t i = 0; i < a.size(); ++i) {
+      d = std::max(d, std::fabs(static_cast<double>(a[i]) - static_cast<double>(p[i])));
+      empty = empty && a[i] == T{0} && p[i] == T{0};
+    }
+    if (!empty) distances.push_back(d);
+  }
+  if (distances.empty()) return 0.5;
+  std::nth_element(distances.begin(), distances.begin() + distances.size() / 2, distances.end());
+  return distances[distances.size() / 2] <= reach ? 0.5 : 1.0;
+}
+
 template <class T>
 v4d::Result<GovResult> encode_gov_typed(const GovBlocks& gov, uint32_t gov_index, uint32_t first_step,
-                                        const EncoderOptions& options, v4d::ThreadPool& pool) {
+                                        const EncoderOptions& requested, v4d::ThreadPool& pool) {
   GovResult result;
+  EncoderOptions options = requested;
+  if (options.mode == ErrorMode::kMaxAbs && options.quantizer_share < 0) {
+    options.quantizer_share = automatic_quantizer_share<T>(gov, options.error_bound);
+  }
+  result.quantizer_share = options.quantizer_share;
   Clusterer<T> clusterer(gov, options);
   std::vector<uint32_t> assign;
   clusterer.run(assign, result.empty_blocks);

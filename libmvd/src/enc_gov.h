@@ -60,6 +60,7 @@ struct GovResult {
   uint32_t keyblock_count = 0;
   uint64_t empty_blocks = 0, homogeneous = 0, voxel_keyblocks = 0;
   double max_abs_error = 0, max_ned = 0;
+  double quantizer_share = 0;  // the share used (kMaxAbs)
 };
 
 // Clusters and serializes one GOV whose first step is `first_step`.

@@ -359,3 +359,27 @@ TEST(MvdHostile, given_sealed_but_invalid_header_fields_expect_the_field_named) 
 
 }  // namespace
 }  // namespace mvd
+
+namespace mvd {
+namespace {
+
+TEST(Mvd, given_noise_dominated_data_expect_automatic_share_to_spend_the_bound_on_quantization) {
+  // Scanner noise keeps successive blocks far apart: clustering cannot share, so the automatic
+  // share must do at least as well as the fixed half-and-half split, within the same bound.
+  const auto steps = phantom_steps(v4d::PhantomKind::kHeart, VoxelType::kU16, {48, 48, 24}, 6);
+  auto seq = as_sequence(steps);
+  auto fixed = options_for(ErrorMode::kMaxAbs, 40, {16, 16, 8}, 6);
+  fixed.quantizer_share = 0.5;
+  auto automatic = fixed;
+  automatic.quantizer_share = -1;
+  EncodeStats fixed_stats, auto_stats;
+  auto a = encode_to_memory(*seq, fixed, &fixed_stats);
+  auto b = encode_to_memory(*seq, automatic, &auto_stats);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_LT(b->size(), a->size());
+  EXPECT_LE(auto_stats.max_abs_error, 40.0);
+  EXPECT_GT(auto_stats.max_abs_error, 20.0) << "the whole bound went to quantization";
+}
+
+}  // namespace
+}  // namespace mvd

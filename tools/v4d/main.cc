@@ -37,7 +37,8 @@ constexpr Command kCommands[] = {
      "  --block X,Y,Z      block size in voxels (default 16,16,16)\n"
      "  --gov N            steps per group of volumes: seek granularity (default 8)\n"
      "  --threads N        worker threads (default: one per core)\n"
-     "  --quantizer-share  --max-error: share of E for quantizing KeyBlocks (default 0.5)\n"
+     "  --quantizer-share  --max-error: share of E for quantizing KeyBlocks, 0..1 (default:\n"
+     "                     chosen per GOV from how far apart successive steps' blocks lie)\n"
      "  --size X,Y,Z,T     size of a phantom input (default 128,128,64,10)\n",
      run_encode},
     {"decode", "decode an MVD file (all steps, one, or a range) to NIfTI or raw + JSON",

@@ -33,8 +33,10 @@ struct EncoderOptions {
   // Steps per group of volumes, ≥ 1: the seek granularity and the encoder's memory (default 8).
   uint32_t gov_length = 8;
   // kMaxAbs: the share of the bound given to quantizing KeyBlock voxels, 0..1; the rest bounds the
-  // clustering (default 0.5).
-  double quantizer_share = 0.5;
+  // clustering. < 0 (default) = chosen per GOV: 0.5 when blocks at the same location in
+  // successive steps typically lie within reach of the clustering, else 1 (noise-dominated data,
+  // where only quantization pays).
+  double quantizer_share = -1;
   // zlib level 1..9 for payloads and tables (default 4: measured 1.4–2× faster than 6 on the
   // phantoms for 1.5–2.5 % larger payloads).
   int deflate_level = 4;
