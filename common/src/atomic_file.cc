@@ -112,39 +112,4 @@ Status write_file_atomically(const std::filesystem::path& path, std::span<const 
   return file.commit();
 }
 
-Result<std::vector<uint8_t>> read_file(const std::filesystem::path& path, uint64_t max_bytes) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) {
-    return errno == ENOENT ? Status(ErrorCode::kNotFound, "no such file '" + path.string() + "'")
-                           : os_error("cannot open", path);
-  }
-  struct stat st {};
-  if (::fstat(fd, &st) != 0) {
-    ::close(fd);
-    return os_error("cannot stat", path);
-  }
-  if (static_cast<uint64_t>(st.st_size) > max_bytes) {
-    ::close(fd);
-    return Status(ErrorCode::kLimitExceeded, "'" + path.string() + "' is " +
-                                                 std::to_string(st.st_size) +
-                                                 " bytes, above the limit of " +
-                                                 std::to_string(max_bytes));
-  }
-  std::vector<uint8_t> data(static_cast<size_t>(st.st_size));
-  size_t done = 0;
-  while (done < data.size()) {
-    const ssize_t n = ::read(fd, data.data() + done, data.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      ::close(fd);
-      return os_error("read failed on", path);
-    }
-    if (n == 0) break;  // shrank while reading
-    done += static_cast<size_t>(n);
-  }
-  ::close(fd);
-  data.resize(done);
-  return data;
-}
-
 }  // namespace v4d

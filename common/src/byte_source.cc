@@ -95,4 +95,9 @@ Result<std::vector<uint8_t>> read_range(const ByteSource& source, uint64_t offse
   return out;
 }
 
+Result<std::vector<uint8_t>> read_file(const std::filesystem::path& path, uint64_t max_bytes) {
+  V4D_ASSIGN_OR_RETURN(std::unique_ptr<ByteSource> file, open_file_source(path));
+  return read_range(*file, 0, file->size(), max_bytes);
+}
+
 }  // namespace v4d

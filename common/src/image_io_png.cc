@@ -5,6 +5,7 @@
 #include <string>
 
 #include "v4d/atomic_file.h"
+#include "v4d/byte_source.h"
 #include "v4d/image_io.h"
 
 namespace v4d {

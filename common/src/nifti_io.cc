@@ -577,17 +577,14 @@ Result<std::vector<uint8_t>> encode_header(nifti_image& nim, int64_t ndim, int v
   return bytes;
 }
 
-bool has_extension(const std::filesystem::path& path, std::string_view ext) {
-  const std::string name = path.filename().string();
-  return name.size() > ext.size() && name.compare(name.size() - ext.size(), ext.size(), ext) == 0;
-}
 
 }  // namespace
 
 Status write_nifti(VolumeSequence& sequence, const std::filesystem::path& path,
                    const NiftiWriteOptions& options) {
   quiet_libnifti();
-  V4D_RETURN_ERROR_IF(!has_extension(path, ".nii") && !has_extension(path, ".nii.gz"),
+  const std::string name = path.filename().string();
+  V4D_RETURN_ERROR_IF(name.size() <= 4 || (!name.ends_with(".nii") && !name.ends_with(".nii.gz")),
                       ErrorCode::kInvalidArgument,
                       "NIfTI output must end in .nii or .nii.gz: '" + path.string() + "'");
   const VolumeInfo& info = sequence.info();
@@ -623,7 +620,7 @@ Status write_nifti(VolumeSequence& sequence, const std::filesystem::path& path,
   V4D_ASSIGN_OR_RETURN(std::vector<uint8_t> header, encode_header(*nim, ndim, version));
 
   V4D_ASSIGN_OR_RETURN(AtomicFile out, AtomicFile::create(path));
-  znzFile file = znzopen(out.temp_path().c_str(), "wb", has_extension(path, ".gz") ? 1 : 0);
+  znzFile file = znzopen(out.temp_path().c_str(), "wb", name.ends_with(".gz") ? 1 : 0);
   V4D_RETURN_ERROR_IF(znz_isnull(file), ErrorCode::kIoError,
                       "cannot open '" + out.temp_path().string() + "' for writing");
   Status status;

@@ -6,18 +6,12 @@
 #include "v4d/raw_io.h"
 
 namespace v4d {
-namespace {
-bool ends_with(const std::string& s, std::string_view suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-}  // namespace
-
 Result<SequenceFileFormat> sequence_file_format(const std::filesystem::path& path) {
   const std::string name = path.filename().string();
   for (const char* ext : {".nii", ".nii.gz", ".hdr", ".img", ".hdr.gz", ".img.gz"}) {
-    if (ends_with(name, ext)) return SequenceFileFormat::kNifti;
+    if (name.ends_with(ext)) return SequenceFileFormat::kNifti;
   }
-  if (ends_with(name, ".json")) return SequenceFileFormat::kRawJson;
+  if (name.ends_with(".json")) return SequenceFileFormat::kRawJson;
   return Status(ErrorCode::kInvalidArgument,
                 "cannot tell the format of '" + path.string() +
                     "': use .nii, .nii.gz (NIfTI) or .json (raw voxels + sidecar)");

@@ -7,6 +7,7 @@ v4d_add_test(v4d_common_test
   SOURCES
     atomic_file_test.cc
     block_coding_test.cc
+    byte_source_test.cc
     byte_io_test.cc
     crc32_test.cc
     deflate_test.cc

@@ -63,13 +63,6 @@ TEST(AtomicFile, given_missing_folder_expect_io_error) {
   EXPECT_EQ(file.status().code(), ErrorCode::kIoError);
 }
 
-TEST(ReadFile, given_missing_or_oversized_file_expect_clear_error) {
-  TempDir dir;
-  EXPECT_EQ(read_file(dir / "absent").status().code(), ErrorCode::kNotFound);
-  ASSERT_TRUE(write_file_atomically(dir / "big", std::vector<uint8_t>(100)).ok());
-  EXPECT_EQ(read_file(dir / "big", 99).status().code(), ErrorCode::kLimitExceeded);
-  EXPECT_EQ(read_file(dir / "big", 100)->size(), 100u);
-}
 
 }  // namespace
 }  // namespace v4d

@@ -70,7 +70,7 @@ struct Reader::State {
   Status scan_govs();
   Status validate_govs(const std::vector<GovInfo>& govs) const;
   Status load_gov(size_t g);
-  Status read_step_record(bool decode_payloads_for_later, uint32_t live_from);
+  Status read_step_record(uint32_t live_from);
   void invalidate() {
     gov = -1;
     have_frame = false;
@@ -205,8 +205,9 @@ Status Reader::State::load_gov(size_t g) {
 }
 
 // Reads the step record at record_offset (step next_step). KeyBlocks whose last volume number is
-// before `live_from` are validated but their payloads skipped (a seek that will not need them).
-Status Reader::State::read_step_record(bool decode_all, uint32_t live_from) {
+// before `live_from` are validated but their payloads skipped (a seek that will not need them);
+// 0 decodes every payload.
+Status Reader::State::read_step_record(uint32_t live_from) {
   const GovInfo& g = info.govs[static_cast<size_t>(gov)];
   const uint64_t gov_end = g.offset + g.size;
   const uint64_t at = record_offset;
@@ -340,7 +341,7 @@ Status Reader::State::read_step_record(bool decode_all, uint32_t live_from) {
       auto bytes = r.bytes(static_cast<size_t>(h.payload_size), "payload");
       // A seek skips the payloads of KeyBlocks released before its target step: they stay live
       // (for validating the tables on the way) but are never decoded.
-      if (decode_all || h.last_volume_number >= live_from) {
+      if (h.last_volume_number >= live_from) {
         pending.push_back({k, h.coding, bytes, record_at + format::kKeyBlockRecordHeaderSize});
       }
     }
@@ -444,7 +445,7 @@ Status Reader::seek(uint32_t t) {
   }
   // Decode the records before t, keeping only the KeyBlocks still live at t.
   while (s.next_step < t) {
-    Status read = s.read_step_record(false, t);
+    Status read = s.read_step_record(t);
     if (!read.ok()) {
       s.invalidate();
       return read;
@@ -470,7 +471,7 @@ v4d::Result<const StepFrame*> Reader::next() {
   }
   const bool compare = s.have_frame;
   const bool same_gov = s.frame_in_gov;
-  Status read = s.read_step_record(true, 0);
+  Status read = s.read_step_record(0);
   if (!read.ok()) {
     s.invalidate();
     return read;

@@ -166,7 +166,6 @@ class Clusterer {
   std::vector<Cluster>& clusters() { return clusters_; }
   double bound() const { return bound_; }
   double quantizer_bound() const { return quantizer_bound_; }
-  const OctantLayout& layout(uint32_t c) const { return layouts_[c]; }
 
  private:
   Dims class_shape(uint32_t c) const {
@@ -448,7 +447,6 @@ v4d::Result<KeyBlock> make_keyblock(const Clusterer<T>& clusterer, const Cluster
 }
 
 // A block that is its own KeyBlock, stored losslessly (orphans of the check above).
-template <class T>
 v4d::Result<KeyBlock> make_exact_keyblock(const GovBlocks& gov, const Member& m, int level) {
   KeyBlock kb;
   kb.shape = gov.grid().shape(m.b);
@@ -549,7 +547,7 @@ v4d::Result<GovResult> encode_gov_typed(const GovBlocks& gov, uint32_t gov_index
     result.max_abs_error = std::max(result.max_abs_error, max_abs[id]);
     result.max_ned = std::max(result.max_ned, max_ned[id]);
     for (const Member& m : orphans[id]) {
-      V4D_ASSIGN_OR_RETURN(KeyBlock kb, make_exact_keyblock<T>(gov, m, options.deflate_level));
+      V4D_ASSIGN_OR_RETURN(KeyBlock kb, make_exact_keyblock(gov, m, options.deflate_level));
       assign[m.t * nb + m.b] = static_cast<uint32_t>(keyblocks.size());
       keyblocks.push_back(std::move(kb));
     }

@@ -11,9 +11,7 @@
 namespace v4d::cli {
 namespace {
 
-bool is_png(const std::string& path) {
-  return path.size() > 4 && path.compare(path.size() - 4, 4, ".png") == 0;
-}
+bool is_png(const std::string& path) { return path.size() > 4 && path.ends_with(".png"); }
 
 void print_stats(const char* label, const ErrorStats& s) {
   std::printf("%-8s max_abs %-12.6g rmse %-12.6g psnr %.3f dB\n", label, s.max_abs_error, s.rmse,

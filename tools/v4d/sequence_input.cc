@@ -10,7 +10,7 @@
 namespace v4d::cli {
 
 bool is_mvd_path(const std::string& path) {
-  return path.size() > 4 && path.compare(path.size() - 4, 4, ".mvd") == 0;
+  return path.size() > 4 && path.ends_with(".mvd");
 }
 
 Result<std::unique_ptr<VolumeSequence>> open_input(const std::string& input,

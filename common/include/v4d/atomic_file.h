@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <memory>
 #include <span>
-#include <vector>
 
 #include "v4d/status.h"
 
@@ -46,10 +45,6 @@ class AtomicFile {
 
 // Writes `data` to `path` atomically.
 Status write_file_atomically(const std::filesystem::path& path, std::span<const uint8_t> data);
-
-// Reads a whole file (for small files: sidecars, images, test vectors), at most max_bytes.
-Result<std::vector<uint8_t>> read_file(const std::filesystem::path& path,
-                                       uint64_t max_bytes = uint64_t{1} << 32);
 
 }  // namespace v4d
 

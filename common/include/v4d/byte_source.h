@@ -32,6 +32,11 @@ std::unique_ptr<ByteSource> make_memory_source(std::vector<uint8_t> bytes);
 Result<std::vector<uint8_t>> read_range(const ByteSource& source, uint64_t offset, uint64_t n,
                                         uint64_t max_bytes = uint64_t{1} << 32);
 
+// Reads a whole file (for small files: sidecars, images, test vectors), refusing files above
+// max_bytes (kLimitExceeded) before allocating.
+Result<std::vector<uint8_t>> read_file(const std::filesystem::path& path,
+                                       uint64_t max_bytes = uint64_t{1} << 32);
+
 }  // namespace v4d
 
 #endif  // V4D_BYTE_SOURCE_H_
