@@ -28,6 +28,7 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(V4dCompileOptions)
 
 find_package(ZLIB REQUIRED)
+find_package(zstd CONFIG REQUIRED)  # libzstd-dev ships zstdConfig.cmake
 find_package(PNG REQUIRED)
 find_package(OpenEXR REQUIRED)
 find_package(NIFTI2 MODULE REQUIRED)  # cmake/FindNIFTI2.cmake: see why there

@@ -1,5 +1,5 @@
 // Google Benchmark suite for MVD: encode (lossless, max-abs at 0.5% and 1% of full scale),
-// full decode, and seek to a random step, on the built-in phantoms. Baselines in the same binary:
+// full decode, and seek to a random step of a 100-step file, on the built-in phantoms. Baselines in the same binary:
 // zlib deflate -6 of the same raw voxels (what .nii.gz costs) and its inflate.
 #include <benchmark/benchmark.h>
 
@@ -80,18 +80,50 @@ void BM_MvdDecode(benchmark::State& state) {
   set_label(state, state.range(0), state.range(1));
 }
 
+// Seek floor: a random step of a 100-step file (13 GOVs of 8) costs at most one GOV's decode.
+// BM_MvdSeek opens the file once and reads random steps; BM_MvdDecodeGov, its baseline, decodes
+// the whole of one GOV (8 steps, each reconstructed) from the same file.
+constexpr uint32_t kLongSteps = 100;
+
+const std::vector<uint8_t>& long_file(int64_t permille) {
+  static std::vector<uint8_t> files[2];
+  auto& f = files[permille > 0];
+  if (f.empty()) {
+    v4d::PhantomOptions o;
+    o.kind = v4d::PhantomKind::kHeart;
+    o.dims = {128, 128, 48};
+    o.steps = kLongSteps;
+    auto seq = v4d::make_phantom(o);
+    f = std::move(mvd::encode_to_memory(**seq, options(permille))).value();
+  }
+  return f;
+}
+
 void BM_MvdSeek(benchmark::State& state) {
-  auto& seq = const_cast<v4d::InMemorySequence&>(cached(v4d::PhantomKind::kVessels));
-  const auto file = *mvd::encode_to_memory(seq, options(state.range(0)));
-  auto reader = std::move(mvd::Reader::open(v4d::make_memory_source(file))).value();
+  auto reader = std::move(mvd::Reader::open(v4d::make_memory_source(long_file(state.range(0))))).value();
   std::mt19937 rng(1);
   v4d::Volume v;
   for (auto _ : state) {
-    (void)reader->seek(rng() % kSteps);
+    (void)reader->seek(static_cast<uint32_t>(rng() % kLongSteps));
     (void)reader->next();
     (void)reader->reconstruct(v);
   }
-  set_label(state, 0, state.range(0));
+  state.SetLabel(std::string("heart 128x128x48x100") + (state.range(0) ? " max-abs 1%" : " lossless"));
+}
+
+void BM_MvdDecodeGov(benchmark::State& state) {
+  auto reader = std::move(mvd::Reader::open(v4d::make_memory_source(long_file(state.range(0))))).value();
+  std::mt19937 rng(1);
+  v4d::Volume v;
+  for (auto _ : state) {
+    const uint32_t gov = static_cast<uint32_t>(rng() % (kLongSteps / 8));
+    (void)reader->seek(gov * 8);
+    for (int t = 0; t < 8; ++t) {
+      (void)reader->next();
+      (void)reader->reconstruct(v);
+    }
+  }
+  state.SetLabel(std::string("heart 128x128x48x100, one GOV") + (state.range(0) ? " max-abs 1%" : " lossless"));
 }
 
 // Baselines: zlib -6 over all raw voxels, as gzip'd NIfTI does, and its inflate.
@@ -117,6 +149,7 @@ BENCHMARK(BM_Deflate6Raw)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->UseR
 BENCHMARK(BM_MvdEncode)->ArgsProduct({{0, 1, 2}, {0, 5, 10}})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_InflateRaw)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_MvdDecode)->ArgsProduct({{0, 1, 2}, {0, 10}})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_MvdDecodeGov)->Arg(0)->Arg(10)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_MvdSeek)->Arg(0)->Arg(10)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

@@ -12,17 +12,19 @@ add_library(v4d_common
   src/nifti_io.cc
   src/phantom.cc
   src/raw_io.cc
+  src/read_ahead.cc
   src/sequence_io.cc
   src/status.cc
   src/thread_pool.cc
   src/volume.cc
   src/volume_sequence.cc
+  src/zstd_frame.cc
 )
 add_library(v4d::common ALIAS v4d_common)
 target_include_directories(v4d_common PUBLIC include)
 target_link_libraries(v4d_common
   PUBLIC Threads::Threads
-  PRIVATE ZLIB::ZLIB PNG::PNG OpenEXR::OpenEXR NIFTI2::nifti2 nlohmann_json::nlohmann_json
+  PRIVATE ZLIB::ZLIB zstd::libzstd_shared PNG::PNG OpenEXR::OpenEXR NIFTI2::nifti2 nlohmann_json::nlohmann_json
           v4d_compile_options)
 
 if(V4D_BUILD_TESTS)

@@ -89,6 +89,18 @@ Status AtomicFile::write(std::span<const uint8_t> data) {
   return ok_status();
 }
 
+Status AtomicFile::write_at(uint64_t offset, std::span<const uint8_t> data) {
+  V4D_RETURN_ERROR_IF(fd_ < 0, ErrorCode::kInternal, "write after commit");
+  size_t done = 0;
+  while (done < data.size()) {
+    const ssize_t n = ::pwrite(fd_, data.data() + done, data.size() - done, static_cast<off_t>(offset + done));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return os_error("write failed on", temp_path_);
+    done += static_cast<size_t>(n);
+  }
+  return ok_status();
+}
+
 Status AtomicFile::commit() {
   V4D_RETURN_ERROR_IF(committed_, ErrorCode::kInternal, "commit twice");
   if (fd_ >= 0) {

@@ -7,23 +7,14 @@
 #include <limits>
 #include <string>
 
+#include "v4d/byte_buffer.h"
 #include "v4d/byte_io.h"
 #include "v4d/deflate.h"
+#include "v4d/zstd_frame.h"
+#include "block_prediction.h"
 
 namespace v4d {
 namespace {
-
-// Lorenzo prediction of voxel (x, y, z) from its already visited neighbours, zero outside the
-// block: a + b + c − ab − ac − bc + abc. On faces and edges it reduces to the 2D and 1D forms.
-template <class T, class Acc>
-Acc lorenzo(const T* v, Dims s, uint32_t x, uint32_t y, uint32_t z) {
-  const size_t sx = 1, sy = s.x, sz = size_t{s.x} * s.y;
-  const size_t i = z * sz + y * sy + x;
-  auto at = [&](bool ok, size_t offset) -> Acc { return ok ? static_cast<Acc>(v[i - offset]) : Acc{0}; };
-  const bool hx = x > 0, hy = y > 0, hz = z > 0;
-  return at(hx, sx) + at(hy, sy) + at(hz, sz) - at(hx && hy, sx + sy) - at(hx && hz, sx + sz) -
-         at(hy && hz, sy + sz) + at(hx && hy && hz, sx + sy + sz);
-}
 
 // The unsigned integer of the same width as a voxel type: lossless prediction works on bit
 // patterns in modular arithmetic.
@@ -33,30 +24,8 @@ template <> struct Bits<uint16_t> { using type = uint16_t; };
 template <> struct Bits<int16_t> { using type = uint16_t; };
 template <> struct Bits<float> { using type = uint32_t; };
 
-// Predictors (spec/block_coding.md): coding 1 uses none or Lorenzo; coding 2 Lorenzo or the
-// average of the face neighbours already visited (which suits noise better).
-enum class Predictor : uint8_t { kNone = 0, kLorenzo = 1, kFaceAverage = 2 };
-
-// floor(a / b) for b > 0.
-int64_t floor_div(int64_t a, int64_t b) { return a / b - ((a % b != 0) && (a < 0)); }
-
-// Prediction from decoded neighbours for coding 2, as Acc (int64 for integer voxels, double for f32).
-template <class T, class Acc>
-Acc predict(const T* v, Dims s, uint32_t x, uint32_t y, uint32_t z, Predictor predictor) {
-  if (predictor == Predictor::kLorenzo) return lorenzo<T, Acc>(v, s, x, y, z);
-  const size_t i = (size_t{z} * s.y + y) * s.x + x;
-  Acc sum{0};
-  int count = 0;
-  if (x > 0) sum += static_cast<Acc>(v[i - 1]), ++count;
-  if (y > 0) sum += static_cast<Acc>(v[i - s.x]), ++count;
-  if (z > 0) sum += static_cast<Acc>(v[i - size_t{s.x} * s.y]), ++count;
-  if (count == 0) return Acc{0};
-  if constexpr (std::is_floating_point_v<Acc>) {
-    return sum / count;
-  } else {
-    return floor_div(sum, count);
-  }
-}
+using prediction::Predictor;
+using prediction::scan_block;
 
 template <class T>
 std::vector<uint8_t> predict_shuffle(std::span<const uint8_t> voxels, Dims s, Predictor predictor) {
@@ -65,16 +34,11 @@ std::vector<uint8_t> predict_shuffle(std::span<const uint8_t> voxels, Dims s, Pr
   std::vector<U> bits(n);
   std::memcpy(bits.data(), voxels.data(), n * sizeof(U));
   std::vector<uint8_t> shuffled(n * sizeof(U));
-  size_t i = 0;
-  for (uint32_t z = 0; z < s.z; ++z) {
-    for (uint32_t y = 0; y < s.y; ++y) {
-      for (uint32_t x = 0; x < s.x; ++x, ++i) {
-        const U p = predictor == Predictor::kLorenzo ? lorenzo<U, U>(bits.data(), s, x, y, z) : U{0};
-        const U residual = static_cast<U>(bits[i] - p);
-        for (size_t b = 0; b < sizeof(U); ++b) shuffled[b * n + i] = static_cast<uint8_t>(residual >> (8 * b));
-      }
-    }
-  }
+  scan_block<U>(predictor, bits.data(), s, [&](size_t i, U p) {
+    const U residual = static_cast<U>(bits[i] - p);
+    for (size_t b = 0; b < sizeof(U); ++b) shuffled[b * n + i] = static_cast<uint8_t>(residual >> (8 * b));
+    return bits[i];
+  });
   return shuffled;
 }
 
@@ -83,17 +47,12 @@ void unshuffle_unpredict(std::span<const uint8_t> shuffled, Dims s, Predictor pr
   using U = typename Bits<T>::type;
   const size_t n = s.voxel_count();
   std::vector<U> bits(n);
-  size_t i = 0;
-  for (uint32_t z = 0; z < s.z; ++z) {
-    for (uint32_t y = 0; y < s.y; ++y) {
-      for (uint32_t x = 0; x < s.x; ++x, ++i) {
-        U residual = 0;
-        for (size_t b = 0; b < sizeof(U); ++b) residual |= static_cast<U>(U{shuffled[b * n + i]} << (8 * b));
-        const U p = predictor == Predictor::kLorenzo ? lorenzo<U, U>(bits.data(), s, x, y, z) : U{0};
-        bits[i] = static_cast<U>(residual + p);
-      }
-    }
-  }
+  scan_block<U>(predictor, bits.data(), s, [&](size_t i, U p) {
+    U residual = 0;
+    for (size_t b = 0; b < sizeof(U); ++b) residual |= static_cast<U>(U{shuffled[b * n + i]} << (8 * b));
+    bits[i] = static_cast<U>(residual + p);
+    return bits[i];
+  });
   std::memcpy(out.data(), bits.data(), n * sizeof(U));
 }
 
@@ -121,7 +80,7 @@ void put_varint(std::vector<uint8_t>& out, uint32_t v) {
 }
 
 // Reads a varint of at most 5 bytes; false if the stream ends or the value exceeds 32 bits.
-bool get_varint(std::span<const uint8_t> in, size_t& pos, uint32_t& v) {
+bool get_long_varint(std::span<const uint8_t> in, size_t& pos, uint32_t& v) {
   uint64_t acc = 0;
   for (int shift = 0; shift < 35; shift += 7) {
     if (pos >= in.size()) return false;
@@ -136,8 +95,51 @@ bool get_varint(std::span<const uint8_t> in, size_t& pos, uint32_t& v) {
   return false;
 }
 
+// Most codes are one byte: that case stays inline.
+inline bool get_varint(std::span<const uint8_t> in, size_t& pos, uint32_t& v) {
+  if (pos < in.size() && in[pos] < 0x80) {
+    v = in[pos++];
+    return true;
+  }
+  return get_long_varint(in, pos, v);
+}
+
 uint32_t zigzag(int64_t k) { return static_cast<uint32_t>((k << 1) ^ (k >> 63)); }
 int64_t unzigzag(uint32_t c) { return static_cast<int64_t>(c >> 1) ^ -static_cast<int64_t>(c & 1); }
+
+// The quantized code stream parsed ahead of reconstruction, so that the predictive walk has no
+// error path: one varint value per voxel, and the f32 bit patterns of escaped voxels in order.
+struct ParsedCodes {
+  std::vector<uint32_t, DefaultInitAllocator<uint32_t>> codes;
+  std::vector<uint32_t> escapes;
+};
+
+// Decoding's intermediate buffers, one per thread, grown as needed and never cleared: every
+// byte is written before it is read.
+thread_local ByteBuffer t_decoded_stream;
+thread_local ParsedCodes t_parsed;
+
+std::span<uint8_t> scratch(ByteBuffer& buffer, size_t bytes) {
+  if (buffer.size() < bytes) buffer.resize(bytes);
+  return std::span(buffer).first(bytes);
+}
+
+bool parse_codes(std::span<const uint8_t> stream, size_t n, bool with_escapes, ParsedCodes& out) {
+  out.codes.resize(n);
+  out.escapes.clear();
+  size_t pos = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!get_varint(stream, pos, out.codes[i])) return false;
+    if (with_escapes && out.codes[i] == 0) {
+      if (stream.size() - pos < 4) return false;
+      uint32_t b = 0;
+      for (int byte = 0; byte < 4; ++byte) b |= uint32_t{stream[pos + byte]} << (8 * byte);
+      pos += 4;
+      out.escapes.push_back(b);
+    }
+  }
+  return pos == stream.size();
+}
 
 // Quantized coding of integer voxels: bin width 2q + 1 around the prediction from decoded values.
 template <class T>
@@ -145,36 +147,47 @@ void quantize_int(std::span<const T> v, Dims s, int64_t q, Predictor predictor, 
                   std::span<T> decoded) {
   const int64_t bin = 2 * q + 1;
   constexpr int64_t lo = std::numeric_limits<T>::min(), hi = std::numeric_limits<T>::max();
-  size_t i = 0;
-  for (uint32_t z = 0; z < s.z; ++z) {
-    for (uint32_t y = 0; y < s.y; ++y) {
-      for (uint32_t x = 0; x < s.x; ++x, ++i) {
-        const int64_t pred = std::clamp(predict<T, int64_t>(decoded.data(), s, x, y, z, predictor), lo, hi);
-        const int64_t r = static_cast<int64_t>(v[i]) - pred;
-        const int64_t k = r >= 0 ? (r + q) / bin : -((-r + q) / bin);
-        decoded[i] = static_cast<T>(std::clamp(pred + k * bin, lo, hi));
-        put_varint(codes, zigzag(k));
-      }
-    }
-  }
+  scan_block<int64_t>(predictor, decoded.data(), s, [&](size_t i, int64_t prediction) {
+    const int64_t pred = std::clamp(prediction, lo, hi);
+    const int64_t r = static_cast<int64_t>(v[i]) - pred;
+    const int64_t k = r >= 0 ? (r + q) / bin : -((-r + q) / bin);
+    const int64_t value = std::clamp(pred + k * bin, lo, hi);
+    decoded[i] = static_cast<T>(value);
+    put_varint(codes, zigzag(k));
+    return value;
+  });
+}
+
+template <class T, class Code>
+void dequantize_int_codes(const Code* codes, Dims s, int64_t q, Predictor predictor, std::span<T> out) {
+  const int64_t bin = 2 * q + 1;
+  constexpr int64_t lo = std::numeric_limits<T>::min(), hi = std::numeric_limits<T>::max();
+  scan_block<int64_t>(predictor, out.data(), s, [&](size_t i, int64_t prediction) {
+    const int64_t value = std::clamp(std::clamp(prediction, lo, hi) + unzigzag(codes[i]) * bin, lo, hi);
+    out[i] = static_cast<T>(value);
+    return value;
+  });
+}
+
+// A stream of exactly one byte per voxel (the common case) holds only one-byte varints, if no
+// byte has its continuation bit: then the bytes are the codes, with no parsing.
+bool one_byte_codes(std::span<const uint8_t> stream, size_t n) {
+  if (stream.size() != n) return false;
+  uint8_t any_continuation = 0;
+  for (uint8_t b : stream) any_continuation |= b;
+  return (any_continuation & 0x80) == 0;
 }
 
 template <class T>
-bool dequantize_int(std::span<const uint8_t> codes, Dims s, int64_t q, Predictor predictor, std::span<T> out) {
-  const int64_t bin = 2 * q + 1;
-  constexpr int64_t lo = std::numeric_limits<T>::min(), hi = std::numeric_limits<T>::max();
-  size_t i = 0, pos = 0;
-  for (uint32_t z = 0; z < s.z; ++z) {
-    for (uint32_t y = 0; y < s.y; ++y) {
-      for (uint32_t x = 0; x < s.x; ++x, ++i) {
-        uint32_t c;
-        if (!get_varint(codes, pos, c)) return false;
-        const int64_t pred = std::clamp(predict<T, int64_t>(out.data(), s, x, y, z, predictor), lo, hi);
-        out[i] = static_cast<T>(std::clamp(pred + unzigzag(c) * bin, lo, hi));
-      }
-    }
+bool dequantize_int(std::span<const uint8_t> stream, Dims s, int64_t q, Predictor predictor, std::span<T> out) {
+  if (one_byte_codes(stream, out.size())) {
+    dequantize_int_codes(stream.data(), s, q, predictor, out);
+    return true;
   }
-  return pos == codes.size();
+  ParsedCodes& parsed = t_parsed;
+  if (!parse_codes(stream, out.size(), false, parsed)) return false;
+  dequantize_int_codes(parsed.codes.data(), s, q, predictor, out);
+  return true;
 }
 
 // f32: bin width 2q around the prediction, in double; a voxel the bin cannot bring within q
@@ -186,73 +199,81 @@ bool fits_float(double d) { return std::fabs(d) <= std::numeric_limits<float>::m
 
 void quantize_f32(std::span<const float> v, Dims s, double q, Predictor predictor, std::vector<uint8_t>& codes,
                   std::span<float> decoded) {
-  size_t i = 0;
-  for (uint32_t z = 0; z < s.z; ++z) {
-    for (uint32_t y = 0; y < s.y; ++y) {
-      for (uint32_t x = 0; x < s.x; ++x, ++i) {
-        const double pred = predict<float, double>(decoded.data(), s, x, y, z, predictor);
-        const double t = q > 0 ? (static_cast<double>(v[i]) - pred) / (2 * q) : kMaxBins;
-        if (std::fabs(t) < kMaxBins) {
-          const int64_t k = std::llround(t);
-          const double d = pred + 2 * q * static_cast<double>(k);
-          const float rec = fits_float(d) ? static_cast<float>(d) : 0.0f;
-          if (fits_float(d) && std::fabs(static_cast<double>(rec) - v[i]) <= q) {
-            decoded[i] = rec;
-            put_varint(codes, zigzag(k) + 1);
-            continue;
-          }
-        }
-        decoded[i] = v[i];
-        codes.push_back(0);
-        const uint32_t b = std::bit_cast<uint32_t>(v[i]);
-        for (int k = 0; k < 4; ++k) codes.push_back(static_cast<uint8_t>(b >> (8 * k)));
+  scan_block<double>(predictor, decoded.data(), s, [&](size_t i, double pred) {
+    const double t = q > 0 ? (static_cast<double>(v[i]) - pred) / (2 * q) : kMaxBins;
+    if (std::fabs(t) < kMaxBins) {
+      const int64_t k = std::llround(t);
+      const double d = pred + 2 * q * static_cast<double>(k);
+      const float rec = fits_float(d) ? static_cast<float>(d) : 0.0f;
+      if (fits_float(d) && std::fabs(static_cast<double>(rec) - v[i]) <= q) {
+        decoded[i] = rec;
+        put_varint(codes, zigzag(k) + 1);
+        return static_cast<double>(rec);
       }
     }
-  }
+    decoded[i] = v[i];
+    codes.push_back(0);
+    const uint32_t b = std::bit_cast<uint32_t>(v[i]);
+    for (int byte = 0; byte < 4; ++byte) codes.push_back(static_cast<uint8_t>(b >> (8 * byte)));
+    return static_cast<double>(v[i]);
+  });
 }
 
-bool dequantize_f32(std::span<const uint8_t> codes, Dims s, double q, Predictor predictor, std::span<float> out) {
-  size_t i = 0, pos = 0;
-  for (uint32_t z = 0; z < s.z; ++z) {
-    for (uint32_t y = 0; y < s.y; ++y) {
-      for (uint32_t x = 0; x < s.x; ++x, ++i) {
-        uint32_t c;
-        if (!get_varint(codes, pos, c)) return false;
-        if (c == 0) {
-          if (codes.size() - pos < 4) return false;
-          uint32_t b = 0;
-          for (int k = 0; k < 4; ++k) b |= uint32_t{codes[pos + k]} << (8 * k);
-          pos += 4;
-          out[i] = std::bit_cast<float>(b);
-          continue;
-        }
-        const double pred = predict<float, double>(out.data(), s, x, y, z, predictor);
-        const double d = pred + 2 * q * static_cast<double>(unzigzag(c - 1));
-        if (!fits_float(d)) return false;
-        out[i] = static_cast<float>(d);
-      }
+bool dequantize_f32(std::span<const uint8_t> stream, Dims s, double q, Predictor predictor, std::span<float> out) {
+  ParsedCodes& parsed = t_parsed;
+  if (!parse_codes(stream, out.size(), true, parsed)) return false;
+  size_t next_escape = 0;
+  bool in_range = true;
+  scan_block<double>(predictor, out.data(), s, [&](size_t i, double pred) {
+    const uint32_t c = parsed.codes[i];
+    float value;
+    if (c == 0) {
+      value = std::bit_cast<float>(parsed.escapes[next_escape++]);
+    } else {
+      const double d = pred + 2 * q * static_cast<double>(unzigzag(c - 1));
+      in_range = in_range && fits_float(d);
+      value = fits_float(d) ? static_cast<float>(d) : 0.0f;
     }
-  }
-  return pos == codes.size();
+    out[i] = value;
+    return static_cast<double>(value);
+  });
+  return in_range;
 }
 
 // Largest code stream a block of n voxels can have: 5 varint bytes + 4 escape bytes each.
 uint64_t max_code_bytes(uint64_t n) { return n * 9; }
 
+bool uses_zstd(BlockCoding coding) {
+  return coding == BlockCoding::kPredictZstd || coding == BlockCoding::kQuantizedZstd;
+}
+
+Result<std::vector<uint8_t>> compress(BlockCoding coding, std::span<const uint8_t> data, int level) {
+  if (uses_zstd(coding)) return zstd_compress(data, level < 0 ? 3 : level);
+  return deflate_compress(data, level < 0 ? 6 : level);
+}
+
+Status decompress_exact(BlockCoding coding, std::span<const uint8_t> compressed, std::span<uint8_t> out,
+                        uint64_t base_offset) {
+  if (uses_zstd(coding)) return zstd_decompress_exact(compressed, out, base_offset);
+  return inflate_exact(compressed, out, base_offset);
+}
+
 }  // namespace
 
-bool is_valid_block_coding(uint8_t raw) { return raw <= 2; }
+bool is_valid_block_coding(uint8_t raw) { return raw <= 4; }
 
 uint64_t max_decoded_bytes(BlockCoding coding, uint64_t payload_size, VoxelType type) {
   constexpr uint64_t kDeflateExpansion = 1032, kSlack = 1024;
   const uint64_t cap = uint64_t{1} << 40;
   payload_size = std::min(payload_size, cap);
+  const uint64_t inflated = payload_size * kDeflateExpansion + kSlack;
   switch (coding) {
     case BlockCoding::kRaw: return payload_size;
-    case BlockCoding::kPredictDeflate: return payload_size * kDeflateExpansion + kSlack;
-    case BlockCoding::kQuantized:
-      // At least one code byte per voxel.
-      return (payload_size * kDeflateExpansion + kSlack) * voxel_size(type);
+    case BlockCoding::kPredictDeflate: return inflated;
+    case BlockCoding::kPredictZstd: return zstd_max_expansion(payload_size);
+    // At least one code byte per voxel.
+    case BlockCoding::kQuantized: return inflated * voxel_size(type);
+    case BlockCoding::kQuantizedZstd: return zstd_max_expansion(payload_size) * voxel_size(type);
   }
   return 0;
 }
@@ -262,6 +283,8 @@ const char* block_coding_name(BlockCoding coding) {
     case BlockCoding::kRaw: return "raw";
     case BlockCoding::kPredictDeflate: return "predict-deflate";
     case BlockCoding::kQuantized: return "quantized";
+    case BlockCoding::kPredictZstd: return "predict-zstd";
+    case BlockCoding::kQuantizedZstd: return "quantized-zstd";
   }
   return "invalid";
 }
@@ -271,10 +294,10 @@ namespace {
 // A coding candidate before deflate: the bytes to deflate and the header that precedes them.
 struct Candidate {
   BlockCoding coding = BlockCoding::kPredictDeflate;
-  std::vector<uint8_t> header;    // payload bytes before the zlib stream
-  std::vector<uint8_t> to_deflate;
+  std::vector<uint8_t> header;    // payload bytes before the compressed stream
+  std::vector<uint8_t> to_compress;
   std::vector<uint8_t> reconstruction;
-  double bits = std::numeric_limits<double>::infinity();  // order-0 estimate of the deflated size
+  double bits = std::numeric_limits<double>::infinity();  // order-0 estimate of the compressed size
 };
 
 // Coding 1: the cheaper of no prediction and Lorenzo.
@@ -287,7 +310,7 @@ Candidate lossless_candidate(VoxelType type, Dims shape, std::span<const uint8_t
     if (bits < best.bits) {
       best.bits = bits;
       best.header = {static_cast<uint8_t>(p)};
-      best.to_deflate = std::move(shuffled);
+      best.to_compress = std::move(shuffled);
     }
   }
   best.coding = BlockCoding::kPredictDeflate;
@@ -325,7 +348,7 @@ Candidate quantized_candidate(VoxelType type, Dims shape, std::span<const uint8_
       w.zeros(3);
       w.u32(static_cast<uint32_t>(codes.size()));
       best.header = w.take();
-      best.to_deflate.swap(codes);
+      best.to_compress.swap(codes);
       best.reconstruction.swap(rec);
       rec.resize(voxels.size());
     }
@@ -333,8 +356,10 @@ Candidate quantized_candidate(VoxelType type, Dims shape, std::span<const uint8_
   return best;
 }
 
-Result<EncodedBlock> finish(Candidate c, int deflate_level) {
-  V4D_ASSIGN_OR_RETURN(std::vector<uint8_t> packed, deflate_compress(c.to_deflate, deflate_level));
+// Compresses a candidate into its payload; `c.coding` is already the coding with the chosen
+// entropy stage.
+Result<EncodedBlock> finish(Candidate c, int level) {
+  V4D_ASSIGN_OR_RETURN(std::vector<uint8_t> packed, compress(c.coding, c.to_compress, level));
   EncodedBlock out;
   out.payload = std::move(c.header);
   out.payload.insert(out.payload.end(), packed.begin(), packed.end());
@@ -361,10 +386,19 @@ bool all_finite(VoxelType type, std::span<const uint8_t> voxels) {
 
 }  // namespace
 
+namespace {
+// The coding of a candidate (coding 1 or 2) with the entropy stage asked for.
+BlockCoding with_entropy(BlockCoding coding, EntropyCoder coder) {
+  if (coder == EntropyCoder::kDeflate) return coding;
+  return coding == BlockCoding::kQuantized ? BlockCoding::kQuantizedZstd : BlockCoding::kPredictZstd;
+}
+}  // namespace
+
 Result<EncodedBlock> encode_block(BlockCoding coding, VoxelType type, Dims shape,
-                                  std::span<const uint8_t> voxels, double max_error,
-                                  int deflate_level) {
+                                  std::span<const uint8_t> voxels, double max_error, int level) {
   V4D_RETURN_IF_ERROR(check_block_input(type, shape, voxels));
+  const EntropyCoder coder = uses_zstd(coding) ? EntropyCoder::kZstd : EntropyCoder::kDeflate;
+  Candidate c;
   switch (coding) {
     case BlockCoding::kRaw: {
       EncodedBlock out;
@@ -373,19 +407,26 @@ Result<EncodedBlock> encode_block(BlockCoding coding, VoxelType type, Dims shape
       return out;
     }
     case BlockCoding::kPredictDeflate:
-      return finish(lossless_candidate(type, shape, voxels), deflate_level);
-    case BlockCoding::kQuantized:
+    case BlockCoding::kPredictZstd:
+      c = lossless_candidate(type, shape, voxels);
       break;
+    case BlockCoding::kQuantized:
+    case BlockCoding::kQuantizedZstd:
+      V4D_RETURN_ERROR_IF(!std::isfinite(max_error) || max_error < 0, ErrorCode::kInvalidArgument,
+                          "quantized coding needs a finite max_error ≥ 0");
+      V4D_RETURN_ERROR_IF(!all_finite(type, voxels), ErrorCode::kInvalidArgument,
+                          "quantized coding needs finite f32 voxels");
+      c = quantized_candidate(type, shape, voxels, max_error);
+      break;
+    default:
+      return Status(ErrorCode::kInvalidArgument, "unknown block coding");
   }
-  V4D_RETURN_ERROR_IF(!std::isfinite(max_error) || max_error < 0, ErrorCode::kInvalidArgument,
-                      "quantized coding needs a finite max_error ≥ 0");
-  V4D_RETURN_ERROR_IF(!all_finite(type, voxels), ErrorCode::kInvalidArgument,
-                      "quantized coding needs finite f32 voxels");
-  return finish(quantized_candidate(type, shape, voxels, max_error), deflate_level);
+  c.coding = with_entropy(c.coding, coder);
+  return finish(std::move(c), level);
 }
 
 Result<AutoEncodedBlock> encode_block_auto(VoxelType type, Dims shape, std::span<const uint8_t> voxels,
-                                           double max_error, int deflate_level) {
+                                           double max_error, EntropyOptions entropy) {
   V4D_RETURN_IF_ERROR(check_block_input(type, shape, voxels));
   V4D_RETURN_ERROR_IF(!std::isfinite(max_error) || max_error < 0, ErrorCode::kInvalidArgument,
                       "max_error must be finite and ≥ 0");
@@ -395,9 +436,10 @@ Result<AutoEncodedBlock> encode_block_auto(VoxelType type, Dims shape, std::span
     Candidate q = quantized_candidate(type, shape, voxels, max_error);
     if (q.bits < best.bits) best = std::move(q);
   }
+  best.coding = with_entropy(best.coding, entropy.coder);
   AutoEncodedBlock out;
   out.coding = best.coding;
-  V4D_ASSIGN_OR_RETURN(out.block, finish(std::move(best), deflate_level));
+  V4D_ASSIGN_OR_RETURN(out.block, finish(std::move(best), entropy.level));
   if (out.block.payload.size() >= voxels.size()) {  // incompressible: raw is smaller and exact
     out.coding = BlockCoding::kRaw;
     out.block.payload.assign(voxels.begin(), voxels.end());
@@ -420,17 +462,19 @@ Status decode_block(BlockCoding coding, VoxelType type, Dims shape,
                           static_cast<int64_t>(base_offset), "payload");
       std::memcpy(out.data(), payload.data(), out.size());
       return ok_status();
-    case BlockCoding::kPredictDeflate: {
+    case BlockCoding::kPredictDeflate:
+    case BlockCoding::kPredictZstd: {
       V4D_RETURN_ERROR_IF(payload.empty() || payload[0] > 1, ErrorCode::kCorrupt,
-                          payload.empty() ? "empty predict-deflate payload" : "unknown predictor",
+                          payload.empty() ? "empty predict payload" : "unknown predictor",
                           static_cast<int64_t>(base_offset), "predictor");
       const auto predictor = static_cast<Predictor>(payload[0]);
-      std::vector<uint8_t> shuffled(out.size());
-      V4D_RETURN_IF_ERROR(inflate_exact(payload.subspan(1), shuffled, base_offset + 1));
+      std::span<uint8_t> shuffled = scratch(t_decoded_stream, out.size());
+      V4D_RETURN_IF_ERROR(decompress_exact(coding, payload.subspan(1), shuffled, base_offset + 1));
       visit_voxel_type(type, [&](auto tag) { unshuffle_unpredict<decltype(tag)>(shuffled, shape, predictor, out); });
       return ok_status();
     }
-    case BlockCoding::kQuantized: break;
+    case BlockCoding::kQuantized:
+    case BlockCoding::kQuantizedZstd: break;
     default:
       return Status(ErrorCode::kCorrupt, "unknown block coding " + std::to_string(static_cast<int>(coding)),
                     static_cast<int64_t>(base_offset), "coding");
@@ -452,8 +496,8 @@ Status decode_block(BlockCoding coding, VoxelType type, Dims shape,
                       "code size " + std::to_string(code_bytes) + " is impossible for " +
                           std::to_string(n) + " voxels",
                       static_cast<int64_t>(base_offset + 12), "code_size");
-  std::vector<uint8_t> codes(code_bytes);
-  V4D_RETURN_IF_ERROR(inflate_exact(payload.subspan(16), codes, base_offset + 16));
+  std::span<uint8_t> codes = scratch(t_decoded_stream, code_bytes);
+  V4D_RETURN_IF_ERROR(decompress_exact(coding, payload.subspan(16), codes, base_offset + 16));
   const auto p = static_cast<Predictor>(predictor);
   bool ok = visit_voxel_type(type, [&](auto tag) {
     using T = decltype(tag);

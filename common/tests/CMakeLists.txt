@@ -16,9 +16,11 @@ v4d_add_test(v4d_common_test
     nifti_io_test.cc
     phantom_test.cc
     raw_io_test.cc
+    read_ahead_test.cc
     status_test.cc
     thread_pool_test.cc
     volume_test.cc
+    zstd_frame_test.cc
   LIBS v4d::common v4d_test_util NIFTI2::nifti2)
 
 # Real NIfTI files from Debian's python3-nibabel, fetched into a git-ignored cache by the

@@ -33,6 +33,19 @@ TEST(AtomicFile, given_commit_expect_final_file_with_content_and_no_temporary) {
   EXPECT_NE(st.st_mode & S_IRGRP, 0u) << "permissions follow the umask, not mkstemp's 0600";
 }
 
+TEST(AtomicFile, given_write_at_expect_bytes_overwritten_and_appends_continue_at_the_end) {
+  TempDir dir;
+  const auto path = dir / "patched.bin";
+  auto file = AtomicFile::create(path);
+  ASSERT_TRUE(file.ok());
+  ASSERT_TRUE(file->write(bytes_of("....body")).ok());
+  ASSERT_TRUE(file->write_at(0, bytes_of("head")).ok());
+  ASSERT_TRUE(file->write(bytes_of("!")).ok());
+  ASSERT_TRUE(file->commit().ok());
+  const std::string expected = "headbody!";
+  EXPECT_EQ(testing::read_bytes(path), std::vector<uint8_t>(expected.begin(), expected.end()));
+}
+
 TEST(AtomicFile, given_no_commit_expect_old_file_untouched_and_temporary_removed) {
   TempDir dir;
   const auto path = dir / "keep.txt";

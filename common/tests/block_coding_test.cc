@@ -47,11 +47,14 @@ double max_abs_diff(VoxelType type, std::span<const uint8_t> a, std::span<const 
 const VoxelType kTypes[] = {VoxelType::kU8, VoxelType::kU16, VoxelType::kI16, VoxelType::kF32};
 const Dims kShapes[] = {{1, 1, 1}, {5, 3, 2}, {16, 16, 16}, {7, 1, 9}};
 
+constexpr BlockCoding kAllCodings[] = {BlockCoding::kRaw, BlockCoding::kPredictDeflate, BlockCoding::kQuantized,
+                                       BlockCoding::kPredictZstd, BlockCoding::kQuantizedZstd};
+
 TEST(BlockCoding, given_lossless_codings_expect_bit_exact_round_trip) {
   for (VoxelType type : kTypes) {
     for (Dims s : kShapes) {
       const auto voxels = sample_block(type, s, 3);
-      for (BlockCoding c : {BlockCoding::kRaw, BlockCoding::kPredictDeflate}) {
+      for (BlockCoding c : {BlockCoding::kRaw, BlockCoding::kPredictDeflate, BlockCoding::kPredictZstd}) {
         auto enc = encode_block(c, type, s, voxels);
         ASSERT_TRUE(enc.ok()) << enc.status().to_string();
         EXPECT_EQ(enc->reconstruction, voxels);
@@ -94,16 +97,18 @@ TEST(BlockCoding, given_quantized_expect_every_voxel_within_the_bound) {
   for (VoxelType type : kTypes) {
     for (Dims s : kShapes) {
       for (double bound : {0.0, 0.5, 1.0, 3.0, 40.0, 1000.0}) {
+       for (BlockCoding c : {BlockCoding::kQuantized, BlockCoding::kQuantizedZstd}) {
         const auto voxels = sample_block(type, s, 11);
-        auto enc = encode_block(BlockCoding::kQuantized, type, s, voxels, bound);
+        auto enc = encode_block(c, type, s, voxels, bound);
         ASSERT_TRUE(enc.ok()) << enc.status().to_string();
         std::vector<uint8_t> out(voxels.size());
-        Status st = decode_block(BlockCoding::kQuantized, type, s, enc->payload, out);
+        Status st = decode_block(c, type, s, enc->payload, out);
         ASSERT_TRUE(st.ok()) << st.to_string();
         EXPECT_EQ(out, enc->reconstruction) << "the encoder's reconstruction is what a decoder gets";
         const double effective = type == VoxelType::kF32 ? bound : std::floor(bound);
         EXPECT_LE(max_abs_diff(type, voxels, out), effective)
-            << voxel_type_name(type) << " " << to_string(s) << " bound " << bound;
+            << voxel_type_name(type) << " " << to_string(s) << " bound " << bound << " " << block_coding_name(c);
+       }
       }
     }
   }
@@ -123,7 +128,7 @@ TEST(BlockCoding, given_damaged_payloads_expect_errors_never_crashes) {
   const Dims s{6, 5, 4};
   for (VoxelType type : kTypes) {
     const auto voxels = sample_block(type, s, 2);
-    for (BlockCoding c : {BlockCoding::kRaw, BlockCoding::kPredictDeflate, BlockCoding::kQuantized}) {
+    for (BlockCoding c : kAllCodings) {
       const auto payload = encode_block(c, type, s, voxels, 2.0)->payload;
       std::vector<uint8_t> out(voxels.size());
       for (size_t cut = 0; cut < payload.size(); ++cut) {
@@ -140,6 +145,23 @@ TEST(BlockCoding, given_damaged_payloads_expect_errors_never_crashes) {
   std::vector<uint8_t> out(8);
   EXPECT_EQ(decode_block(static_cast<BlockCoding>(9), VoxelType::kU8, {2, 2, 2}, out, out).code(),
             ErrorCode::kCorrupt);
+}
+
+TEST(BlockCoding, given_zstd_variant_expect_coding_1_or_2_with_only_the_stream_changed) {
+  const Dims s{8, 8, 8};
+  const auto voxels = sample_block(VoxelType::kU16, s, 3);
+  const auto deflated = encode_block(BlockCoding::kQuantized, VoxelType::kU16, s, voxels, 3)->payload;
+  const auto zstd = encode_block(BlockCoding::kQuantizedZstd, VoxelType::kU16, s, voxels, 3)->payload;
+  ASSERT_GT(zstd.size(), 16u);
+  EXPECT_TRUE(std::equal(zstd.begin(), zstd.begin() + 16, deflated.begin())) << "same quantizer header";
+  const uint32_t zstd_magic = 0xFD2FB528;
+  uint32_t magic;
+  std::memcpy(&magic, zstd.data() + 16, 4);
+  EXPECT_EQ(magic, zstd_magic);
+  // A deflate stream under a zstd coding id is rejected, and the other way round.
+  std::vector<uint8_t> out(voxels.size());
+  EXPECT_EQ(decode_block(BlockCoding::kQuantizedZstd, VoxelType::kU16, s, deflated, out).code(), ErrorCode::kCorrupt);
+  EXPECT_FALSE(decode_block(BlockCoding::kQuantized, VoxelType::kU16, s, zstd, out).ok());
 }
 
 TEST(BlockCoding, given_hostile_quantizer_header_expect_corrupt) {
@@ -166,10 +188,11 @@ namespace {
 TEST(BlockCoding, given_payload_size_expect_decoded_size_capped_by_what_deflate_can_expand) {
   EXPECT_EQ(max_decoded_bytes(BlockCoding::kRaw, 100, VoxelType::kU16), 100u);
   EXPECT_LT(max_decoded_bytes(BlockCoding::kPredictDeflate, 10, VoxelType::kU16), 12000u);
+  EXPECT_LT(max_decoded_bytes(BlockCoding::kPredictZstd, 10, VoxelType::kU16), 400000u);  // 3 RLE blocks
   // Every real payload fits its cap.
   const Dims s{16, 16, 16};
   std::vector<uint8_t> zeros(s.voxel_count() * 2, 0);
-  for (BlockCoding c : {BlockCoding::kRaw, BlockCoding::kPredictDeflate, BlockCoding::kQuantized}) {
+  for (BlockCoding c : kAllCodings) {
     auto enc = encode_block(c, VoxelType::kU16, s, zeros, 3);
     ASSERT_TRUE(enc.ok());
     EXPECT_GE(max_decoded_bytes(c, enc->payload.size(), VoxelType::kU16), zeros.size()) << block_coding_name(c);

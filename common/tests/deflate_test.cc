@@ -4,18 +4,12 @@
 
 #include <chrono>
 
+#include "test_util.h"
+
 namespace v4d {
 namespace {
 
-std::vector<uint8_t> sample(size_t n) {
-  std::vector<uint8_t> v(n);
-  uint32_t x = 12345;
-  for (size_t i = 0; i < n; ++i) {
-    x = x * 1103515245u + 12345u;
-    v[i] = static_cast<uint8_t>((i % 64 < 32) ? i & 7 : x >> 24);  // half compressible
-  }
-  return v;
-}
+std::vector<uint8_t> sample(size_t n) { return testing::half_compressible_bytes(n, 12345u); }
 
 TEST(Deflate, round_trips_and_compresses) {
   const auto data = sample(100000);

@@ -72,6 +72,16 @@ std::unique_ptr<InMemorySequence> make_test_sequence(VoxelType type, Dims dims, 
   return std::move(seq).value();
 }
 
+std::vector<uint8_t> half_compressible_bytes(size_t n, uint32_t seed) {
+  std::vector<uint8_t> v(n);
+  uint32_t x = seed;
+  for (size_t i = 0; i < n; ++i) {
+    x = x * 1103515245u + 12345u;
+    v[i] = static_cast<uint8_t>((i % 64 < 32) ? i & 7 : x >> 24);
+  }
+  return v;
+}
+
 std::vector<uint8_t> read_bytes(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};

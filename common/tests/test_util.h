@@ -30,6 +30,8 @@ class TempDir {
 // anisotropic spacing, scaling, TR in ms, free-form metadata.
 std::unique_ptr<InMemorySequence> make_test_sequence(VoxelType type, Dims dims, uint32_t steps);
 
+// n bytes, half runs of small values and half pseudo-random: compressible, not trivially.
+std::vector<uint8_t> half_compressible_bytes(size_t n, uint32_t seed);
 std::vector<uint8_t> read_bytes(const std::filesystem::path& path);
 void write_bytes(const std::filesystem::path& path, const std::vector<uint8_t>& bytes);
 

@@ -6,6 +6,7 @@
 
 #include "format.h"
 #include "mvd/reader.h"
+#include "v4d/byte_buffer.h"
 #include "v4d/checked_math.h"
 #include "v4d/crc32.h"
 #include "v4d/deflate.h"
@@ -26,7 +27,7 @@ struct LiveKeyBlock {
   KeyBlockKind kind = KeyBlockKind::kVoxels;
   v4d::Dims shape;
   double value = 0;
-  std::vector<uint8_t> voxels;
+  v4d::ByteBuffer voxels;
   uint32_t first_use = 0;
   uint32_t last_volume_number = 0;
   bool live = false;
@@ -65,6 +66,25 @@ struct Reader::State {
   std::vector<uint32_t> table, previous_table;
   std::vector<uint8_t> changed;
   StepFrame frame;
+  // Buffers of released KeyBlocks, handed to new ones: streaming then neither churns the
+  // allocator nor gives pages back to the kernel only to fault them in again. Together with the
+  // live KeyBlocks they never exceed the live pool's peak.
+  std::vector<v4d::ByteBuffer> spare;
+  v4d::ByteBuffer record;  // the current step record's table and KeyBlocks
+
+  void recycle(v4d::ByteBuffer& b) {
+    if (b.capacity() > 0) spare.push_back(std::move(b));
+    b = v4d::ByteBuffer();
+  }
+  v4d::ByteBuffer take_buffer(size_t bytes) {
+    v4d::ByteBuffer b;
+    if (!spare.empty()) {
+      b = std::move(spare.back());
+      spare.pop_back();
+    }
+    b.resize(bytes);  // no zeroing: the decoder writes every byte
+    return b;
+  }
 
   Status load_index();
   Status scan_govs();
@@ -194,6 +214,7 @@ Status Reader::State::load_gov(size_t g) {
                       ErrorCode::kCorrupt, "keyblock_count exceeds what the GOV can hold",
                       static_cast<int64_t>(info_g.offset + 24), "keyblock_count");
   info.govs[g].keyblock_count = h.keyblock_count;
+  for (LiveKeyBlock& k : keyblocks) recycle(k.voxels);
   keyblocks.clear();
   keyblocks.resize(h.keyblock_count);
   defined = 0;
@@ -230,7 +251,11 @@ Status Reader::State::read_step_record(uint32_t live_from) {
                           uint64_t{s.new_keyblock_count} * format::kKeyBlockRecordHeaderSize > s.keyblocks_size,
                       ErrorCode::kCorrupt, "new_keyblock_count out of range", static_cast<int64_t>(at + 4),
                       "new_keyblock_count");
-  V4D_ASSIGN_OR_RETURN(auto payload, v4d::read_range(*source, body, uint64_t{s.table_size} + s.keyblocks_size));
+  // The record's bytes (sizes checked against the GOV, which lies inside the file, above), in a
+  // buffer kept from step to step.
+  record.resize(static_cast<size_t>(uint64_t{s.table_size} + s.keyblocks_size));
+  V4D_RETURN_IF_ERROR(source->read(body, record));
+  const std::span<const uint8_t> payload(record);
   uint32_t crc = v4d::crc32(std::span(head).first(24));
   crc = v4d::crc32(payload, crc);
   V4D_RETURN_ERROR_IF(crc != s.crc, ErrorCode::kChecksumMismatch,
@@ -241,7 +266,7 @@ Status Reader::State::read_step_record(uint32_t live_from) {
   const uint64_t nb = grid->block_count();
   const uint64_t raw_size = nb * 4;
   std::vector<uint8_t> raw;
-  const auto coded = std::span<const uint8_t>(payload).first(s.table_size);
+  const auto coded = payload.first(s.table_size);
   // An inflated table is at most 1032 times its deflated size: refuse bigger claims before
   // allocating (a hostile grid of 1-voxel blocks could otherwise ask for gigabytes).
   V4D_RETURN_ERROR_IF(s.table_coding != format::TableCoding::kRaw && raw_size > uint64_t{s.table_size} * 1032 + 1024,
@@ -271,7 +296,7 @@ Status Reader::State::read_step_record(uint32_t live_from) {
   for (LiveKeyBlock& k : keyblocks) {
     if (k.live && k.last_volume_number < s.step) {
       k.live = false;
-      std::vector<uint8_t>().swap(k.voxels);
+      recycle(k.voxels);
     }
   }
 
@@ -301,7 +326,7 @@ Status Reader::State::read_step_record(uint32_t live_from) {
 
   // The new KeyBlocks: headers checked in order, then the payloads decoded in parallel (each into
   // its own KeyBlock, so the result does not depend on the thread count).
-  ByteReader r(std::span<const uint8_t>(payload).subspan(s.table_size), body + s.table_size);
+  ByteReader r(payload.subspan(s.table_size), body + s.table_size);
   const uint64_t last_step = uint64_t{g.first_step} + g.step_count - 1;
   struct PendingPayload {
     uint32_t keyblock;
@@ -324,7 +349,7 @@ Status Reader::State::read_step_record(uint32_t live_from) {
     kb.first_use = s.step;
     kb.last_volume_number = h.last_volume_number;
     kb.live = true;
-    kb.voxels.clear();
+    recycle(kb.voxels);
     if (h.kind == format::KeyBlockKind::kHomogeneous) {
       V4D_RETURN_ERROR_IF(!representable(h.value, info.volume.type), ErrorCode::kCorrupt,
                           "homogeneous value is not a voxel value", static_cast<int64_t>(record_at + 16),
@@ -347,10 +372,13 @@ Status Reader::State::read_step_record(uint32_t live_from) {
     }
   }
   std::vector<Status> decoded(pending.size());
+  for (const PendingPayload& p : pending) {
+    LiveKeyBlock& kb = keyblocks[p.keyblock];
+    kb.voxels = take_buffer(kb.shape.voxel_count() * voxel_size);
+  }
   v4d::default_thread_pool().parallel_for(pending.size(), [&](size_t i) {
     const PendingPayload& p = pending[i];
     LiveKeyBlock& kb = keyblocks[p.keyblock];
-    kb.voxels.resize(kb.shape.voxel_count() * voxel_size);
     decoded[i] = v4d::decode_block(p.coding, info.volume.type, kb.shape, p.bytes, kb.voxels, p.offset);
   });
   for (const Status& st : decoded) V4D_RETURN_IF_ERROR(st);
@@ -501,6 +529,16 @@ v4d::Result<KeyBlockView> Reader::keyblock(uint32_t index) const {
   return KeyBlockView{k.kind, k.shape, k.value, k.voxels, k.first_use, k.last_volume_number};
 }
 
+namespace {
+// Block rows are short (32 bytes for 16 u16 voxels): copied in 16-byte moves the compiler
+// inlines rather than through a call to memcpy per row.
+inline void copy_row(uint8_t* dst, const uint8_t* src, size_t n) {
+  size_t i = 0;
+  for (; i + 16 <= n; i += 16) std::memcpy(dst + i, src + i, 16);
+  if (i < n) std::memcpy(dst + i, src + i, n - i);
+}
+}  // namespace
+
 Status Reader::reconstruct(v4d::Volume& out) const {
   const State& s = *state_;
   V4D_RETURN_ERROR_IF(!s.have_frame || s.gov < 0, ErrorCode::kInvalidArgument, "no step decoded yet");
@@ -509,30 +547,29 @@ Status Reader::reconstruct(v4d::Volume& out) const {
   const size_t vs = s.voxel_size;
   uint8_t* dst = out.bytes().data();
   const v4d::Dims d = info.dims;
+  static constexpr uint8_t kZeroRow[format::kMaxBlockEdge * 4] = {};
   v4d::default_thread_pool().parallel_for(s.grid->block_count(), [&](size_t b) {
     const v4d::Dims o = s.grid->origin(b), sh = s.grid->shape(b);
     const uint32_t e = s.table[b];
-    std::vector<uint8_t> fill;
-    const uint8_t* src = nullptr;
-    if (e != kEmptyBlock && s.keyblocks[e].kind == KeyBlockKind::kVoxels) src = s.keyblocks[e].voxels.data();
-    if (e != kEmptyBlock && s.keyblocks[e].kind == KeyBlockKind::kHomogeneous) {
-      fill.resize(sh.x * vs);
+    const size_t row_bytes = sh.x * vs;
+    // Rows of voxels, or one row repeated (stride 0) for empty and homogeneous blocks.
+    const uint8_t* src = kZeroRow;
+    size_t stride = 0;
+    uint8_t fill[format::kMaxBlockEdge * 4];
+    if (e != kEmptyBlock && s.keyblocks[e].kind == KeyBlockKind::kVoxels) {
+      src = s.keyblocks[e].voxels.data();
+      stride = row_bytes;
+    } else if (e != kEmptyBlock) {
       v4d::visit_voxel_type(info.type, [&](auto tag) {
         using T = decltype(tag);
         const T v = static_cast<T>(s.keyblocks[e].value);
-        for (uint32_t x = 0; x < sh.x; ++x) std::memcpy(fill.data() + x * vs, &v, vs);
+        for (uint32_t x = 0; x < sh.x; ++x) std::memcpy(fill + x * vs, &v, vs);
       });
+      src = fill;
     }
     for (uint32_t z = 0; z < sh.z; ++z) {
-      for (uint32_t y = 0; y < sh.y; ++y) {
-        uint8_t* row = dst + ((uint64_t{o.z + z} * d.y + (o.y + y)) * d.x + o.x) * vs;
-        if (src != nullptr) {
-          std::memcpy(row, src + (uint64_t{z} * sh.y + y) * sh.x * vs, sh.x * vs);
-        } else if (!fill.empty()) {
-          std::memcpy(row, fill.data(), sh.x * vs);
-        } else {
-          std::memset(row, 0, sh.x * vs);
-        }
+      for (uint32_t y = 0; y < sh.y; ++y, src += stride) {
+        copy_row(dst + ((uint64_t{o.z + z} * d.y + (o.y + y)) * d.x + o.x) * vs, src, row_bytes);
       }
     }
   });

@@ -2,6 +2,7 @@
 // writes header, GOVs, index and footer in file order, so a file cut short keeps every
 // complete GOV.
 #include <cmath>
+#include <cstring>
 #include <string>
 
 #include "enc_gov.h"
@@ -29,12 +30,18 @@ Status validate(const EncoderOptions& o) {
                       "quantizer share must be in 0..1 (or < 0 for automatic)");
   V4D_RETURN_ERROR_IF(o.deflate_level < 1 || o.deflate_level > 9, ErrorCode::kInvalidArgument,
                       "deflate level must be 1..9");
+  const v4d::EntropyOptions& e = o.payload_entropy;
+  const bool zstd = e.coder == v4d::EntropyCoder::kZstd;
+  V4D_RETURN_ERROR_IF(e.level != -1 && (e.level < (zstd ? 1 : 0) || e.level > (zstd ? 19 : 9)),
+                      ErrorCode::kInvalidArgument, "payload entropy level must be 1..19 for zstd, 0..9 for deflate");
   return v4d::ok_status();
 }
 
-// Encodes into `write`, a sink that receives the file's bytes in order.
-template <class Sink>
-Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& options, EncodeStats* stats, Sink&& write) {
+// Encodes into `write`, a sink that receives the file's bytes in order; `write_at(offset, bytes)`
+// overwrites bytes already written (GOV headers).
+template <class Write, class WriteAt>
+Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& options, EncodeStats* stats, Write&& write,
+                   WriteAt&& write_at) {
   V4D_RETURN_IF_ERROR(validate(options));
   const v4d::VolumeInfo& info = input.info();
   V4D_RETURN_IF_ERROR(info.validate());
@@ -51,6 +58,8 @@ Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& options, En
   header.error_bound = effective.error_bound;
   header.block = effective.block;
   header.gov_length = std::min(effective.gov_length, steps);
+  // Deflate-only files stay readable by 1.0 decoders.
+  header.version_minor = options.payload_entropy.coder == v4d::EntropyCoder::kZstd ? 1 : 0;
   const auto header_bytes = format::write_file_header(header);
   V4D_RETURN_IF_ERROR(write(header_bytes));
   uint64_t offset = header_bytes.size();
@@ -77,11 +86,15 @@ Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& options, En
       gov.add_step(step, pool);
       if (options.progress) options.progress(t + 1, steps);
     }
+    // The input volume is not needed while the GOV is encoded: give its memory back.
+    step = v4d::Volume();
+    const enc::GovSink sink{write, [&, gov_offset = offset](std::span<const uint8_t> gov_header) {
+                              return write_at(gov_offset, gov_header);
+                            }};
     V4D_ASSIGN_OR_RETURN(enc::GovResult r,
-                         enc::encode_gov(gov, static_cast<uint32_t>(index.size()), first, effective, pool));
-    V4D_RETURN_IF_ERROR(write(r.bytes));
+                         enc::encode_gov(gov, static_cast<uint32_t>(index.size()), first, effective, pool, sink));
     index.push_back({offset, first, count});
-    offset += r.bytes.size();
+    offset += r.size;
     local.empty_blocks += r.empty_blocks;
     local.homogeneous_keyblocks += r.homogeneous;
     local.voxel_keyblocks += r.voxel_keyblocks;
@@ -105,18 +118,25 @@ Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& options, En
 Status encode(v4d::VolumeSequence& input, const std::filesystem::path& path, const EncoderOptions& options,
               EncodeStats* stats) {
   V4D_ASSIGN_OR_RETURN(v4d::AtomicFile file, v4d::AtomicFile::create(path));
-  V4D_RETURN_IF_ERROR(encode_into(input, options, stats,
-                                  [&](std::span<const uint8_t> bytes) { return file.write(bytes); }));
+  V4D_RETURN_IF_ERROR(encode_into(
+      input, options, stats, [&](std::span<const uint8_t> bytes) { return file.write(bytes); },
+      [&](uint64_t offset, std::span<const uint8_t> bytes) { return file.write_at(offset, bytes); }));
   return file.commit();
 }
 
 v4d::Result<std::vector<uint8_t>> encode_to_memory(v4d::VolumeSequence& input, const EncoderOptions& options,
                                                    EncodeStats* stats) {
   std::vector<uint8_t> out;
-  V4D_RETURN_IF_ERROR(encode_into(input, options, stats, [&](std::span<const uint8_t> bytes) {
-    out.insert(out.end(), bytes.begin(), bytes.end());
-    return v4d::ok_status();
-  }));
+  V4D_RETURN_IF_ERROR(encode_into(
+      input, options, stats,
+      [&](std::span<const uint8_t> bytes) {
+        out.insert(out.end(), bytes.begin(), bytes.end());
+        return v4d::ok_status();
+      },
+      [&](uint64_t offset, std::span<const uint8_t> bytes) {
+        std::memcpy(out.data() + offset, bytes.data(), bytes.size());
+        return v4d::ok_status();
+      }));
   return out;
 }
 

@@ -429,7 +429,7 @@ v4d::Result<KeyBlock> make_keyblock(const Clusterer<T>& clusterer, const Cluster
   const std::span<const uint8_t> bytes(reinterpret_cast<const uint8_t*>(k.data()), n * sizeof(T));
   const double q = options.mode == ErrorMode::kMaxAbs ? clusterer.quantizer_bound() : 0.0;
   V4D_ASSIGN_OR_RETURN(v4d::AutoEncodedBlock chosen,
-                       v4d::encode_block_auto(gov.type(), shape, bytes, q, options.deflate_level));
+                       v4d::encode_block_auto(gov.type(), shape, bytes, q, options.payload_entropy));
   kb.coding = chosen.coding;
   v4d::EncodedBlock& enc = chosen.block;
   kb.payload = std::move(enc.payload);
@@ -447,10 +447,10 @@ v4d::Result<KeyBlock> make_keyblock(const Clusterer<T>& clusterer, const Cluster
 }
 
 // A block that is its own KeyBlock, stored losslessly (orphans of the check above).
-v4d::Result<KeyBlock> make_exact_keyblock(const GovBlocks& gov, const Member& m, int level) {
+v4d::Result<KeyBlock> make_exact_keyblock(const GovBlocks& gov, const Member& m, v4d::EntropyOptions entropy) {
   KeyBlock kb;
   kb.shape = gov.grid().shape(m.b);
-  V4D_ASSIGN_OR_RETURN(v4d::AutoEncodedBlock chosen, v4d::encode_block_auto(gov.type(), kb.shape, gov.block(m.t, m.b), 0, level));
+  V4D_ASSIGN_OR_RETURN(v4d::AutoEncodedBlock chosen, v4d::encode_block_auto(gov.type(), kb.shape, gov.block(m.t, m.b), 0, entropy));
   kb.coding = chosen.coding;
   kb.payload = std::move(chosen.block.payload);
   return kb;
@@ -505,7 +505,8 @@ double automatic_quantizer_share(const GovBlocks& gov, double bound) {
 
 template <class T>
 v4d::Result<GovResult> encode_gov_typed(const GovBlocks& gov, uint32_t gov_index, uint32_t first_step,
-                                        const EncoderOptions& requested, v4d::ThreadPool& pool) {
+                                        const EncoderOptions& requested, v4d::ThreadPool& pool,
+                                        const GovSink& sink) {
   GovResult result;
   EncoderOptions options = requested;
   if (options.mode == ErrorMode::kMaxAbs && options.quantizer_share < 0) {
@@ -530,40 +531,51 @@ v4d::Result<GovResult> encode_gov_typed(const GovBlocks& gov, uint32_t gov_index
         if (uint32_t id = assign[t * nb + b]; id != kNone) members[fill[id]++] = {t, b};
   }
 
-  // KeyBlocks in parallel: each cluster writes only its own slot.
-  std::vector<KeyBlock> keyblocks(clusters.size());
-  std::vector<std::vector<Member>> orphans(clusters.size());
-  std::vector<double> max_abs(clusters.size(), 0), max_ned(clusters.size(), 0);
-  std::vector<Status> status(clusters.size());
-  pool.parallel_for(clusters.size(), [&](size_t id) {
-    auto kb = make_keyblock(clusterer, clusters[id], gov,
-                            std::span(members).subspan(start[id], start[id + 1] - start[id]), options,
-                            orphans[id], max_abs[id], max_ned[id]);
-    if (kb.ok()) keyblocks[id] = std::move(kb).value();
-    else status[id] = kb.status();
-  });
-  for (const Status& s : status) V4D_RETURN_IF_ERROR(s);
-  for (size_t id = 0; id < clusters.size(); ++id) {
-    result.max_abs_error = std::max(result.max_abs_error, max_abs[id]);
-    result.max_ned = std::max(result.max_ned, max_ned[id]);
-    for (const Member& m : orphans[id]) {
-      V4D_ASSIGN_OR_RETURN(KeyBlock kb, make_exact_keyblock(gov, m, options.deflate_level));
-      assign[m.t * nb + m.b] = static_cast<uint32_t>(keyblocks.size());
-      keyblocks.push_back(std::move(kb));
-    }
+  // Step by step: the KeyBlocks first used at step t are made (in parallel, each cluster writing
+  // only its own slot), the step record is written out, and their payloads are freed. The
+  // encoder thus holds the GOV's blocks plus about one step of payloads, never the whole GOV's
+  // output. The GOV header, whose sizes are known only at the end, is patched last.
+  std::vector<std::vector<uint32_t>> first_used_at(gov.steps());
+  for (uint32_t id = 0; id < clusters.size(); ++id) {
+    if (start[id + 1] > start[id]) first_used_at[members[start[id]].t].push_back(id);
   }
-
-  // Number KeyBlocks in order of first use and find each one's last volume number.
-  std::vector<uint32_t> number(keyblocks.size(), kNone), last_use(keyblocks.size(), 0);
-  for (uint32_t t = 0; t < gov.steps(); ++t)
-    for (uint64_t b = 0; b < nb; ++b)
-      if (uint32_t id = assign[t * nb + b]; id != kNone) last_use[id] = first_step + t;
-
-  v4d::ByteWriter out;
-  out.zeros(format::kGovHeaderSize);  // written last, when sizes are known
+  std::vector<KeyBlock> keyblocks(clusters.size());
+  std::vector<uint32_t> number(clusters.size(), kNone), last_use(clusters.size(), 0);
+  V4D_RETURN_IF_ERROR(sink.write(std::vector<uint8_t>(format::kGovHeaderSize, 0)));
+  uint64_t gov_size = format::kGovHeaderSize;
   uint32_t next_number = 0;
   std::vector<uint32_t> table(nb), previous;
   for (uint32_t t = 0; t < gov.steps(); ++t) {
+    const std::vector<uint32_t>& ids = first_used_at[t];
+    std::vector<std::vector<Member>> orphans(ids.size());
+    std::vector<double> max_abs(ids.size(), 0), max_ned(ids.size(), 0);
+    std::vector<Status> status(ids.size());
+    pool.parallel_for(ids.size(), [&](size_t i) {
+      const uint32_t id = ids[i];
+      auto kb = make_keyblock(clusterer, clusters[id], gov,
+                              std::span(members).subspan(start[id], start[id + 1] - start[id]), options,
+                              orphans[i], max_abs[i], max_ned[i]);
+      if (kb.ok()) keyblocks[id] = std::move(kb).value();
+      else status[i] = kb.status();
+    });
+    for (const Status& st : status) V4D_RETURN_IF_ERROR(st);
+    for (size_t i = 0; i < ids.size(); ++i) {
+      result.max_abs_error = std::max(result.max_abs_error, max_abs[i]);
+      result.max_ned = std::max(result.max_ned, max_ned[i]);
+      for (const Member& m : orphans[i]) {
+        V4D_ASSIGN_OR_RETURN(KeyBlock kb, make_exact_keyblock(gov, m, options.payload_entropy));
+        assign[m.t * nb + m.b] = static_cast<uint32_t>(keyblocks.size());
+        keyblocks.push_back(std::move(kb));
+        number.push_back(kNone);
+        last_use.push_back(first_step + m.t);
+      }
+      // The cluster's last volume number, over the members it kept.
+      const uint32_t id = ids[i];
+      for (uint64_t j = start[id]; j < start[id + 1]; ++j) {
+        if (assign[members[j].t * nb + members[j].b] == id) last_use[id] = first_step + members[j].t;
+      }
+    }
+
     std::vector<uint32_t> fresh;
     for (uint64_t b = 0; b < nb; ++b) {
       const uint32_t id = assign[t * nb + b];
@@ -578,60 +590,70 @@ v4d::Result<GovResult> encode_gov_typed(const GovBlocks& gov, uint32_t gov_index
       table[b] = number[id];
     }
     V4D_ASSIGN_OR_RETURN(auto coded, encode_table(table, t > 0 ? &previous : nullptr, options.deflate_level));
-    v4d::ByteWriter records;
-    for (uint32_t id : fresh) {
-      KeyBlock& kb = keyblocks[id];
+    // The KeyBlock record headers; payloads go out from the KeyBlocks themselves, so the step's
+    // payloads are never copied into one buffer.
+    std::vector<v4d::ByteWriter> heads(fresh.size());
+    uint64_t keyblocks_size = 0;
+    for (size_t i = 0; i < fresh.size(); ++i) {
+      const KeyBlock& kb = keyblocks[fresh[i]];
       format::KeyBlockRecordHeader h;
       h.kind = kb.kind;
       h.coding = kb.coding;
       h.shape = kb.shape;
-      h.last_volume_number = last_use[id];
+      h.last_volume_number = last_use[fresh[i]];
       h.value = kb.value;
       h.payload_size = kb.payload.size();
-      format::write_keyblock_record_header(records, h);
-      records.bytes(kb.payload);
+      format::write_keyblock_record_header(heads[i], h);
+      keyblocks_size += heads[i].size() + kb.payload.size();
       if (kb.kind == format::KeyBlockKind::kHomogeneous) ++result.homogeneous;
       else ++result.voxel_keyblocks;
-      std::vector<uint8_t>().swap(kb.payload);
     }
     format::StepRecordHeader s;
     s.step = first_step + t;
     s.new_keyblock_count = static_cast<uint32_t>(fresh.size());
     s.table_coding = coded.first;
     s.table_size = static_cast<uint32_t>(coded.second.size());
-    s.keyblocks_size = records.size();
+    s.keyblocks_size = keyblocks_size;
     v4d::ByteWriter head;
     format::write_step_record_header(head, s);
     uint32_t crc = v4d::crc32(head.data().first(24));
     crc = v4d::crc32(coded.second, crc);
-    crc = v4d::crc32(records.data(), crc);
+    for (size_t i = 0; i < fresh.size(); ++i) {
+      crc = v4d::crc32(heads[i].data(), crc);
+      crc = v4d::crc32(keyblocks[fresh[i]].payload, crc);
+    }
     s.crc = crc;
     v4d::ByteWriter sealed;
     format::write_step_record_header(sealed, s);
-    out.bytes(sealed.data());
-    out.bytes(coded.second);
-    out.bytes(records.data());
+    V4D_RETURN_IF_ERROR(sink.write(sealed.data()));
+    V4D_RETURN_IF_ERROR(sink.write(coded.second));
+    for (size_t i = 0; i < fresh.size(); ++i) {
+      std::vector<uint8_t>& payload = keyblocks[fresh[i]].payload;
+      V4D_RETURN_IF_ERROR(sink.write(heads[i].data()));
+      V4D_RETURN_IF_ERROR(sink.write(payload));
+      std::vector<uint8_t>().swap(payload);
+    }
+    gov_size += sealed.size() + coded.second.size() + keyblocks_size;
     previous = table;
   }
   format::GovHeader g;
   g.gov_index = gov_index;
   g.first_step = first_step;
   g.step_count = gov.steps();
-  g.gov_size = out.size();
+  g.gov_size = gov_size;
   g.keyblock_count = next_number;
   result.keyblock_count = next_number;
-  result.bytes = out.take();
-  const auto header = format::write_gov_header(g);
-  std::memcpy(result.bytes.data(), header.data(), header.size());
+  result.size = gov_size;
+  V4D_RETURN_IF_ERROR(sink.patch_header(format::write_gov_header(g)));
   return result;
 }
 
 }  // namespace
 
 v4d::Result<GovResult> encode_gov(const GovBlocks& gov, uint32_t gov_index, uint32_t first_step,
-                                  const EncoderOptions& options, v4d::ThreadPool& pool) {
+                                  const EncoderOptions& options, v4d::ThreadPool& pool, const GovSink& sink) {
   return v4d::visit_voxel_type(gov.type(), [&](auto tag) {
-    return encode_gov_typed<decltype(tag)>(gov, gov_index, first_step, options, pool);
+    return encode_gov_typed<decltype(tag)>(gov, gov_index, first_step, options, pool, sink);
   });
 }
 

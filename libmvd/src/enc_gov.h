@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <memory>
 #include <span>
 #include <vector>
@@ -55,17 +56,24 @@ class GovBlocks {
   uint32_t steps_ = 0;
 };
 
+// Where a GOV's bytes go, in file order. The GOV header comes first as zeros, and patch_header
+// overwrites it (the GOV's first kGovHeaderSize bytes) once its sizes are known.
+struct GovSink {
+  std::function<v4d::Status(std::span<const uint8_t>)> write;
+  std::function<v4d::Status(std::span<const uint8_t>)> patch_header;
+};
+
 struct GovResult {
-  std::vector<uint8_t> bytes;  // the GOV: header and step records
+  uint64_t size = 0;  // bytes written: the GOV header and step records
   uint32_t keyblock_count = 0;
   uint64_t empty_blocks = 0, homogeneous = 0, voxel_keyblocks = 0;
   double max_abs_error = 0, max_ned = 0;
   double quantizer_share = 0;  // the share used (kMaxAbs)
 };
 
-// Clusters and serializes one GOV whose first step is `first_step`.
+// Clusters and serializes one GOV whose first step is `first_step` into `sink`.
 v4d::Result<GovResult> encode_gov(const GovBlocks& gov, uint32_t gov_index, uint32_t first_step,
-                                  const EncoderOptions& options, v4d::ThreadPool& pool);
+                                  const EncoderOptions& options, v4d::ThreadPool& pool, const GovSink& sink);
 
 }  // namespace mvd::enc
 

@@ -43,7 +43,7 @@ std::vector<uint8_t> write_file_header(const FileHeader& h) {
   ByteWriter w;
   w.bytes(kFileMagic);
   w.u16(kVersionMajor);
-  w.u16(kVersionMinor);
+  w.u16(h.version_minor);
   w.u32(0);  // header_size, patched below
   w.u32(h.info.dims.x);
   w.u32(h.info.dims.y);

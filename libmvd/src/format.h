@@ -22,7 +22,8 @@ inline constexpr std::array<uint8_t, 8> kFooterMagic = {0x1A, 'M', 'V', 'D', 'I'
 inline constexpr uint32_t kGovMagic = 0x564F474D;    // "MGOV" little-endian
 inline constexpr uint32_t kIndexMagic = 0x5844494D;  // "MIDX"
 inline constexpr uint16_t kVersionMajor = 1;
-inline constexpr uint16_t kVersionMinor = 0;
+// Minor 1 added block codings 3 and 4 (zstd); a writer that uses none writes minor 0.
+inline constexpr uint16_t kVersionMinor = 1;
 
 inline constexpr size_t kHeaderFixedSize = 252;
 inline constexpr uint32_t kMaxHeaderSize = 16u << 20;
@@ -44,6 +45,7 @@ struct FileHeader {
   double error_bound = 0;
   v4d::Dims block{16, 16, 16};
   uint32_t gov_length = 1;
+  uint16_t version_minor = kVersionMinor;
 };
 std::vector<uint8_t> write_file_header(const FileHeader& h);
 // Parses the fixed part (at least kHeaderFixedSize bytes) to learn header_size.

@@ -101,6 +101,25 @@ TEST(Mvd, given_lossless_expect_bit_exact_round_trip_for_every_type_and_geometry
   }
 }
 
+TEST(Mvd, given_deflate_payloads_expect_a_1_0_file_decoding_to_what_zstd_payloads_decode_to) {
+  const auto steps = phantom_steps(v4d::PhantomKind::kVessels, VoxelType::kU16, {40, 36, 20}, 5);
+  auto seq = as_sequence(steps);
+  for (ErrorMode mode : {ErrorMode::kLossless, ErrorMode::kMaxAbs}) {
+    EncoderOptions zstd = options_for(mode, 20), deflate = zstd;
+    deflate.payload_entropy = {v4d::EntropyCoder::kDeflate, 6};
+    auto a = encode_to_memory(*seq, zstd), b = encode_to_memory(*seq, deflate);
+    ASSERT_TRUE(a.ok() && b.ok());
+    auto ra = open_bytes(*a), rb = open_bytes(*b);
+    ASSERT_TRUE(ra && rb);
+    EXPECT_EQ(ra->info().version_minor, 1);
+    EXPECT_EQ(rb->info().version_minor, 0) << "deflate-only files stay readable by 1.0 decoders";
+    const auto da = decode_all(*ra), db = decode_all(*rb);
+    ASSERT_EQ(da.size(), steps.size());
+    ASSERT_EQ(db.size(), steps.size());
+    for (size_t t = 0; t < steps.size(); ++t) EXPECT_TRUE(da[t] == db[t]) << "step " << t;
+  }
+}
+
 TEST(Mvd, given_periodic_data_expect_keyblocks_shared_across_time) {
   const auto steps = phantom_steps(v4d::PhantomKind::kHeart, VoxelType::kU16, {48, 48, 16}, 8, 0.0);
   auto seq = as_sequence(steps);

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
@@ -41,7 +42,7 @@ int mvd_info(const std::string& path, bool json) {
   mvd::Reader& r = **reader;
   const mvd::FileInfo& fi = r.info();
   nlohmann::json steps = nlohmann::json::array();
-  uint64_t homogeneous = 0, voxels = 0, empty = 0;
+  uint64_t homogeneous = 0, voxels = 0, empty = 0, peak_live = 0;
   Status status;
   for (const mvd::GovInfo& g : fi.govs) {
     status = r.seek(g.first_step);
@@ -56,7 +57,9 @@ int mvd_info(const std::string& path, bool json) {
       homogeneous += (*frame)->new_homogeneous;
       voxels += (*frame)->new_voxels;
       empty += empty_here;
+      peak_live = std::max(peak_live, r.live_bytes());
       steps.push_back({{"step", (*frame)->step}, {"bytes", (*frame)->record_size},
+                       {"live_keyblock_bytes", r.live_bytes()},
                        {"new_homogeneous", (*frame)->new_homogeneous}, {"new_voxels", (*frame)->new_voxels},
                        {"empty_blocks", empty_here}});
     }
@@ -87,6 +90,7 @@ int mvd_info(const std::string& path, bool json) {
                            {"step_count", g.step_count}, {"keyblocks", g.keyblock_count}});
     }
     j["keyblocks"] = {{"homogeneous", homogeneous}, {"voxels", voxels}, {"empty_block_uses", empty}};
+    j["peak_live_keyblock_bytes"] = peak_live;
     j["steps_detail"] = steps;
     j["metadata"] = v.metadata;
     if (!status.ok()) j["error"] = status.to_string();
@@ -107,6 +111,8 @@ int mvd_info(const std::string& path, bool json) {
     std::printf("KeyBlocks:   %llu with voxels, %llu homogeneous; %llu empty block uses\n",
                 static_cast<unsigned long long>(voxels), static_cast<unsigned long long>(homogeneous),
                 static_cast<unsigned long long>(empty));
+    std::printf("live pool:   at most %llu bytes of KeyBlock voxels held while streaming\n",
+                static_cast<unsigned long long>(peak_live));
     for (const auto& s : steps) {
       std::printf("  step %u: %llu bytes\n", s["step"].get<uint32_t>(), static_cast<unsigned long long>(s["bytes"].get<uint64_t>()));
     }

@@ -80,6 +80,7 @@ int run_metrics(int argc, char** argv) {
   }
   const ErrorStats total = all.stats(peak);
   print_stats("all", total);
+  std::printf("reference range %.9g .. %.9g\n", total.ref_min, total.ref_max);
   if (max_error && total.max_abs_error > *max_error) {
     std::fprintf(stderr, "v4d metrics: max abs error %.9g exceeds %.9g\n", total.max_abs_error,
                  *max_error);

@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "mvd/encoder.h"
 #include "mvd/reader.h"
+#include "v4d/read_ahead.h"
 #include "sequence_input.h"
 #include "v4d/metrics.h"
 #include "v4d/nifti_io.h"
@@ -52,7 +53,7 @@ class StepRange final : public VolumeSequence {
 int run_encode(int argc, char** argv) {
   constexpr const char* kName = "encode";
   auto args = Args::parse(argc, argv, {"--max-error", "--ned", "--block", "--gov", "--threads", "--size",
-                                       "--quantizer-share"},
+                                       "--quantizer-share", "--payload"},
                           {"--lossless", "--quiet"});
   if (!args.ok()) return usage_error(kName, args.status().message());
   if (args->wants_help()) return print_usage(kName);
@@ -90,6 +91,10 @@ int run_encode(int argc, char** argv) {
     auto v = parse_double(*q, "--quantizer-share");
     if (!v.ok() || *v < 0 || *v > 1) return usage_error(kName, "--quantizer-share takes 0..1");
     options.quantizer_share = *v;
+  }
+  if (auto p = args->value("--payload")) {
+    if (*p == "deflate") options.payload_entropy = {EntropyCoder::kDeflate, 6};
+    else if (*p != "zstd") return usage_error(kName, "--payload takes zstd or deflate");
   }
   std::unique_ptr<ThreadPool> pool;
   if (auto n = args->value("--threads")) {
@@ -147,7 +152,8 @@ int run_decode(int argc, char** argv) {
     count = static_cast<uint32_t>(*b - *a);
   }
   StepRange range(**input, first, count);
-  if (Status s = write_sequence(range, out); !s.ok()) return fail(kName, s);
+  ReadAheadSequence ahead(range);  // decode step t + 1 while step t is written
+  if (Status s = write_sequence(ahead, out); !s.ok()) return fail(kName, s);
   std::printf("wrote %s: steps %u..%u\n", out.c_str(), first, first + count - 1);
   return kExitOk;
 }

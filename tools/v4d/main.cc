@@ -29,7 +29,8 @@ constexpr Command kCommands[] = {
      run_convert},
     {"encode", "encode a 4D sequence (file or phantom name) as MVD, lossless or error-bounded",
      "usage: v4d encode IN OUT.mvd [--lossless | --max-error E | --ned D] [--block X,Y,Z]\n"
-     "                  [--gov N] [--threads N] [--quantizer-share F] [--size X,Y,Z,T] [--quiet]\n"
+     "                  [--gov N] [--threads N] [--quantizer-share F] [--payload zstd|deflate]\n"
+     "                  [--size X,Y,Z,T] [--quiet]\n"
      "  IN                 .nii, .nii.gz, .json, .mvd, or a phantom: vessels, heart, abdomen\n"
      "  --lossless         bit-exact (default): only identical blocks share a KeyBlock\n"
      "  --max-error E      every decoded voxel within E of the input (stored units)\n"
@@ -39,6 +40,8 @@ constexpr Command kCommands[] = {
      "  --threads N        worker threads (default: one per core)\n"
      "  --quantizer-share  --max-error: share of E for quantizing KeyBlocks, 0..1 (default:\n"
      "                     chosen per GOV from how far apart successive steps' blocks lie)\n"
+     "  --payload          KeyBlock entropy coder: zstd (default; MVD 1.1) or deflate (readable\n"
+     "                     by MVD 1.0 decoders; 3x slower to decode)\n"
      "  --size X,Y,Z,T     size of a phantom input (default 128,128,64,10)\n",
      run_encode},
     {"decode", "decode an MVD file (all steps, one, or a range) to NIfTI or raw + JSON",

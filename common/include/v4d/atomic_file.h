@@ -28,6 +28,9 @@ class AtomicFile {
 
   // Appends bytes at the end of the temporary file.
   Status write(std::span<const uint8_t> data);
+  // Overwrites bytes already written (at `offset` from the start), leaving the write position at
+  // the end: for headers whose sizes are known only after what follows them.
+  Status write_at(uint64_t offset, std::span<const uint8_t> data);
   // Flushes the temporary file to disk (fsync), renames it to the final name, and fsyncs the
   // folder. Also valid after another library wrote temp_path() by name.
   Status commit();

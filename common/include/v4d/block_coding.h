@@ -8,6 +8,8 @@
 //   kQuantized       error-bounded: Lorenzo prediction from already *decoded* neighbours, the
 //                    residual quantized uniformly so that every decoded voxel is within
 //                    `max_error` (stored units) of the input, the codes deflated (after SZ).
+//   kPredictZstd,    the same two, with a zstd frame in place of the zlib stream: as small or
+//   kQuantizedZstd   smaller, and three times faster to decode (the encoder's default).
 #ifndef V4D_BLOCK_CODING_H_
 #define V4D_BLOCK_CODING_H_
 
@@ -20,9 +22,24 @@
 
 namespace v4d {
 
-enum class BlockCoding : uint8_t { kRaw = 0, kPredictDeflate = 1, kQuantized = 2 };
+enum class BlockCoding : uint8_t {
+  kRaw = 0,
+  kPredictDeflate = 1,
+  kQuantized = 2,
+  kPredictZstd = 3,
+  kQuantizedZstd = 4,
+};
 bool is_valid_block_coding(uint8_t raw);
-const char* block_coding_name(BlockCoding coding);  // "raw", "predict-deflate", "quantized"
+// "raw", "predict-deflate", "quantized", "predict-zstd", "quantized-zstd"
+const char* block_coding_name(BlockCoding coding);
+
+// The entropy stage of the predictive codings, and its level: deflate 0..9, zstd 1..19; −1 is
+// the coder's default (deflate 6, zstd 3).
+enum class EntropyCoder : uint8_t { kDeflate, kZstd };
+struct EntropyOptions {
+  EntropyCoder coder = EntropyCoder::kZstd;
+  int level = -1;
+};
 
 struct EncodedBlock {
   std::vector<uint8_t> payload;
@@ -33,22 +50,24 @@ struct EncodedBlock {
 // Encodes `voxels` (shape.voxel_count() voxels of `type`, x fastest). For kQuantized, every decoded
 // voxel differs from the input by at most max_error (≥ 0; for integer types the effective bound is
 // floor(max_error)); f32 input must be finite. Other codings ignore max_error.
+// `level` is the entropy coder's (see EntropyOptions; −1 = its default).
 Result<EncodedBlock> encode_block(BlockCoding coding, VoxelType type, Dims shape,
                                   std::span<const uint8_t> voxels, double max_error = 0,
-                                  int deflate_level = 6);
+                                  int level = -1);
 
-// The coding a caller would want: the smallest (by an entropy estimate, deflating only the
+// The coding a caller would want: the smallest (by an entropy estimate, compressing only the
 // winner) of the lossless coding and, when max_error allows (≥ 1 for integer voxels, > 0 for
-// finite f32), the quantized one; raw when neither compresses.
+// finite f32), the quantized one, with the entropy coder asked for; raw when neither compresses.
 struct AutoEncodedBlock {
   BlockCoding coding = BlockCoding::kRaw;
   EncodedBlock block;
 };
 Result<AutoEncodedBlock> encode_block_auto(VoxelType type, Dims shape, std::span<const uint8_t> voxels,
-                                           double max_error, int deflate_level = 6);
+                                           double max_error, EntropyOptions entropy = {});
 
 // The most bytes of voxels a payload of `payload_size` bytes can decode to in `coding` (deflate
-// expands at most 1032:1): decoders check a block's declared size against it before allocating.
+// expands at most 1032:1, zstd 32768:1): decoders check a block's declared size against it
+// before allocating.
 uint64_t max_decoded_bytes(BlockCoding coding, uint64_t payload_size, VoxelType type);
 
 // Decodes `payload` into `out` (exactly shape.voxel_count() · voxel_size(type) bytes). Validates

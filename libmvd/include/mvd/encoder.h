@@ -18,6 +18,7 @@
 
 #include "mvd/types.h"
 #include "v4d/status.h"
+#include "v4d/block_coding.h"
 #include "v4d/thread_pool.h"
 #include "v4d/volume_sequence.h"
 
@@ -37,8 +38,11 @@ struct EncoderOptions {
   // successive steps typically lie within reach of the clustering, else 1 (noise-dominated data,
   // where only quantization pays).
   double quantizer_share = -1;
-  // zlib level 1..9 for payloads and tables (default 4: measured 1.4–2× faster than 6 on the
-  // phantoms for 1.5–2.5 % larger payloads).
+  // Entropy stage of KeyBlock payloads (default zstd level 3: as small as zlib -6 on the
+  // phantoms, 3× faster to decode, 5× faster to encode). Deflate writes codings 1 and 2, which
+  // every MVD 1.0 decoder reads; zstd writes codings 3 and 4 (MVD 1.1).
+  v4d::EntropyOptions payload_entropy{v4d::EntropyCoder::kZstd, 3};
+  // zlib level 1..9 of the Volume-KeyBlock tables (default 4).
   int deflate_level = 4;
   v4d::ThreadPool* pool = nullptr;   // nullptr = v4d::default_thread_pool(); not owned
   // Called after each step is read (steps done, steps total); may be empty.
