@@ -130,6 +130,29 @@ Row zfp_row(const Dataset& d, double tolerance, bool as_4d) {
   return row;
 }
 
+// ZFP's fixed-accuracy mode keeps its error well under the tolerance (tol/4 to tol/7), so the
+// same tolerance is not the same error. This row raises the tolerance, by bisection on a log
+// scale, to the largest whose achieved max error still meets the bound: ZFP at its best ratio
+// for the bound, as MVD is.
+Row zfp_tuned_row(const Dataset& d, double bound) {
+  Row best = zfp_row(d, bound, false);
+  double lo = bound, hi = bound * 16;
+  for (int i = 0; i < 10; ++i) {
+    const double mid = std::sqrt(lo * hi);
+    Row r = zfp_row(d, mid, false);
+    if (r.max_abs <= bound) {
+      best = r;
+      lo = mid;
+    } else {
+      hi = mid;
+    }
+  }
+  char name[96];
+  std::snprintf(name, sizeof name, "ZFP accuracy 3D, tolerance %.3g (max error = bound)", lo);
+  best.codec = name;
+  return best;
+}
+
 Row byte_codec_row(const Dataset& d, const std::string& name,
                    const std::function<std::vector<uint8_t>(const std::vector<uint8_t>&)>& pack,
                    const std::function<void(const std::vector<uint8_t>&, std::vector<uint8_t>&)>& unpack) {
@@ -211,6 +234,7 @@ void run(Dataset& d) {
   rows.push_back(mvd_row(d, mvd::ErrorMode::kLossless, 0));
   rows.push_back(zfp_row(d, bound, false));
   rows.push_back(zfp_row(d, bound, true));
+  rows.push_back(zfp_tuned_row(d, bound));
   rows.push_back(mvd_row(d, mvd::ErrorMode::kMaxAbs, bound));
   print_rows(d, rows);
   std::printf("\nBound for the lossy rows: max-abs %.0f stored units (1%% of the value range %.0f).\n", bound, d.range);

@@ -50,7 +50,9 @@ AtomicFile::AtomicFile(AtomicFile&& other) noexcept
     : final_path_(std::move(other.final_path_)),
       temp_path_(std::move(other.temp_path_)),
       fd_(other.fd_),
-      committed_(other.committed_) {
+      committed_(other.committed_),
+      written_(other.written_),
+      flushed_(other.flushed_) {
   other.fd_ = -1;
   other.committed_ = true;  // the moved-from object owns nothing to clean up
 }
@@ -62,6 +64,8 @@ AtomicFile& AtomicFile::operator=(AtomicFile&& other) noexcept {
     temp_path_ = std::move(other.temp_path_);
     fd_ = other.fd_;
     committed_ = other.committed_;
+    written_ = other.written_;
+    flushed_ = other.flushed_;
     other.fd_ = -1;
     other.committed_ = true;
   }
@@ -86,7 +90,23 @@ Status AtomicFile::write(std::span<const uint8_t> data) {
     if (n <= 0) return os_error("write failed on", temp_path_);
     done += static_cast<size_t>(n);
   }
+  written_ += data.size();
+  start_writeback();
   return ok_status();
+}
+
+void AtomicFile::start_writeback() {
+#ifdef __linux__
+  // Hand what was written so far to the kernel's writeback without waiting for it: the data
+  // then reaches the disk while the caller computes the rest, and commit()'s fsync only waits
+  // for the tail. Best effort: a failure here is caught by that fsync.
+  constexpr uint64_t kWritebackChunk = uint64_t{8} << 20;
+  if (written_ - flushed_ >= kWritebackChunk) {
+    (void)::sync_file_range(fd_, static_cast<off_t>(flushed_), static_cast<off_t>(written_ - flushed_),
+                            SYNC_FILE_RANGE_WRITE);
+    flushed_ = written_;
+  }
+#endif
 }
 
 Status AtomicFile::write_at(uint64_t offset, std::span<const uint8_t> data) {

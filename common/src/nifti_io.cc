@@ -620,13 +620,27 @@ Status write_nifti(VolumeSequence& sequence, const std::filesystem::path& path,
   V4D_ASSIGN_OR_RETURN(std::vector<uint8_t> header, encode_header(*nim, ndim, version));
 
   V4D_ASSIGN_OR_RETURN(AtomicFile out, AtomicFile::create(path));
-  znzFile file = znzopen(out.temp_path().c_str(), "wb", name.ends_with(".gz") ? 1 : 0);
-  V4D_RETURN_ERROR_IF(znz_isnull(file), ErrorCode::kIoError,
-                      "cannot open '" + out.temp_path().string() + "' for writing");
-  Status status;
-  if (znzwrite(header.data(), 1, header.size(), file) != header.size()) {
-    status = Status(ErrorCode::kIoError, "write failed on '" + path.string() + "'");
+  // .nii.gz goes through libnifti's znz (gzip); plain .nii straight to the file, which lets
+  // AtomicFile start writing back to disk while later steps are still being produced.
+  const bool gzip = name.ends_with(".gz");
+  znzFile file = nullptr;
+  if (gzip) {
+    file = znzopen(out.temp_path().c_str(), "wb", 1);
+    V4D_RETURN_ERROR_IF(znz_isnull(file), ErrorCode::kIoError,
+                        "cannot open '" + out.temp_path().string() + "' for writing");
   }
+  auto write = [&](std::span<const uint8_t> bytes) -> Status {
+    if (!gzip) return out.write(bytes);
+    size_t done = 0;
+    while (done < bytes.size()) {
+      const size_t want = std::min<size_t>(bytes.size() - done, size_t{1} << 30);
+      const size_t wrote = znzwrite(bytes.data() + done, 1, want, file);
+      if (wrote != want) return Status(ErrorCode::kIoError, "write failed on '" + path.string() + "'");
+      done += wrote;
+    }
+    return ok_status();
+  };
+  Status status = write(header);
   Volume step;
   for (uint32_t t = 0; t < steps && status.ok(); ++t) {
     status = sequence.read_step(t, step);
@@ -635,19 +649,9 @@ Status write_nifti(VolumeSequence& sequence, const std::filesystem::path& path,
       status = Status(ErrorCode::kInternal, "step " + std::to_string(t) + " has the wrong shape");
       break;
     }
-    const auto bytes = step.bytes();
-    size_t done = 0;
-    while (done < bytes.size()) {
-      const size_t want = std::min<size_t>(bytes.size() - done, size_t{1} << 30);
-      const size_t wrote = znzwrite(bytes.data() + done, 1, want, file);
-      if (wrote != want) break;
-      done += wrote;
-    }
-    if (done != bytes.size()) {
-      status = Status(ErrorCode::kIoError, "write failed on '" + path.string() + "'");
-    }
+    status = write(step.bytes());
   }
-  const int close_rc = znzclose(file);
+  const int close_rc = gzip ? znzclose(file) : 0;
   V4D_RETURN_IF_ERROR(status);
   V4D_RETURN_ERROR_IF(close_rc != 0, ErrorCode::kIoError,
                       "closing '" + path.string() + "' failed (disk full?)");

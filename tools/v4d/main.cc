@@ -35,7 +35,7 @@ constexpr Command kCommands[] = {
      "  --lossless         bit-exact (default): only identical blocks share a KeyBlock\n"
      "  --max-error E      every decoded voxel within E of the input (stored units)\n"
      "  --ned D            every block within D of the input in the thesis's NED\n"
-     "  --block X,Y,Z      block size in voxels (default 16,16,16)\n"
+     "  --block X,Y,Z      block size in voxels (default 32,32,16)\n"
      "  --gov N            steps per group of volumes: seek granularity (default 8)\n"
      "  --threads N        worker threads (default: one per core)\n"
      "  --quantizer-share  --max-error: share of E for quantizing KeyBlocks, 0..1 (default:\n"

@@ -26,7 +26,8 @@ class AtomicFile {
   const std::filesystem::path& temp_path() const { return temp_path_; }
   const std::filesystem::path& final_path() const { return final_path_; }
 
-  // Appends bytes at the end of the temporary file.
+  // Appends bytes at the end of the temporary file (starting the kernel's writeback of every
+  // 8 MiB, so that commit() waits less).
   Status write(std::span<const uint8_t> data);
   // Overwrites bytes already written (at `offset` from the start), leaving the write position at
   // the end: for headers whose sizes are known only after what follows them.
@@ -39,11 +40,14 @@ class AtomicFile {
   AtomicFile(std::filesystem::path final_path, std::filesystem::path temp_path, int fd)
       : final_path_(std::move(final_path)), temp_path_(std::move(temp_path)), fd_(fd) {}
   void discard();
+  void start_writeback();
 
   std::filesystem::path final_path_;
   std::filesystem::path temp_path_;
   int fd_ = -1;
   bool committed_ = false;
+  uint64_t written_ = 0;  // bytes appended by write()
+  uint64_t flushed_ = 0;  // of those, handed to the kernel's writeback
 };
 
 // Writes `data` to `path` atomically.

@@ -29,8 +29,10 @@ struct EncoderOptions {
   // kMaxAbs: the largest |decoded − input| of any voxel, in stored units (≥ 0; integer types use
   // its floor). kNed: the largest NED of any block. Ignored when lossless. (default 0)
   double error_bound = 0;
-  // Block edge lengths in voxels, each 1..1024 (default 16×16×16).
-  v4d::Dims block{16, 16, 16};
+  // Block edge lengths in voxels, each 1..1024 (default 32×32×16: measured on the phantoms
+  // against 8³, 16×16×8, 16³ and 32³ with zstd payloads, it gave the best or near-best ratio
+  // lossless and at 1 %, and 10–50 % faster decoding than 16³; bench/mvd_tradeoff).
+  v4d::Dims block{32, 32, 16};
   // Steps per group of volumes, ≥ 1: the seek granularity and the encoder's memory (default 8).
   uint32_t gov_length = 8;
   // kMaxAbs: the share of the bound given to quantizing KeyBlock voxels, 0..1; the rest bounds the
