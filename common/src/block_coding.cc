@@ -28,12 +28,12 @@ using prediction::Predictor;
 using prediction::scan_block;
 
 template <class T>
-std::vector<uint8_t> predict_shuffle(std::span<const uint8_t> voxels, Dims s, Predictor predictor) {
+ByteBuffer predict_shuffle(std::span<const uint8_t> voxels, Dims s, Predictor predictor) {
   using U = typename Bits<T>::type;
   const size_t n = s.voxel_count();
   std::vector<U> bits(n);
   std::memcpy(bits.data(), voxels.data(), n * sizeof(U));
-  std::vector<uint8_t> shuffled(n * sizeof(U));
+  ByteBuffer shuffled(n * sizeof(U));
   scan_block<U>(predictor, bits.data(), s, [&](size_t i, U p) {
     const U residual = static_cast<U>(bits[i] - p);
     for (size_t b = 0; b < sizeof(U); ++b) shuffled[b * n + i] = static_cast<uint8_t>(residual >> (8 * b));
@@ -71,13 +71,19 @@ double plane_entropy_bits(std::span<const uint8_t> shuffled, size_t planes) {
   return bits;
 }
 
-void put_varint(std::vector<uint8_t>& out, uint32_t v) {
-  while (v >= 0x80) {
-    out.push_back(static_cast<uint8_t>(v | 0x80));
-    v >>= 7;
+// Appends codes to a buffer sized beforehand for the worst case (max_code_bytes), without the
+// capacity check of a push_back per byte.
+struct CodeWriter {
+  uint8_t* at;
+  void byte(uint8_t b) { *at++ = b; }
+  void varint(uint32_t v) {
+    while (v >= 0x80) {
+      *at++ = static_cast<uint8_t>(v | 0x80);
+      v >>= 7;
+    }
+    *at++ = static_cast<uint8_t>(v);
   }
-  out.push_back(static_cast<uint8_t>(v));
-}
+};
 
 // Reads a varint of at most 5 bytes; false if the stream ends or the value exceeds 32 bits.
 bool get_long_varint(std::span<const uint8_t> in, size_t& pos, uint32_t& v) {
@@ -143,7 +149,7 @@ bool parse_codes(std::span<const uint8_t> stream, size_t n, bool with_escapes, P
 
 // Quantized coding of integer voxels: bin width 2q + 1 around the prediction from decoded values.
 template <class T>
-void quantize_int(std::span<const T> v, Dims s, int64_t q, Predictor predictor, std::vector<uint8_t>& codes,
+void quantize_int(std::span<const T> v, Dims s, int64_t q, Predictor predictor, CodeWriter& codes,
                   std::span<T> decoded) {
   const int64_t bin = 2 * q + 1;
   constexpr int64_t lo = std::numeric_limits<T>::min(), hi = std::numeric_limits<T>::max();
@@ -153,7 +159,7 @@ void quantize_int(std::span<const T> v, Dims s, int64_t q, Predictor predictor, 
     const int64_t k = r >= 0 ? (r + q) / bin : -((-r + q) / bin);
     const int64_t value = std::clamp(pred + k * bin, lo, hi);
     decoded[i] = static_cast<T>(value);
-    put_varint(codes, zigzag(k));
+    codes.varint(zigzag(k));
     return value;
   });
 }
@@ -197,7 +203,7 @@ constexpr double kMaxBins = 1 << 30;
 // double → float when representable (a cast out of float's range is undefined behaviour).
 bool fits_float(double d) { return std::fabs(d) <= std::numeric_limits<float>::max(); }
 
-void quantize_f32(std::span<const float> v, Dims s, double q, Predictor predictor, std::vector<uint8_t>& codes,
+void quantize_f32(std::span<const float> v, Dims s, double q, Predictor predictor, CodeWriter& codes,
                   std::span<float> decoded) {
   scan_block<double>(predictor, decoded.data(), s, [&](size_t i, double pred) {
     const double t = q > 0 ? (static_cast<double>(v[i]) - pred) / (2 * q) : kMaxBins;
@@ -207,14 +213,14 @@ void quantize_f32(std::span<const float> v, Dims s, double q, Predictor predicto
       const float rec = fits_float(d) ? static_cast<float>(d) : 0.0f;
       if (fits_float(d) && std::fabs(static_cast<double>(rec) - v[i]) <= q) {
         decoded[i] = rec;
-        put_varint(codes, zigzag(k) + 1);
+        codes.varint(zigzag(k) + 1);
         return static_cast<double>(rec);
       }
     }
     decoded[i] = v[i];
-    codes.push_back(0);
+    codes.byte(0);
     const uint32_t b = std::bit_cast<uint32_t>(v[i]);
-    for (int byte = 0; byte < 4; ++byte) codes.push_back(static_cast<uint8_t>(b >> (8 * byte)));
+    for (int byte = 0; byte < 4; ++byte) codes.byte(static_cast<uint8_t>(b >> (8 * byte)));
     return static_cast<double>(v[i]);
   });
 }
@@ -295,7 +301,7 @@ namespace {
 struct Candidate {
   BlockCoding coding = BlockCoding::kPredictDeflate;
   std::vector<uint8_t> header;    // payload bytes before the compressed stream
-  std::vector<uint8_t> to_compress;
+  ByteBuffer to_compress;
   std::vector<uint8_t> reconstruction;
   double bits = std::numeric_limits<double>::infinity();  // order-0 estimate of the compressed size
 };
@@ -325,20 +331,22 @@ Candidate quantized_candidate(VoxelType type, Dims shape, std::span<const uint8_
   if (type != VoxelType::kF32) q = std::floor(std::min(max_error, 65535.0));
   Candidate best;
   best.coding = BlockCoding::kQuantized;
-  std::vector<uint8_t> codes, rec(voxels.size());
+  ByteBuffer codes;
+  std::vector<uint8_t> rec(voxels.size());
   for (Predictor p : {Predictor::kLorenzo, Predictor::kFaceAverage}) {
-    codes.clear();
-    codes.reserve(n * 2);
+    codes.resize(static_cast<size_t>(max_code_bytes(n)));
+    CodeWriter writer{codes.data()};
     visit_voxel_type(type, [&](auto tag) {
       using T = decltype(tag);
       std::span<const T> v(reinterpret_cast<const T*>(voxels.data()), n);
       std::span<T> r(reinterpret_cast<T*>(rec.data()), n);
       if constexpr (std::is_same_v<T, float>) {
-        quantize_f32(v, shape, q, p, codes, r);
+        quantize_f32(v, shape, q, p, writer, r);
       } else {
-        quantize_int<T>(v, shape, static_cast<int64_t>(q), p, codes, r);
+        quantize_int<T>(v, shape, static_cast<int64_t>(q), p, writer, r);
       }
     });
+    codes.resize(static_cast<size_t>(writer.at - codes.data()));
     const double bits = plane_entropy_bits(codes, 1);
     if (bits < best.bits) {
       best.bits = bits;
