@@ -1,6 +1,7 @@
 #include "v4d/block_coding.h"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -56,6 +57,16 @@ void unshuffle_unpredict(std::span<const uint8_t> shuffled, Dims s, Predictor pr
   std::memcpy(out.data(), bits.data(), n * sizeof(U));
 }
 
+// Order-0 entropy, in bits, of a histogram of n samples.
+template <size_t N>
+double histogram_bits(const std::array<uint32_t, N>& histogram, size_t n) {
+  double bits = 0;
+  for (uint32_t c : histogram) {
+    if (c > 0) bits += c * std::log2(static_cast<double>(n) / c);
+  }
+  return bits;
+}
+
 // Order-0 entropy of the byte planes, in bits: a cheap stand-in for the deflated size that picks
 // the predictor without deflating twice.
 double plane_entropy_bits(std::span<const uint8_t> shuffled, size_t planes) {
@@ -64,9 +75,7 @@ double plane_entropy_bits(std::span<const uint8_t> shuffled, size_t planes) {
   for (size_t p = 0; p < planes; ++p) {
     std::array<uint32_t, 256> histogram{};
     for (size_t i = 0; i < n; ++i) ++histogram[shuffled[p * n + i]];
-    for (uint32_t c : histogram) {
-      if (c > 0) bits += c * std::log2(static_cast<double>(n) / c);
-    }
+    bits += histogram_bits(histogram, n);
   }
   return bits;
 }
@@ -324,43 +333,62 @@ Candidate lossless_candidate(VoxelType type, Dims shape, std::span<const uint8_t
   return best;
 }
 
-// Coding 2: the cheaper of the Lorenzo and face-average predictors. Precondition: finite f32.
+// The entropy of the quantization bins of *open-loop* residuals (each voxel predicted from its
+// input neighbours, not the decoded ones): an estimate that ranks the predictors at a fraction
+// of the cost of quantizing twice, since without the closed loop no voxel waits for the one
+// before it.
+template <class T>
+double open_loop_bits(std::span<const T> v, Dims s, double q, Predictor predictor) {
+  constexpr bool kFloat = std::is_same_v<T, float>;
+  using Acc = std::conditional_t<kFloat, double, int64_t>;
+  const double width = kFloat ? 2 * q : 2 * q + 1;
+  if (!(width > 0)) return 0;  // f32 with q = 0: every voxel is escaped whatever the predictor
+  std::array<uint32_t, 257> histogram{};
+  scan_block<Acc>(predictor, v.data(), s, [&](size_t i, Acc prediction) {
+    if constexpr (!kFloat) {
+      prediction = std::clamp<Acc>(prediction, std::numeric_limits<T>::min(), std::numeric_limits<T>::max());
+    }
+    const double k = std::nearbyint((static_cast<double>(v[i]) - static_cast<double>(prediction)) / width);
+    ++histogram[static_cast<size_t>(std::clamp(k, -128.0, 128.0) + 128)];
+    return static_cast<Acc>(v[i]);
+  });
+  return histogram_bits(histogram, v.size());
+}
+
+// Coding 2 with whichever of the Lorenzo and face-average predictors the open-loop estimate
+// prefers. Precondition: finite f32.
 Candidate quantized_candidate(VoxelType type, Dims shape, std::span<const uint8_t> voxels, double max_error) {
   const size_t n = shape.voxel_count();
   double q = max_error;
   if (type != VoxelType::kF32) q = std::floor(std::min(max_error, 65535.0));
   Candidate best;
   best.coding = BlockCoding::kQuantized;
-  ByteBuffer codes;
-  std::vector<uint8_t> rec(voxels.size());
-  for (Predictor p : {Predictor::kLorenzo, Predictor::kFaceAverage}) {
-    codes.resize(static_cast<size_t>(max_code_bytes(n)));
-    CodeWriter writer{codes.data()};
-    visit_voxel_type(type, [&](auto tag) {
-      using T = decltype(tag);
-      std::span<const T> v(reinterpret_cast<const T*>(voxels.data()), n);
-      std::span<T> r(reinterpret_cast<T*>(rec.data()), n);
-      if constexpr (std::is_same_v<T, float>) {
-        quantize_f32(v, shape, q, p, writer, r);
-      } else {
-        quantize_int<T>(v, shape, static_cast<int64_t>(q), p, writer, r);
-      }
-    });
-    codes.resize(static_cast<size_t>(writer.at - codes.data()));
-    const double bits = plane_entropy_bits(codes, 1);
-    if (bits < best.bits) {
-      best.bits = bits;
-      ByteWriter w;
-      w.f64(q);
-      w.u8(static_cast<uint8_t>(p));
-      w.zeros(3);
-      w.u32(static_cast<uint32_t>(codes.size()));
-      best.header = w.take();
-      best.to_compress.swap(codes);
-      best.reconstruction.swap(rec);
-      rec.resize(voxels.size());
+  best.reconstruction.resize(voxels.size());
+  ByteBuffer& codes = best.to_compress;
+  codes.resize(static_cast<size_t>(max_code_bytes(n)));
+  CodeWriter writer{codes.data()};
+  Predictor p = Predictor::kLorenzo;
+  visit_voxel_type(type, [&](auto tag) {
+    using T = decltype(tag);
+    std::span<const T> v(reinterpret_cast<const T*>(voxels.data()), n);
+    std::span<T> r(reinterpret_cast<T*>(best.reconstruction.data()), n);
+    if (open_loop_bits(v, shape, q, Predictor::kFaceAverage) < open_loop_bits(v, shape, q, Predictor::kLorenzo)) {
+      p = Predictor::kFaceAverage;
     }
-  }
+    if constexpr (std::is_same_v<T, float>) {
+      quantize_f32(v, shape, q, p, writer, r);
+    } else {
+      quantize_int<T>(v, shape, static_cast<int64_t>(q), p, writer, r);
+    }
+  });
+  codes.resize(static_cast<size_t>(writer.at - codes.data()));
+  best.bits = plane_entropy_bits(codes, 1);
+  ByteWriter w;
+  w.f64(q);
+  w.u8(static_cast<uint8_t>(p));
+  w.zeros(3);
+  w.u32(static_cast<uint32_t>(codes.size()));
+  best.header = w.take();
   return best;
 }
 
