@@ -1,0 +1,67 @@
+// The decoder's working octree and closed-loop differencing (dLLO).
+//
+// A decoder holds one working tree: the leaves of the step it decoded last. A dLLO is a list of
+// changes to it; each names a node and either replaces what lies there by a new leaf or, as a
+// *pseudo-empty* node, removes it (the region becomes background). Unchanged regions cost
+// nothing. The thesis compared each step with the previous *original* step, so accepted small
+// changes could add up along a run; here the encoder compares each step with what the decoder
+// will actually hold, so every decoded voxel of every step stays within the bound of its input.
+#ifndef V4D_DLLO_WORKING_TREE_H_
+#define V4D_DLLO_WORKING_TREE_H_
+
+#include <cstdint>
+#include <map>
+#include <vector>
+
+#include "dllo/forest.h"
+#include "dllo/llo.h"
+#include "v4d/status.h"
+#include "v4d/volume.h"
+
+namespace dllo {
+
+struct Change {
+  OctantKey key;
+  bool pseudo_empty = false;
+  Leaf leaf;  // !pseudo_empty: the new leaf, leaf.key == key
+};
+
+class WorkingTree {
+ public:
+  WorkingTree(const Forest& forest, v4d::VoxelType type, double background);
+
+  // Starts over from a key frame (a whole LLO, in any order).
+  v4d::Status reset(std::vector<Leaf> leaves);
+  // Applies one change: a leaf covering the node from above is split down to it, every leaf
+  // inside the node is removed, and the new leaf (if any) is inserted. Rejects a key outside the
+  // forest, and a voxel leaf that is not at the minimum size or does not hold its box's voxels.
+  v4d::Status apply(const Change& change);
+
+  // Leaves by Forest::order.
+  const std::map<uint64_t, Leaf>& leaves() const { return leaves_; }
+  v4d::Status reconstruct(v4d::Volume& out) const;
+  const Forest& forest() const { return forest_; }
+  v4d::VoxelType type() const { return type_; }
+  double background() const { return background_; }
+
+ private:
+  v4d::Status check(const Leaf& leaf) const;
+  void split_ancestor(const OctantKey& key);
+
+  Forest forest_;
+  v4d::VoxelType type_;
+  double background_;
+  std::map<uint64_t, Leaf> leaves_;
+};
+
+// Closed-loop differencing. `next` is the step's input volume and `llo` = build_llo(next, ...)
+// with the same bound. Returns the changes that bring the decoder from `state` (what it holds
+// now; `decoded` is its reconstruction, kept by the encoder) to within `max_error` of `next` at
+// every voxel (bit-identical when 0), and applies them to both. Regions of `llo` whose decoded
+// voxels already meet the bound are cropped: they cost nothing.
+v4d::Result<std::vector<Change>> diff_llo(const std::vector<Leaf>& llo, const v4d::Volume& next, double max_error,
+                                          WorkingTree& state, v4d::Volume& decoded);
+
+}  // namespace dllo
+
+#endif  // V4D_DLLO_WORKING_TREE_H_

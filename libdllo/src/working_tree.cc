@@ -1,0 +1,191 @@
+#include "dllo/working_tree.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <string>
+
+namespace dllo {
+
+using v4d::ErrorCode;
+
+WorkingTree::WorkingTree(const Forest& forest, v4d::VoxelType type, double background)
+    : forest_(forest), type_(type), background_(background) {}
+
+v4d::Status WorkingTree::check(const Leaf& leaf) const {
+  V4D_RETURN_ERROR_IF(!forest_.contains(leaf.key), ErrorCode::kCorrupt, "octant key outside the tree");
+  if (leaf.kind == LeafKind::kVoxels) {
+    V4D_RETURN_ERROR_IF(leaf.key.depth != forest_.max_depth(), ErrorCode::kCorrupt,
+                        "a voxel leaf above the minimum leaf size");
+    V4D_RETURN_ERROR_IF(leaf.voxels.size() != forest_.box(leaf.key).voxel_count() * v4d::voxel_size(type_),
+                        ErrorCode::kCorrupt, "a voxel leaf does not hold its box's voxels");
+  } else {
+    V4D_RETURN_ERROR_IF(leaf.kind != LeafKind::kHomogeneous || !leaf.voxels.empty(), ErrorCode::kCorrupt,
+                        "unknown leaf kind");
+  }
+  return v4d::ok_status();
+}
+
+v4d::Status WorkingTree::reset(std::vector<Leaf> leaves) {
+  leaves_.clear();
+  for (Leaf& leaf : leaves) {
+    V4D_RETURN_IF_ERROR(check(leaf));
+    const uint64_t o = forest_.order(leaf.key), end = o + forest_.span(leaf.key.depth);
+    // Leaves must not overlap: neither the one before nor the one after may reach into this one.
+    auto after = leaves_.lower_bound(o);
+    V4D_RETURN_ERROR_IF(after != leaves_.end() && after->first < end, ErrorCode::kCorrupt, "overlapping octants");
+    if (after != leaves_.begin()) {
+      auto before = std::prev(after);
+      V4D_RETURN_ERROR_IF(before->first + forest_.span(before->second.key.depth) > o, ErrorCode::kCorrupt,
+                          "overlapping octants");
+    }
+    leaves_.emplace(o, std::move(leaf));
+  }
+  return v4d::ok_status();
+}
+
+void WorkingTree::split_ancestor(const OctantKey& key) {
+  const uint64_t o = forest_.order(key);
+  while (true) {
+    auto it = leaves_.upper_bound(o);
+    if (it == leaves_.begin()) return;
+    --it;
+    const OctantKey a = it->second.key;
+    if (a.depth >= key.depth || it->first + forest_.span(a.depth) <= o) return;
+    // A homogeneous leaf above the node (voxel leaves are at the deepest level): its children
+    // take its value, and the loop goes on with the one that holds the node.
+    Leaf parent = std::move(it->second);
+    leaves_.erase(it);
+    for (uint32_t i = 0; i < 8; ++i) {
+      const OctantKey c{a.root, static_cast<uint8_t>(a.depth + 1), 2 * a.x + (i & 1), 2 * a.y + ((i >> 1) & 1),
+                        2 * a.z + (i >> 2)};
+      if (!forest_.contains(c)) continue;
+      Leaf child = parent;
+      child.key = c;
+      leaves_.emplace(forest_.order(c), std::move(child));
+    }
+  }
+}
+
+v4d::Status WorkingTree::apply(const Change& change) {
+  V4D_RETURN_ERROR_IF(!forest_.contains(change.key), ErrorCode::kCorrupt, "octant key outside the tree");
+  if (!change.pseudo_empty) {
+    V4D_RETURN_IF_ERROR(check(change.leaf));
+    V4D_RETURN_ERROR_IF(!(change.leaf.key == change.key), ErrorCode::kCorrupt, "a change's leaf is not at its key");
+  }
+  split_ancestor(change.key);
+  const uint64_t o = forest_.order(change.key);
+  leaves_.erase(leaves_.lower_bound(o), leaves_.lower_bound(o + forest_.span(change.key.depth)));
+  if (!change.pseudo_empty) leaves_.emplace(o, change.leaf);
+  return v4d::ok_status();
+}
+
+v4d::Status WorkingTree::reconstruct(v4d::Volume& out) const {
+  out.reshape(forest_.dims(), type_);
+  v4d::visit_voxel_type(type_, [&](auto tag) {
+    using T = decltype(tag);
+    auto all = out.voxels<T>();
+    std::fill(all.begin(), all.end(), static_cast<T>(background_));
+  });
+  for (const auto& [order, leaf] : leaves_) paint_leaf(forest_, leaf, out);
+  return v4d::ok_status();
+}
+
+namespace {
+
+// Whether every voxel of `box` in `decoded` is within max_error of `next` (bit-identical when 0).
+bool within(const v4d::Volume& decoded, const v4d::Volume& next, const Box& box, double max_error) {
+  const v4d::Dims d = next.dims();
+  return v4d::visit_voxel_type(next.type(), [&](auto tag) {
+    using T = decltype(tag);
+    auto a = decoded.voxels<T>();
+    auto b = next.voxels<T>();
+    for (uint32_t z = 0; z < box.extent.z; ++z) {
+      for (uint32_t y = 0; y < box.extent.y; ++y) {
+        const uint64_t i = (uint64_t{box.origin.z + z} * d.y + (box.origin.y + y)) * d.x + box.origin.x;
+        if (max_error <= 0) {
+          if (std::memcmp(a.data() + i, b.data() + i, box.extent.x * sizeof(T)) != 0) return false;
+          continue;
+        }
+        for (uint32_t x = 0; x < box.extent.x; ++x) {
+          // Written so that a NaN on either side fails the test.
+          if (!(std::fabs(static_cast<double>(a[i + x]) - static_cast<double>(b[i + x])) <= max_error)) return false;
+        }
+      }
+    }
+    return true;
+  });
+}
+
+class Differ {
+ public:
+  Differ(const std::vector<Leaf>& llo, const v4d::Volume& next, double max_error, WorkingTree& state,
+         v4d::Volume& decoded)
+      : llo_(llo), next_(next), max_error_(max_error), state_(state), decoded_(decoded), forest_(state.forest()) {
+    orders_.reserve(llo.size());
+    for (const Leaf& l : llo) orders_.push_back(forest_.order(l.key));
+  }
+
+  v4d::Result<std::vector<Change>> run() {
+    V4D_RETURN_ERROR_IF(!std::is_sorted(orders_.begin(), orders_.end()), ErrorCode::kInvalidArgument,
+                        "the LLO's leaves are not in forest order");
+    for (uint32_t r = 0; r < forest_.root_count(); ++r) V4D_RETURN_IF_ERROR(walk({r, 0, 0, 0, 0}));
+    return std::move(changes_);
+  }
+
+ private:
+  v4d::Status walk(const OctantKey& node) {
+    const uint64_t o = forest_.order(node), end = o + forest_.span(node.depth);
+    const size_t i = static_cast<size_t>(std::lower_bound(orders_.begin(), orders_.end(), o) - orders_.begin());
+    const Box box = forest_.box(node);
+    if (i < orders_.size() && orders_[i] == o && llo_[i].key.depth == node.depth) {  // a leaf of the new LLO
+      if (!within(decoded_, next_, box, max_error_)) return change({node, false, llo_[i]});
+      return v4d::ok_status();
+    }
+    if (i == orders_.size() || orders_[i] >= end) {  // white in the new LLO
+      if (!within(decoded_, next_, box, max_error_)) return change({node, true, {}});
+      return v4d::ok_status();
+    }
+    for (uint32_t c = 0; c < 8; ++c) {
+      const OctantKey child{node.root, static_cast<uint8_t>(node.depth + 1), 2 * node.x + (c & 1),
+                            2 * node.y + ((c >> 1) & 1), 2 * node.z + (c >> 2)};
+      if (forest_.contains(child)) V4D_RETURN_IF_ERROR(walk(child));
+    }
+    return v4d::ok_status();
+  }
+
+  v4d::Status change(Change c) {
+    V4D_RETURN_IF_ERROR(state_.apply(c));
+    if (c.pseudo_empty) {
+      Leaf background;
+      background.key = c.key;
+      background.value = state_.background();
+      paint_leaf(forest_, background, decoded_);
+    } else {
+      paint_leaf(forest_, c.leaf, decoded_);
+    }
+    changes_.push_back(std::move(c));
+    return v4d::ok_status();
+  }
+
+  const std::vector<Leaf>& llo_;
+  const v4d::Volume& next_;
+  double max_error_;
+  WorkingTree& state_;
+  v4d::Volume& decoded_;
+  const Forest& forest_;
+  std::vector<uint64_t> orders_;
+  std::vector<Change> changes_;
+};
+
+}  // namespace
+
+v4d::Result<std::vector<Change>> diff_llo(const std::vector<Leaf>& llo, const v4d::Volume& next, double max_error,
+                                          WorkingTree& state, v4d::Volume& decoded) {
+  V4D_RETURN_ERROR_IF(next.dims() != state.forest().dims() || decoded.dims() != next.dims() ||
+                          next.type() != state.type() || decoded.type() != next.type(),
+                      ErrorCode::kInvalidArgument, "volumes do not match the working tree");
+  return Differ(llo, next, max_error, state, decoded).run();
+}
+
+}  // namespace dllo
