@@ -4,6 +4,9 @@ target_link_libraries(v4d_common_bench PRIVATE v4d::common benchmark::benchmark 
 add_executable(v4d_mvd_bench mvd_bench.cc)
 target_link_libraries(v4d_mvd_bench PRIVATE v4d::mvd benchmark::benchmark v4d_compile_options)
 
+add_executable(v4d_dllo_bench dllo_bench.cc)
+target_link_libraries(v4d_dllo_bench PRIVATE v4d::dllo v4d::mvd benchmark::benchmark v4d_compile_options)
+
 # ZFP is a benchmark-only dependency: never linked into the libraries. (zstd is a library
 # dependency: block payloads use it.)
 find_package(zfp CONFIG REQUIRED)
