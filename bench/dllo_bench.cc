@@ -4,9 +4,12 @@
 // of the same sequence at the same bound (the conversion floor compares the two).
 #include <benchmark/benchmark.h>
 
+#include <unordered_map>
+
 #include "dllo/llo.h"
 #include "dllo/working_tree.h"
 #include "mvd/encoder.h"
+#include "v4d/block_coding.h"
 #include "v4d/phantom.h"
 
 namespace {
@@ -34,6 +37,40 @@ void label(benchmark::State& state) {
                  (state.range(1) ? " max-abs 1%" : " lossless"));
 }
 
+// What the file would hold, estimated outside the timed loop: per stored node a 6-byte key, then
+// nothing (pseudo-empty), a value (8 bytes) or the leaf's voxels in the shared block codings
+// (quantized within the bound). Voxel leaves are painted as their coding decodes them, so the
+// closed loop stays exact.
+uint64_t estimated_bytes(const v4d::InMemorySequence& seq, const dllo::Forest& forest, const dllo::BuildOptions& o) {
+  dllo::WorkingTree tree(forest, seq.info().type, 0);
+  v4d::Volume decoded;
+  uint64_t bytes = 0;
+  for (uint32_t t = 0; t < kSteps; ++t) {
+    auto llo = *dllo::build_llo(seq.step(t), forest, o);
+    std::unordered_map<uint64_t, uint64_t> coded;  // forest order → bytes of the leaf's record
+    for (dllo::Leaf& l : llo) {
+      uint64_t n = 6 + 8;
+      if (l.kind == dllo::LeafKind::kVoxels) {
+        auto enc = v4d::encode_block_auto(seq.info().type, forest.box(l.key).extent, l.voxels, o.max_error);
+        n = 6 + 5 + enc->block.payload.size();
+        l.voxels = enc->block.reconstruction;
+      }
+      coded[forest.order(l.key)] = n;
+    }
+    if (t == 0) {
+      for (const auto& [order, n] : coded) bytes += n;
+      (void)tree.reset(llo);
+      (void)tree.reconstruct(decoded);
+      continue;
+    }
+    const auto changes = dllo::diff_llo(llo, seq.step(t), o.max_error, tree, decoded);
+    for (const dllo::Change& c : *changes) {
+      bytes += c.pseudo_empty ? 6 : coded[forest.order(c.key)];
+    }
+  }
+  return bytes;
+}
+
 // Args: phantom kind, bound in ‰ of full scale, minimum leaf level (leaves of 4³ or 8³ voxels).
 void BM_DlloClosedLoop(benchmark::State& state) {
   const auto& seq = cached(static_cast<int>(state.range(0)));
@@ -59,6 +96,8 @@ void BM_DlloClosedLoop(benchmark::State& state) {
   }
   state.SetBytesProcessed(state.iterations() * static_cast<int64_t>(seq.info().volume_bytes() * kSteps));
   state.counters["changed_share"] = static_cast<double>(changes) / static_cast<double>(leaves);
+  state.counters["ratio"] = static_cast<double>(seq.info().volume_bytes() * kSteps) /
+                            static_cast<double>(estimated_bytes(seq, forest, o));
   label(state);
 }
 

@@ -8,6 +8,8 @@
 #ifndef V4D_READ_AHEAD_H_
 #define V4D_READ_AHEAD_H_
 
+#include <condition_variable>
+#include <mutex>
 #include <thread>
 
 #include "v4d/volume_sequence.h"
@@ -27,12 +29,18 @@ class ReadAheadSequence final : public VolumeSequence {
   Status read_step(uint32_t t, Volume& out) override;
 
  private:
-  void start(uint32_t t);  // reads step t into next_ on worker_
+  void start(uint32_t t);  // asks worker_ to read step t into next_
   void finish();           // waits for the read in flight, if any
+  void work();
 
   VolumeSequence& inner_;
+  // One worker for the object's life, so its thread-local decoder state (zstd contexts, scratch
+  // buffers) is made once.
   std::thread worker_;
-  bool pending_ = false;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  bool requested_ = false, done_ = false, stop_ = false;
+  bool pending_ = false;  // a read was requested and not yet collected
   uint32_t pending_step_ = 0;
   Volume next_;
   Status next_status_;
