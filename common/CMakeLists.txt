@@ -17,6 +17,7 @@ add_library(v4d_common
   src/status.cc
   src/thread_pool.cc
   src/volume.cc
+  src/volume_info_block.cc
   src/volume_sequence.cc
   src/zstd_frame.cc
 )

@@ -5,6 +5,7 @@
 
 #include "v4d/checked_math.h"
 #include "v4d/crc32.h"
+#include "v4d/volume_info_block.h"
 
 namespace mvd {
 
@@ -57,24 +58,7 @@ std::vector<uint8_t> write_file_header(const FileHeader& h) {
   w.u32(h.gov_length);
   w.u32(0);  // reserved
   w.f64(h.error_bound);
-  for (double s : h.info.spacing) w.f64(s);
-  w.u8(static_cast<uint8_t>(h.info.spatial_unit));
-  w.u8(static_cast<uint8_t>(h.info.time_unit));
-  w.zeros(6);  // reserved
-  for (const auto& row : h.info.voxel_to_world) {
-    for (double v : row) w.f64(v);
-  }
-  w.f64(h.info.time_step);
-  w.f64(h.info.time_offset);
-  w.f64(h.info.scale_slope);
-  w.f64(h.info.scale_intercept);
-  w.u32(static_cast<uint32_t>(h.info.metadata.size()));
-  for (const auto& [key, value] : h.info.metadata) {
-    w.u32(static_cast<uint32_t>(key.size()));
-    w.bytes({reinterpret_cast<const uint8_t*>(key.data()), key.size()});
-    w.u32(static_cast<uint32_t>(value.size()));
-    w.bytes({reinterpret_cast<const uint8_t*>(value.data()), value.size()});
-  }
+  v4d::write_volume_info_block(w, h.info);
   w.patch_u32(12, static_cast<uint32_t>(w.size() + 4));
   seal(w);
   return w.take();
@@ -120,17 +104,7 @@ v4d::Result<FileHeader> parse_file_header(std::span<const uint8_t> bytes) {
   h.gov_length = r.u32("gov_length");
   r.reserved_zero(r.u32("reserved0"), "reserved0");
   h.error_bound = r.f64("error_bound");
-  for (double& s : h.info.spacing) s = r.f64("spacing");
-  const uint8_t spatial_unit = r.u8("spatial_unit");
-  const uint8_t time_unit = r.u8("time_unit");
-  for (int i = 0; i < 6; ++i) r.reserved_zero(r.u8("reserved1"), "reserved1");
-  for (auto& row : h.info.voxel_to_world) {
-    for (double& v : row) v = r.f64("voxel_to_world");
-  }
-  h.info.time_step = r.f64("time_step");
-  h.info.time_offset = r.f64("time_offset");
-  h.info.scale_slope = r.f64("scale_slope");
-  h.info.scale_intercept = r.f64("scale_intercept");
+  v4d::read_volume_info_block(r, h.info);
   if (!r.ok()) return r.status();
   r.check(h.info.dims.x >= 1 && h.info.dims.y >= 1 && h.info.dims.z >= 1, ErrorCode::kCorrupt,
           "dims", "every dim must be at least 1");
@@ -143,24 +117,9 @@ v4d::Result<FileHeader> parse_file_header(std::span<const uint8_t> bytes) {
   r.check(h.gov_length >= 1, ErrorCode::kCorrupt, "gov_length", "gov_length must be at least 1");
   r.check(std::isfinite(h.error_bound) && h.error_bound >= 0 && (mode != 0 || h.error_bound == 0),
           ErrorCode::kCorrupt, "error_bound", "error bound must be finite, ≥ 0, and 0 when lossless");
-  r.check(spatial_unit <= 3 && time_unit <= 6, ErrorCode::kCorrupt, "units", "unknown unit code");
   if (!r.ok()) return r.status();
   h.info.type = static_cast<v4d::VoxelType>(type);
   h.error_mode = static_cast<ErrorMode>(mode);
-  h.info.spatial_unit = static_cast<v4d::SpatialUnit>(spatial_unit);
-  h.info.time_unit = static_cast<v4d::TimeUnit>(time_unit);
-  const uint32_t count = r.u32("metadata_count");
-  // Each entry takes at least 8 bytes: a count above what the header holds is corrupt.
-  r.check(uint64_t{count} * 8 <= r.remaining(), ErrorCode::kCorrupt, "metadata_count",
-          "more metadata entries than the header can hold");
-  for (uint32_t i = 0; i < count && r.ok(); ++i) {
-    auto key = r.bytes(r.u32("metadata_key_size"), "metadata_key");
-    auto value = r.bytes(r.u32("metadata_value_size"), "metadata_value");
-    if (!r.ok()) break;
-    std::string k(key.begin(), key.end());
-    r.check(!h.info.metadata.contains(k), ErrorCode::kCorrupt, "metadata_key", "duplicate metadata key");
-    h.info.metadata[k] = std::string(value.begin(), value.end());
-  }
   r.check(r.remaining() == 4, ErrorCode::kCorrupt, "header_size",
           "header_size does not match the header's contents");
   if (!r.ok()) return r.status();
