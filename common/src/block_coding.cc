@@ -466,11 +466,18 @@ Result<AutoEncodedBlock> encode_block_auto(VoxelType type, Dims shape, std::span
   V4D_RETURN_IF_ERROR(check_block_input(type, shape, voxels));
   V4D_RETURN_ERROR_IF(!std::isfinite(max_error) || max_error < 0, ErrorCode::kInvalidArgument,
                       "max_error must be finite and ≥ 0");
-  Candidate best = lossless_candidate(type, shape, voxels);
   const bool can_quantize = type == VoxelType::kF32 ? max_error > 0 : max_error >= 1;
+  Candidate best;
   if (can_quantize && all_finite(type, voxels)) {
-    Candidate q = quantized_candidate(type, shape, voxels, max_error);
-    if (q.bits < best.bits) best = std::move(q);
+    best = quantized_candidate(type, shape, voxels, max_error);
+    // At under one bit per voxel the lossless coding could save at most that much, and hardly
+    // ever does (data it predicts exactly, the quantizer predicts exactly too): skip it.
+    if (best.bits > static_cast<double>(shape.voxel_count())) {
+      Candidate lossless = lossless_candidate(type, shape, voxels);
+      if (lossless.bits <= best.bits) best = std::move(lossless);
+    }
+  } else {
+    best = lossless_candidate(type, shape, voxels);
   }
   best.coding = with_entropy(best.coding, entropy.coder);
   AutoEncodedBlock out;
