@@ -306,7 +306,8 @@ const char* block_coding_name(BlockCoding coding) {
 
 namespace {
 
-// A coding candidate before deflate: the bytes to deflate and the header that precedes them.
+// A coding candidate before its entropy stage: the bytes to compress and the header that
+// precedes them.
 struct Candidate {
   BlockCoding coding = BlockCoding::kPredictDeflate;
   std::vector<uint8_t> header;    // payload bytes before the compressed stream
@@ -420,14 +421,12 @@ bool all_finite(VoxelType type, std::span<const uint8_t> voxels) {
   return true;
 }
 
-}  // namespace
-
-namespace {
 // The coding of a candidate (coding 1 or 2) with the entropy stage asked for.
 BlockCoding with_entropy(BlockCoding coding, EntropyCoder coder) {
   if (coder == EntropyCoder::kDeflate) return coding;
   return coding == BlockCoding::kQuantized ? BlockCoding::kQuantizedZstd : BlockCoding::kPredictZstd;
 }
+
 }  // namespace
 
 Result<EncodedBlock> encode_block(BlockCoding coding, VoxelType type, Dims shape,

@@ -21,21 +21,23 @@ v4d::Result<Forest> Forest::make(v4d::Dims dims, uint8_t root_level, uint8_t min
   return f;
 }
 
+v4d::Dims Forest::origin(const OctantKey& k) const {
+  const uint32_t e = edge(k.depth);
+  return {(k.root % grid_.x) * root_edge() + k.x * e, (k.root / grid_.x % grid_.y) * root_edge() + k.y * e,
+          (k.root / (grid_.x * grid_.y)) * root_edge() + k.z * e};
+}
+
 bool Forest::contains(const OctantKey& k) const {
   if (k.root >= root_count() || k.depth > max_depth()) return false;
   const uint32_t n = 1u << k.depth;
   if (k.x >= n || k.y >= n || k.z >= n) return false;
-  const Box b{{(k.root % grid_.x) * root_edge() + k.x * edge(k.depth),
-               (k.root / grid_.x % grid_.y) * root_edge() + k.y * edge(k.depth),
-               (k.root / (grid_.x * grid_.y)) * root_edge() + k.z * edge(k.depth)},
-              {}};
-  return b.origin.x < dims_.x && b.origin.y < dims_.y && b.origin.z < dims_.z;
+  const v4d::Dims o = origin(k);
+  return o.x < dims_.x && o.y < dims_.y && o.z < dims_.z;
 }
 
 Box Forest::box(const OctantKey& k) const {
   const uint32_t e = edge(k.depth);
-  const v4d::Dims o{(k.root % grid_.x) * root_edge() + k.x * e, (k.root / grid_.x % grid_.y) * root_edge() + k.y * e,
-                    (k.root / (grid_.x * grid_.y)) * root_edge() + k.z * e};
+  const v4d::Dims o = origin(k);
   return {o, {std::min(e, dims_.x - o.x), std::min(e, dims_.y - o.y), std::min(e, dims_.z - o.z)}};
 }
 

@@ -56,8 +56,7 @@ class RootBuilder {
     Summary<T> children[8];
     bool present[8] = {};
     for (uint32_t i = 0; i < 8; ++i) {
-      const OctantKey c{key.root, static_cast<uint8_t>(key.depth + 1), 2 * key.x + (i & 1), 2 * key.y + ((i >> 1) & 1),
-                        2 * key.z + (i >> 2)};
+      const OctantKey c = child_of(key, i);
       if (!forest_.contains(c)) continue;
       present[i] = true;
       children[i] = visit(c);
@@ -66,10 +65,7 @@ class RootBuilder {
     }
     if (all_homogeneous && decide(merged)) return merged;
     for (uint32_t i = 0; i < 8; ++i) {
-      if (!present[i] || !children[i].homogeneous) continue;
-      emit({key.root, static_cast<uint8_t>(key.depth + 1), 2 * key.x + (i & 1), 2 * key.y + ((i >> 1) & 1),
-            2 * key.z + (i >> 2)},
-           children[i]);
+      if (present[i] && children[i].homogeneous) emit(child_of(key, i), children[i]);
     }
     merged.homogeneous = false;
     return merged;

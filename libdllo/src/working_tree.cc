@@ -57,8 +57,7 @@ void WorkingTree::split_ancestor(const OctantKey& key) {
     Leaf parent = std::move(it->second);
     leaves_.erase(it);
     for (uint32_t i = 0; i < 8; ++i) {
-      const OctantKey c{a.root, static_cast<uint8_t>(a.depth + 1), 2 * a.x + (i & 1), 2 * a.y + ((i >> 1) & 1),
-                        2 * a.z + (i >> 2)};
+      const OctantKey c = child_of(a, i);
       if (!forest_.contains(c)) continue;
       Leaf child = parent;
       child.key = c;
@@ -147,8 +146,7 @@ class Differ {
       return v4d::ok_status();
     }
     for (uint32_t c = 0; c < 8; ++c) {
-      const OctantKey child{node.root, static_cast<uint8_t>(node.depth + 1), 2 * node.x + (c & 1),
-                            2 * node.y + ((c >> 1) & 1), 2 * node.z + (c >> 2)};
+      const OctantKey child = child_of(node, c);
       if (forest_.contains(child)) V4D_RETURN_IF_ERROR(walk(child));
     }
     return v4d::ok_status();

@@ -349,7 +349,6 @@ Status Reader::State::read_step_record(uint32_t live_from) {
     kb.first_use = s.step;
     kb.last_volume_number = h.last_volume_number;
     kb.live = true;
-    recycle(kb.voxels);
     if (h.kind == format::KeyBlockKind::kHomogeneous) {
       V4D_RETURN_ERROR_IF(!representable(h.value, info.volume.type), ErrorCode::kCorrupt,
                           "homogeneous value is not a voxel value", static_cast<int64_t>(record_at + 16),

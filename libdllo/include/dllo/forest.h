@@ -23,6 +23,11 @@ struct OctantKey {
   friend bool operator==(const OctantKey&, const OctantKey&) = default;
 };
 
+// Child i (0..7: bit 0 x, bit 1 y, bit 2 z) of a node.
+inline OctantKey child_of(const OctantKey& k, uint32_t i) {
+  return {k.root, static_cast<uint8_t>(k.depth + 1), 2 * k.x + (i & 1), 2 * k.y + ((i >> 1) & 1), 2 * k.z + (i >> 2)};
+}
+
 // A node's voxels: origin and extent in the volume (the cube clipped to the volume).
 struct Box {
   v4d::Dims origin;
@@ -56,6 +61,8 @@ class Forest {
   uint64_t span(uint8_t depth) const { return uint64_t{1} << (3 * (max_depth() - depth)); }
 
  private:
+  v4d::Dims origin(const OctantKey& k) const;  // of the node's cube, in voxels
+
   v4d::Dims dims_, grid_;
   uint8_t root_level_ = 0, min_leaf_level_ = 0;
 };
