@@ -2,12 +2,16 @@
 // content of a .nii.gz), zstd -3 and -19, ZFP (reversible, and fixed-accuracy at the same max-abs
 // bound as MVD; per 3D volume and as one 4D array) — on the built-in phantoms and, when given,
 // real NIfTI files. Every codec runs on the same voxels in the same process; times are wall
-// clock on this machine, so read the ratios between rows, not the absolute figures.
+// clock on this machine, so read the ratios between rows, not the absolute figures. Each time is
+// the fastest of repeated runs (at least 3, and until 0.3 s were spent): a single run of a small
+// file takes a millisecond or two, where scheduling noise and first-touch page faults would
+// decide the ratio.
 //
-// usage: v4d_codec_compare [--size X,Y,Z,T] [FILE.nii[.gz] ...]
+// usage: v4d_codec_compare [--size X,Y,Z,T] [--no-phantoms] [FILE.nii[.gz] ...]
 #include <zfp.h>
 #include <zstd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -29,6 +33,19 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// Fastest wall time of `body` over at least 3 runs and until 0.3 s were spent (at most 200 runs).
+double best_seconds(const std::function<void()>& body) {
+  double best = INFINITY, spent = 0;
+  for (int run = 0; run < 200 && (run < 3 || spent < 0.3); ++run) {
+    const auto t0 = Clock::now();
+    body();
+    const double s = seconds_since(t0);
+    best = std::min(best, s);
+    spent += s;
+  }
+  return best;
+}
 
 struct Row {
   std::string codec;
@@ -71,8 +88,9 @@ void from_float(const float* f, v4d::Volume& v) {
   });
 }
 
-// ZFP over `count` fields of nx·ny·nz(·nw) floats; tolerance < 0 = reversible.
-Row zfp_row(const Dataset& d, double tolerance, bool as_4d) {
+// ZFP over `count` fields of nx·ny·nz(·nw) floats; tolerance < 0 = reversible. Untimed (zero
+// times) unless `timed`.
+Row zfp_row(const Dataset& d, double tolerance, bool as_4d, bool timed = true) {
   Row row;
   row.codec = std::string("ZFP ") + (tolerance < 0 ? "reversible" : "accuracy") + (as_4d ? " 4D" : " 3D");
   const v4d::Dims dims = d.seq->info().dims;
@@ -89,7 +107,8 @@ Row zfp_row(const Dataset& d, double tolerance, bool as_4d) {
     return as_4d ? zfp_field_4d(p, zfp_type_float, dims.x, dims.y, dims.z, steps)
                  : zfp_field_3d(p, zfp_type_float, dims.x, dims.y, dims.z);
   };
-  auto t0 = Clock::now();
+  auto encode = [&] {
+  row.bytes = 0;
   for (size_t i = 0; i < fields; ++i) {
     zfp_field* field = make_field(all.data() + i * per_field);
     zfp_stream* zfp = zfp_stream_open(nullptr);
@@ -105,9 +124,10 @@ Row zfp_row(const Dataset& d, double tolerance, bool as_4d) {
     zfp_stream_close(zfp);
     zfp_field_free(field);
   }
-  row.encode_s = seconds_since(t0);
+  };
+  row.encode_s = timed ? best_seconds(encode) : (encode(), 0.0);
   std::vector<float> out(all.size());
-  t0 = Clock::now();
+  auto decode = [&] {
   for (size_t i = 0; i < fields; ++i) {
     zfp_field* field = make_field(out.data() + i * per_field);
     zfp_stream* zfp = zfp_stream_open(nullptr);
@@ -121,7 +141,8 @@ Row zfp_row(const Dataset& d, double tolerance, bool as_4d) {
     zfp_stream_close(zfp);
     zfp_field_free(field);
   }
-  row.decode_s = seconds_since(t0);
+  };
+  row.decode_s = timed ? best_seconds(decode) : (decode(), 0.0);
   std::vector<v4d::Volume> decoded(steps, v4d::Volume(dims, d.seq->info().type));
   for (uint32_t t = 0; t < steps; ++t) from_float(out.data() + size_t{t} * (all.size() / steps), decoded[t]);
   const auto e = error_of(d, decoded);
@@ -135,18 +156,13 @@ Row zfp_row(const Dataset& d, double tolerance, bool as_4d) {
 // scale, to the largest whose achieved max error still meets the bound: ZFP at its best ratio
 // for the bound, as MVD is.
 Row zfp_tuned_row(const Dataset& d, double bound) {
-  Row best = zfp_row(d, bound, false);
   double lo = bound, hi = bound * 16;
   for (int i = 0; i < 10; ++i) {
     const double mid = std::sqrt(lo * hi);
-    Row r = zfp_row(d, mid, false);
-    if (r.max_abs <= bound) {
-      best = r;
-      lo = mid;
-    } else {
-      hi = mid;
-    }
+    if (zfp_row(d, mid, false, false).max_abs <= bound) lo = mid;
+    else hi = mid;
   }
+  Row best = zfp_row(d, lo, false);
   char name[96];
   std::snprintf(name, sizeof name, "ZFP accuracy 3D, tolerance %.3g (max error = bound)", lo);
   best.codec = name;
@@ -158,14 +174,11 @@ Row byte_codec_row(const Dataset& d, const std::string& name,
                    const std::function<void(const std::vector<uint8_t>&, std::vector<uint8_t>&)>& unpack) {
   Row row;
   row.codec = name;
-  auto t0 = Clock::now();
-  const auto packed = pack(d.raw);
-  row.encode_s = seconds_since(t0);
+  std::vector<uint8_t> packed;
+  row.encode_s = best_seconds([&] { packed = pack(d.raw); });
   row.bytes = packed.size();
   std::vector<uint8_t> out(d.raw.size());
-  t0 = Clock::now();
-  unpack(packed, out);
-  row.decode_s = seconds_since(t0);
+  row.decode_s = best_seconds([&] { unpack(packed, out); });
   row.max_abs = out == d.raw ? 0 : INFINITY;
   return row;
 }
@@ -176,18 +189,17 @@ Row mvd_row(const Dataset& d, mvd::ErrorMode mode, double bound) {
   mvd::EncoderOptions o;
   o.mode = mode;
   o.error_bound = bound;
-  auto t0 = Clock::now();
-  auto file = mvd::encode_to_memory(*d.seq, o);
-  row.encode_s = seconds_since(t0);
-  row.bytes = file->size();
+  std::vector<uint8_t> file;
+  row.encode_s = best_seconds([&] { file = std::move(mvd::encode_to_memory(*d.seq, o)).value(); });
+  row.bytes = file.size();
   std::vector<v4d::Volume> decoded(d.seq->step_count());
-  t0 = Clock::now();
-  auto reader = mvd::Reader::open(v4d::make_memory_source(std::move(file).value()));
-  for (auto& v : decoded) {
-    (void)(*reader)->next();
-    (void)(*reader)->reconstruct(v);
-  }
-  row.decode_s = seconds_since(t0);
+  row.decode_s = best_seconds([&] {
+    auto reader = mvd::Reader::open(v4d::make_memory_source(file));
+    for (auto& v : decoded) {
+      (void)(*reader)->next();
+      (void)(*reader)->reconstruct(v);
+    }
+  });
   const auto e = error_of(d, decoded);
   row.max_abs = e.max_abs_error;
   row.psnr = e.psnr_db;
@@ -246,8 +258,11 @@ int main(int argc, char** argv) {
   v4d::Dims dims{160, 160, 48};
   uint32_t steps = 8;
   std::vector<std::string> files;
+  bool phantoms = true;
   for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--size") == 0 && i + 1 < argc) {
+    if (std::strcmp(argv[i], "--no-phantoms") == 0) {
+      phantoms = false;
+    } else if (std::strcmp(argv[i], "--size") == 0 && i + 1 < argc) {
       unsigned x, y, z, t;
       if (std::sscanf(argv[++i], "%u,%u,%u,%u", &x, &y, &z, &t) == 4) dims = {x, y, z}, steps = t;
     } else {
@@ -256,6 +271,7 @@ int main(int argc, char** argv) {
   }
   std::printf("## Compression, MVD against zlib, zstd and ZFP (same process, same voxels)\n");
   for (auto kind : {v4d::PhantomKind::kVessels, v4d::PhantomKind::kHeart, v4d::PhantomKind::kAbdomen}) {
+    if (!phantoms) break;
     v4d::PhantomOptions o;
     o.kind = kind;
     o.dims = dims;

@@ -4,6 +4,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -26,7 +28,12 @@ Status fsync_path(const std::filesystem::path& path, int flags) {
   return ok_status();
 }
 
+std::atomic<Durability> g_default_durability{Durability::kSynced};
+
 }  // namespace
+
+void set_default_durability(Durability durability) { g_default_durability.store(durability); }
+Durability default_durability() { return g_default_durability.load(); }
 
 Result<AtomicFile> AtomicFile::create(const std::filesystem::path& final_path) {
   V4D_RETURN_ERROR_IF(final_path.filename().empty(), ErrorCode::kInvalidArgument,
@@ -43,13 +50,14 @@ Result<AtomicFile> AtomicFile::create(const std::filesystem::path& final_path) {
   const mode_t mask = ::umask(0);
   ::umask(mask);
   (void)::fchmod(fd, 0666 & ~mask);
-  return AtomicFile(final_path, std::filesystem::path(buf.data()), fd);
+  return AtomicFile(final_path, std::filesystem::path(buf.data()), fd, default_durability());
 }
 
 AtomicFile::AtomicFile(AtomicFile&& other) noexcept
     : final_path_(std::move(other.final_path_)),
       temp_path_(std::move(other.temp_path_)),
       fd_(other.fd_),
+      durability_(other.durability_),
       committed_(other.committed_),
       written_(other.written_),
       flushed_(other.flushed_) {
@@ -63,6 +71,7 @@ AtomicFile& AtomicFile::operator=(AtomicFile&& other) noexcept {
     final_path_ = std::move(other.final_path_);
     temp_path_ = std::move(other.temp_path_);
     fd_ = other.fd_;
+    durability_ = other.durability_;
     committed_ = other.committed_;
     written_ = other.written_;
     flushed_ = other.flushed_;
@@ -83,9 +92,13 @@ void AtomicFile::discard() {
 
 Status AtomicFile::write(std::span<const uint8_t> data) {
   V4D_RETURN_ERROR_IF(fd_ < 0, ErrorCode::kInternal, "write after commit");
+  // At most 1 MiB per write(2): the kernel's copy into the page cache then runs from the CPU's
+  // caches, and single calls of several MiB were measured to stall 3-7x longer now and then
+  // (a 134 MB file written in 8 MiB calls took 0.03-0.2 s, in 1 MiB calls 0.03 s).
+  constexpr size_t kMaxWrite = size_t{1} << 20;
   size_t done = 0;
   while (done < data.size()) {
-    const ssize_t n = ::write(fd_, data.data() + done, data.size() - done);
+    const ssize_t n = ::write(fd_, data.data() + done, std::min(data.size() - done, kMaxWrite));
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) return os_error("write failed on", temp_path_);
     done += static_cast<size_t>(n);
@@ -101,7 +114,7 @@ void AtomicFile::start_writeback() {
   // then reaches the disk while the caller computes the rest, and commit()'s fsync only waits
   // for the tail. Best effort: a failure here is caught by that fsync.
   constexpr uint64_t kWritebackChunk = uint64_t{8} << 20;
-  if (written_ - flushed_ >= kWritebackChunk) {
+  if (durability_ == Durability::kSynced && written_ - flushed_ >= kWritebackChunk) {
     (void)::sync_file_range(fd_, static_cast<off_t>(flushed_), static_cast<off_t>(written_ - flushed_),
                             SYNC_FILE_RANGE_WRITE);
     flushed_ = written_;
@@ -128,12 +141,14 @@ Status AtomicFile::commit() {
     fd_ = -1;
     if (rc != 0) return os_error("close failed on", temp_path_);
   }
+  const bool synced = durability_ == Durability::kSynced;
   // Reopen by name: another library may have replaced the file we created.
-  V4D_RETURN_IF_ERROR(fsync_path(temp_path_, O_RDONLY));
+  if (synced) V4D_RETURN_IF_ERROR(fsync_path(temp_path_, O_RDONLY));
   if (::rename(temp_path_.c_str(), final_path_.c_str()) != 0) {
     return os_error("cannot rename '" + temp_path_.string() + "' to", final_path_);
   }
   committed_ = true;
+  if (!synced) return ok_status();
   std::filesystem::path dir = final_path_.parent_path();
   return fsync_path(dir.empty() ? "." : dir, O_RDONLY | O_DIRECTORY);
 }

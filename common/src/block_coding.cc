@@ -13,6 +13,7 @@
 #include "v4d/deflate.h"
 #include "v4d/zstd_frame.h"
 #include "block_prediction.h"
+#include "prequantization.h"
 
 namespace v4d {
 namespace {
@@ -67,15 +68,32 @@ double histogram_bits(const std::array<uint32_t, N>& histogram, size_t n) {
   return bits;
 }
 
+// Histogram of n symbols below 256, symbol(i) giving the i-th. Four interleaved counters: runs
+// of one symbol (the common case on voxel data) would otherwise make every increment wait for
+// the one before it, through memory; measured 3x faster.
+template <class Symbol>
+std::array<uint32_t, 256> byte_histogram(size_t n, Symbol&& symbol) {
+  std::array<std::array<uint32_t, 256>, 4> parts{};
+  size_t i = 0;
+  for (; i + 4 <= n; i += 4) {
+    ++parts[0][symbol(i)];
+    ++parts[1][symbol(i + 1)];
+    ++parts[2][symbol(i + 2)];
+    ++parts[3][symbol(i + 3)];
+  }
+  for (; i < n; ++i) ++parts[0][symbol(i)];
+  for (size_t b = 0; b < 256; ++b) parts[0][b] += parts[1][b] + parts[2][b] + parts[3][b];
+  return parts[0];
+}
+
 // Order-0 entropy of the byte planes, in bits: a cheap stand-in for the deflated size that picks
 // the predictor without deflating twice.
 double plane_entropy_bits(std::span<const uint8_t> shuffled, size_t planes) {
   const size_t n = shuffled.size() / planes;
   double bits = 0;
   for (size_t p = 0; p < planes; ++p) {
-    std::array<uint32_t, 256> histogram{};
-    for (size_t i = 0; i < n; ++i) ++histogram[shuffled[p * n + i]];
-    bits += histogram_bits(histogram, n);
+    const uint8_t* plane = shuffled.data() + p * n;
+    bits += histogram_bits(byte_histogram(n, [plane](size_t i) { return plane[i]; }), n);
   }
   return bits;
 }
@@ -258,8 +276,25 @@ bool dequantize_f32(std::span<const uint8_t> stream, Dims s, double q, Predictor
 // Largest code stream a block of n voxels can have: 5 varint bytes + 4 escape bytes each.
 uint64_t max_code_bytes(uint64_t n) { return n * 9; }
 
+// Coding 5. Bin-number differences as uint32 (prequantization.h), one per voxel.
+thread_local std::vector<uint32_t, DefaultInitAllocator<uint32_t>> t_bins;
+
+std::span<uint32_t> bin_scratch(size_t n) {
+  if (t_bins.size() < n) t_bins.resize(n);
+  return std::span(t_bins).first(n);
+}
+
+// Order-0 estimate of the code stream's size in bits for differences d: the byte plane's
+// entropy plus 32 bits per escape.
+double difference_bits(std::span<const uint32_t> d) {
+  const auto histogram =
+      byte_histogram(d.size(), [&](size_t i) { return std::min<uint32_t>(prequant::zigzag(d[i]), prequant::kLongCode); });
+  return histogram_bits(histogram, d.size()) + 32.0 * histogram[prequant::kLongCode];
+}
+
 bool uses_zstd(BlockCoding coding) {
-  return coding == BlockCoding::kPredictZstd || coding == BlockCoding::kQuantizedZstd;
+  return coding == BlockCoding::kPredictZstd || coding == BlockCoding::kQuantizedZstd ||
+         coding == BlockCoding::kPrequantizedZstd;
 }
 
 Result<std::vector<uint8_t>> compress(BlockCoding coding, std::span<const uint8_t> data, int level) {
@@ -275,7 +310,7 @@ Status decompress_exact(BlockCoding coding, std::span<const uint8_t> compressed,
 
 }  // namespace
 
-bool is_valid_block_coding(uint8_t raw) { return raw <= 4; }
+bool is_valid_block_coding(uint8_t raw) { return raw <= 5; }
 
 uint64_t max_decoded_bytes(BlockCoding coding, uint64_t payload_size, VoxelType type) {
   constexpr uint64_t kDeflateExpansion = 1032, kSlack = 1024;
@@ -288,7 +323,8 @@ uint64_t max_decoded_bytes(BlockCoding coding, uint64_t payload_size, VoxelType 
     case BlockCoding::kPredictZstd: return zstd_max_expansion(payload_size);
     // At least one code byte per voxel.
     case BlockCoding::kQuantized: return inflated * voxel_size(type);
-    case BlockCoding::kQuantizedZstd: return zstd_max_expansion(payload_size) * voxel_size(type);
+    case BlockCoding::kQuantizedZstd:
+    case BlockCoding::kPrequantizedZstd: return zstd_max_expansion(payload_size) * voxel_size(type);
   }
   return 0;
 }
@@ -300,6 +336,7 @@ const char* block_coding_name(BlockCoding coding) {
     case BlockCoding::kQuantized: return "quantized";
     case BlockCoding::kPredictZstd: return "predict-zstd";
     case BlockCoding::kQuantizedZstd: return "quantized-zstd";
+    case BlockCoding::kPrequantizedZstd: return "prequantized-zstd";
   }
   return "invalid";
 }
@@ -356,6 +393,9 @@ double open_loop_bits(std::span<const T> v, Dims s, double q, Predictor predicto
   return histogram_bits(histogram, v.size());
 }
 
+// The difference axes the encoder tries for coding 5 (bit sets, see prequantization.h).
+constexpr uint8_t kPrequantizedAxesTried[] = {0, 1, 2, 3, 4, 5, 6, 7};
+
 // Coding 2 with whichever of the Lorenzo and face-average predictors the open-loop estimate
 // prefers. Precondition: finite f32.
 Candidate quantized_candidate(VoxelType type, Dims shape, std::span<const uint8_t> voxels, double max_error) {
@@ -393,6 +433,42 @@ Candidate quantized_candidate(VoxelType type, Dims shape, std::span<const uint8_
   return best;
 }
 
+// Coding 5 (integer voxels) with whichever set of difference axes gives the smallest estimate.
+Candidate prequantized_candidate(VoxelType type, Dims shape, std::span<const uint8_t> voxels, double max_error) {
+  const size_t n = shape.voxel_count();
+  const auto q = static_cast<uint32_t>(std::floor(std::min(max_error, 65535.0)));
+  std::vector<uint32_t, DefaultInitAllocator<uint32_t>> bins(n), d(n), best_d(n);
+  Candidate best;
+  best.coding = BlockCoding::kPrequantizedZstd;
+  best.reconstruction.resize(voxels.size());
+  visit_voxel_type(type, [&](auto tag) {
+    using T = decltype(tag);
+    if constexpr (!std::is_same_v<T, float>) {
+      prequant::prequantize(std::span(reinterpret_cast<const T*>(voxels.data()), n), q, bins.data());
+      prequant::dequantize(bins.data(), q, std::span(reinterpret_cast<T*>(best.reconstruction.data()), n));
+    }
+  });
+  uint8_t axes = prequant::kAllAxes;
+  for (uint8_t a : kPrequantizedAxesTried) {
+    prequant::difference(bins.data(), shape, a, d.data());
+    const double bits = difference_bits(d);
+    if (bits < best.bits) {
+      best.bits = bits;
+      axes = a;
+      std::swap(d, best_d);
+    }
+  }
+  ByteBuffer& codes = best.to_compress;
+  prequant::write_codes(best_d, codes);
+  ByteWriter w;
+  w.u8(axes);
+  w.zeros(3);
+  w.u32(q);
+  w.u32(static_cast<uint32_t>(codes.size()));
+  best.header = w.take();
+  return best;
+}
+
 // Compresses a candidate into its payload; `c.coding` is already the coding with the chosen
 // entropy stage.
 Result<EncodedBlock> finish(Candidate c, int level) {
@@ -421,9 +497,10 @@ bool all_finite(VoxelType type, std::span<const uint8_t> voxels) {
   return true;
 }
 
-// The coding of a candidate (coding 1 or 2) with the entropy stage asked for.
+// The coding of a candidate (coding 1 or 2) with the entropy stage asked for; coding 5 exists
+// with zstd only.
 BlockCoding with_entropy(BlockCoding coding, EntropyCoder coder) {
-  if (coder == EntropyCoder::kDeflate) return coding;
+  if (coder == EntropyCoder::kDeflate || coding == BlockCoding::kPrequantizedZstd) return coding;
   return coding == BlockCoding::kQuantized ? BlockCoding::kQuantizedZstd : BlockCoding::kPredictZstd;
 }
 
@@ -453,6 +530,13 @@ Result<EncodedBlock> encode_block(BlockCoding coding, VoxelType type, Dims shape
                           "quantized coding needs finite f32 voxels");
       c = quantized_candidate(type, shape, voxels, max_error);
       break;
+    case BlockCoding::kPrequantizedZstd:
+      V4D_RETURN_ERROR_IF(type == VoxelType::kF32, ErrorCode::kInvalidArgument,
+                          "the prequantized coding is for integer voxels");
+      V4D_RETURN_ERROR_IF(!std::isfinite(max_error) || max_error < 0, ErrorCode::kInvalidArgument,
+                          "prequantized coding needs a finite max_error ≥ 0");
+      c = prequantized_candidate(type, shape, voxels, max_error);
+      break;
     default:
       return Status(ErrorCode::kInvalidArgument, "unknown block coding");
   }
@@ -468,7 +552,12 @@ Result<AutoEncodedBlock> encode_block_auto(VoxelType type, Dims shape, std::span
   const bool can_quantize = type == VoxelType::kF32 ? max_error > 0 : max_error >= 1;
   Candidate best;
   if (can_quantize && all_finite(type, voxels)) {
-    best = quantized_candidate(type, shape, voxels, max_error);
+    // Integer voxels with zstd: the prequantized coding, about as small as the closed-loop
+    // quantizer (±5 % on the phantoms and a real fMRI series, either way) and twice as fast to
+    // decode. Deflate keeps coding 2, which 1.0 decoders read.
+    const bool prequantize = type != VoxelType::kF32 && entropy.coder == EntropyCoder::kZstd;
+    best = prequantize ? prequantized_candidate(type, shape, voxels, max_error)
+                       : quantized_candidate(type, shape, voxels, max_error);
     // At under one bit per voxel the lossless coding could save at most that much, and hardly
     // ever does (data it predicts exactly, the quantizer predicts exactly too): skip it.
     if (best.bits > static_cast<double>(shape.voxel_count())) {
@@ -489,6 +578,45 @@ Result<AutoEncodedBlock> encode_block_auto(VoxelType type, Dims shape, std::span
   }
   return out;
 }
+
+namespace {
+
+Status decode_prequantized(VoxelType type, Dims shape, std::span<const uint8_t> payload, std::span<uint8_t> out,
+                           uint64_t base_offset) {
+  const uint64_t n = shape.voxel_count();
+  V4D_RETURN_ERROR_IF(type == VoxelType::kF32, ErrorCode::kCorrupt, "prequantized coding of f32 voxels",
+                      static_cast<int64_t>(base_offset), "coding");
+  ByteReader r(payload, base_offset);
+  const uint8_t axes = r.u8("axes");
+  r.reserved_zero(r.u8("reserved"), "reserved");
+  r.reserved_zero(r.u16("reserved"), "reserved");
+  const uint32_t q = r.u32("quantizer_bound");
+  const uint32_t code_bytes = r.u32("code_size");
+  if (!r.ok()) return r.status();
+  V4D_RETURN_ERROR_IF(axes > prequant::kAllAxes, ErrorCode::kCorrupt, "unknown difference axes",
+                      static_cast<int64_t>(base_offset), "axes");
+  V4D_RETURN_ERROR_IF(q > 65535, ErrorCode::kCorrupt, "quantizer bound above 65535",
+                      static_cast<int64_t>(base_offset + 4), "quantizer_bound");
+  V4D_RETURN_ERROR_IF(code_bytes < n || code_bytes > 5 * n, ErrorCode::kCorrupt,
+                      "code size " + std::to_string(code_bytes) + " is impossible for " + std::to_string(n) +
+                          " voxels",
+                      static_cast<int64_t>(base_offset + 8), "code_size");
+  std::span<uint8_t> codes = scratch(t_decoded_stream, code_bytes);
+  V4D_RETURN_IF_ERROR(decompress_exact(BlockCoding::kPrequantizedZstd, payload.subspan(12), codes, base_offset + 12));
+  std::span<uint32_t> bins = bin_scratch(static_cast<size_t>(n));
+  V4D_RETURN_ERROR_IF(!prequant::read_codes(codes, bins), ErrorCode::kCorrupt, "prequantized code stream is malformed",
+                      static_cast<int64_t>(base_offset + 12), "codes");
+  prequant::integrate(bins.data(), shape, axes);
+  visit_voxel_type(type, [&](auto tag) {
+    using T = decltype(tag);
+    if constexpr (!std::is_same_v<T, float>) {
+      prequant::dequantize(bins.data(), q, std::span(reinterpret_cast<T*>(out.data()), static_cast<size_t>(n)));
+    }
+  });
+  return ok_status();
+}
+
+}  // namespace
 
 Status decode_block(BlockCoding coding, VoxelType type, Dims shape,
                     std::span<const uint8_t> payload, std::span<uint8_t> out,
@@ -517,6 +645,7 @@ Status decode_block(BlockCoding coding, VoxelType type, Dims shape,
     }
     case BlockCoding::kQuantized:
     case BlockCoding::kQuantizedZstd: break;
+    case BlockCoding::kPrequantizedZstd: return decode_prequantized(type, shape, payload, out, base_offset);
     default:
       return Status(ErrorCode::kCorrupt, "unknown block coding " + std::to_string(static_cast<int>(coding)),
                     static_cast<int64_t>(base_offset), "coding");

@@ -105,7 +105,7 @@ Status VolumeInfo::validate() const {
 }
 
 Volume::Volume(Dims dims, VoxelType type)
-    : dims_(dims), type_(type), data_(dims.voxel_count() * voxel_size(type)) {}
+    : dims_(dims), type_(type), data_(dims.voxel_count() * voxel_size(type), uint8_t{0}) {}
 
 Result<Volume> Volume::allocate(Dims dims, VoxelType type, uint64_t max_bytes) {
   V4D_RETURN_ERROR_IF(dims.x == 0 || dims.y == 0 || dims.z == 0, ErrorCode::kInvalidArgument,

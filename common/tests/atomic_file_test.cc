@@ -69,6 +69,24 @@ TEST(AtomicFile, given_file_written_by_name_expect_commit_publishes_it) {
   EXPECT_EQ(testing::read_bytes(dir / "lib.dat"), (std::vector<uint8_t>{1, 2, 3}));
 }
 
+TEST(AtomicFile, given_unsynced_default_expect_same_atomic_publish_of_a_multi_chunk_write) {
+  TempDir dir;
+  // Over 1 MiB and not a multiple of it: write() splits it into pieces.
+  std::vector<uint8_t> bytes((size_t{3} << 20) + 7);
+  for (size_t i = 0; i < bytes.size(); ++i) bytes[i] = static_cast<uint8_t>(i * 2654435761u >> 24);
+  set_default_durability(Durability::kUnsynced);
+  auto file = AtomicFile::create(dir / "fast.dat");
+  set_default_durability(Durability::kSynced);  // later files are not affected by this one
+  ASSERT_TRUE(file.ok());
+  ASSERT_TRUE(file->write(bytes).ok());
+  EXPECT_EQ(dir.entries().size(), 1u);  // only the temporary name so far
+  EXPECT_FALSE(std::filesystem::exists(dir / "fast.dat"));
+  ASSERT_TRUE(file->commit().ok());
+  EXPECT_EQ(dir.entries(), std::vector<std::string>{"fast.dat"});
+  EXPECT_EQ(testing::read_bytes(dir / "fast.dat"), bytes);
+  EXPECT_EQ(default_durability(), Durability::kSynced);
+}
+
 TEST(AtomicFile, given_missing_folder_expect_io_error) {
   TempDir dir;
   auto file = AtomicFile::create(dir / "no" / "such" / "dir" / "x");

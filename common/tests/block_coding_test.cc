@@ -5,7 +5,9 @@
 #include <cmath>
 #include <cstring>
 
+#include "v4d/byte_io.h"
 #include "v4d/metrics.h"
+#include "v4d/zstd_frame.h"
 
 namespace v4d {
 namespace {
@@ -47,8 +49,14 @@ double max_abs_diff(VoxelType type, std::span<const uint8_t> a, std::span<const 
 const VoxelType kTypes[] = {VoxelType::kU8, VoxelType::kU16, VoxelType::kI16, VoxelType::kF32};
 const Dims kShapes[] = {{1, 1, 1}, {5, 3, 2}, {16, 16, 16}, {7, 1, 9}};
 
-constexpr BlockCoding kAllCodings[] = {BlockCoding::kRaw, BlockCoding::kPredictDeflate, BlockCoding::kQuantized,
-                                       BlockCoding::kPredictZstd, BlockCoding::kQuantizedZstd};
+constexpr BlockCoding kAllCodings[] = {BlockCoding::kRaw,         BlockCoding::kPredictDeflate,
+                                       BlockCoding::kQuantized,   BlockCoding::kPredictZstd,
+                                       BlockCoding::kQuantizedZstd, BlockCoding::kPrequantizedZstd};
+
+// Whether `coding` can encode voxels of `type` (coding 5 is for integer voxels only).
+bool encodes(BlockCoding coding, VoxelType type) {
+  return coding != BlockCoding::kPrequantizedZstd || type != VoxelType::kF32;
+}
 
 TEST(BlockCoding, given_lossless_codings_expect_bit_exact_round_trip) {
   for (VoxelType type : kTypes) {
@@ -97,7 +105,8 @@ TEST(BlockCoding, given_quantized_expect_every_voxel_within_the_bound) {
   for (VoxelType type : kTypes) {
     for (Dims s : kShapes) {
       for (double bound : {0.0, 0.5, 1.0, 3.0, 40.0, 1000.0}) {
-       for (BlockCoding c : {BlockCoding::kQuantized, BlockCoding::kQuantizedZstd}) {
+       for (BlockCoding c : {BlockCoding::kQuantized, BlockCoding::kQuantizedZstd, BlockCoding::kPrequantizedZstd}) {
+        if (!encodes(c, type)) continue;
         const auto voxels = sample_block(type, s, 11);
         auto enc = encode_block(c, type, s, voxels, bound);
         ASSERT_TRUE(enc.ok()) << enc.status().to_string();
@@ -129,6 +138,7 @@ TEST(BlockCoding, given_damaged_payloads_expect_errors_never_crashes) {
   for (VoxelType type : kTypes) {
     const auto voxels = sample_block(type, s, 2);
     for (BlockCoding c : kAllCodings) {
+      if (!encodes(c, type)) continue;
       const auto payload = encode_block(c, type, s, voxels, 2.0)->payload;
       std::vector<uint8_t> out(voxels.size());
       for (size_t cut = 0; cut < payload.size(); ++cut) {
@@ -196,6 +206,107 @@ TEST(BlockCoding, given_payload_size_expect_decoded_size_capped_by_what_deflate_
     auto enc = encode_block(c, VoxelType::kU16, s, zeros, 3);
     ASSERT_TRUE(enc.ok());
     EXPECT_GE(max_decoded_bytes(c, enc->payload.size(), VoxelType::kU16), zeros.size()) << block_coding_name(c);
+  }
+}
+
+}  // namespace
+}  // namespace v4d
+
+namespace v4d {
+namespace {
+
+// A coding-5 payload with the given header fields around a zstd frame of `codes`.
+std::vector<uint8_t> prequantized_payload(uint8_t axes, uint32_t q, std::span<const uint8_t> codes,
+                                          uint32_t reserved = 0) {
+  ByteWriter w;
+  w.u8(axes);
+  w.u8(static_cast<uint8_t>(reserved));
+  w.u16(0);
+  w.u32(q);
+  w.u32(static_cast<uint32_t>(codes.size()));
+  std::vector<uint8_t> out = w.take();
+  const auto frame = zstd_compress(codes, 3);
+  out.insert(out.end(), frame->begin(), frame->end());
+  return out;
+}
+
+TEST(PrequantizedCoding, given_extreme_voxels_expect_bound_and_type_range_kept) {
+  const Dims s{9, 4, 3};
+  for (VoxelType type : {VoxelType::kU8, VoxelType::kU16, VoxelType::kI16}) {
+    Volume v(s, type);
+    visit_voxel_type(type, [&](auto tag) {
+      using T = decltype(tag);
+      if constexpr (!std::is_same_v<T, float>) {
+        auto x = v.voxels<T>();
+        for (size_t i = 0; i < x.size(); ++i) {
+          x[i] = i % 3 == 0 ? std::numeric_limits<T>::min() : i % 3 == 1 ? std::numeric_limits<T>::max() : T(i);
+        }
+      }
+    });
+    for (double bound : {0.0, 1.0, 7.0, 254.0, 1000.0, 65535.0, 1e9}) {
+      auto enc = encode_block(BlockCoding::kPrequantizedZstd, type, s, v.bytes(), bound);
+      ASSERT_TRUE(enc.ok()) << enc.status().to_string();
+      std::vector<uint8_t> out(v.byte_size());
+      ASSERT_TRUE(decode_block(BlockCoding::kPrequantizedZstd, type, s, enc->payload, out).ok());
+      EXPECT_EQ(out, enc->reconstruction);
+      EXPECT_LE(max_abs_diff(type, v.bytes(), out), std::min(std::floor(bound), 65535.0))
+          << voxel_type_name(type) << " bound " << bound;
+    }
+  }
+}
+
+TEST(PrequantizedCoding, given_auto_coding_expect_it_for_integer_voxels_with_zstd_only) {
+  const Dims s{16, 16, 8};
+  for (VoxelType type : kTypes) {
+    const auto voxels = sample_block(type, s, 4);
+    auto zstd = encode_block_auto(type, s, voxels, 50, {EntropyCoder::kZstd, -1});
+    auto deflate = encode_block_auto(type, s, voxels, 50, {EntropyCoder::kDeflate, -1});
+    ASSERT_TRUE(zstd.ok() && deflate.ok());
+    EXPECT_EQ(zstd->coding, type == VoxelType::kF32 ? BlockCoding::kQuantizedZstd : BlockCoding::kPrequantizedZstd)
+        << voxel_type_name(type);
+    EXPECT_EQ(deflate->coding, BlockCoding::kQuantized) << "1.0 decoders read deflate files";
+  }
+}
+
+TEST(PrequantizedCoding, given_hostile_header_or_codes_expect_corrupt_with_the_field) {
+  const Dims s{4, 2, 2};
+  std::vector<uint8_t> out(s.voxel_count() * 2);
+  const std::vector<uint8_t> codes(s.voxel_count(), 2);
+  const auto decode = [&](const std::vector<uint8_t>& payload, VoxelType type = VoxelType::kU16) {
+    return decode_block(BlockCoding::kPrequantizedZstd, type, s, payload,
+                        std::span(out).first(s.voxel_count() * voxel_size(type)));
+  };
+  EXPECT_TRUE(decode(prequantized_payload(7, 3, codes)).ok());
+  EXPECT_EQ(decode(prequantized_payload(8, 3, codes)).field(), "axes");
+  EXPECT_EQ(decode(prequantized_payload(7, 3, codes, 1)).field(), "reserved");
+  EXPECT_EQ(decode(prequantized_payload(7, 65536, codes)).field(), "quantizer_bound");
+  EXPECT_EQ(decode(prequantized_payload(7, 3, std::span(codes).first(15))).field(), "code_size");
+  EXPECT_EQ(decode(prequantized_payload(7, 3, codes), VoxelType::kF32).field(), "coding");
+  // An escape byte with no u32 after the plane, and a u32 with no escape byte for it.
+  auto escaped = codes;
+  escaped[5] = 255;
+  EXPECT_EQ(decode(prequantized_payload(7, 3, escaped)).field(), "codes");
+  auto extra = codes;
+  extra.insert(extra.end(), {1, 0, 0, 0});
+  EXPECT_EQ(decode(prequantized_payload(7, 3, extra)).field(), "codes");
+  escaped.insert(escaped.end(), {1, 0, 0, 0});
+  EXPECT_TRUE(decode(prequantized_payload(7, 3, escaped)).ok());
+}
+
+TEST(PrequantizedCoding, given_arbitrary_differences_expect_values_inside_the_type_range) {
+  // Differences that sum far outside 32 bits wrap (defined arithmetic) and clamp: a hostile
+  // stream decodes to some voxels, never to undefined behaviour (UBSan runs this).
+  const Dims s{8, 8, 8};
+  std::vector<uint8_t> codes(s.voxel_count(), 255);
+  for (size_t i = 0; i < s.voxel_count(); ++i) {
+    const uint32_t c = 0xFFFFFFF0u - static_cast<uint32_t>(i);
+    for (int b = 0; b < 4; ++b) codes.push_back(static_cast<uint8_t>(c >> (8 * b)));
+  }
+  for (VoxelType type : {VoxelType::kU8, VoxelType::kU16, VoxelType::kI16}) {
+    for (uint32_t q : {0u, 5u, 65535u}) {
+      std::vector<uint8_t> out(s.voxel_count() * voxel_size(type));
+      EXPECT_TRUE(decode_block(BlockCoding::kPrequantizedZstd, type, s, prequantized_payload(7, q, codes), out).ok());
+    }
   }
 }
 

@@ -58,8 +58,7 @@ Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& options, En
   header.error_bound = effective.error_bound;
   header.block = effective.block;
   header.gov_length = std::min(effective.gov_length, steps);
-  // Deflate-only files stay readable by 1.0 decoders.
-  header.version_minor = options.payload_entropy.coder == v4d::EntropyCoder::kZstd ? 1 : 0;
+  header.version_minor = format::minor_version_for(options.payload_entropy.coder, effective.mode, info.type);
   const auto header_bytes = format::write_file_header(header);
   V4D_RETURN_IF_ERROR(write(header_bytes));
   uint64_t offset = header_bytes.size();

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "mvd/types.h"
+#include "v4d/block_coding.h"
 #include "v4d/byte_io.h"
 #include "v4d/status.h"
 #include "v4d/volume.h"
@@ -22,8 +23,15 @@ inline constexpr std::array<uint8_t, 8> kFooterMagic = {0x1A, 'M', 'V', 'D', 'I'
 inline constexpr uint32_t kGovMagic = 0x564F474D;    // "MGOV" little-endian
 inline constexpr uint32_t kIndexMagic = 0x5844494D;  // "MIDX"
 inline constexpr uint16_t kVersionMajor = 1;
-// Minor 1 added block codings 3 and 4 (zstd); a writer that uses none writes minor 0.
-inline constexpr uint16_t kVersionMinor = 1;
+// Minor 1 added block codings 3 and 4 (zstd), minor 2 coding 5 (prequantized); a writer
+// declares the lowest minor version that has every coding it may use (minor_version_for).
+inline constexpr uint16_t kVersionMinor = 2;
+// 0 for deflate payloads (1.0 decoders read them), 2 for zstd with a lossy mode on integer
+// voxels (the encoder then writes coding 5), else 1.
+inline uint16_t minor_version_for(v4d::EntropyCoder coder, ErrorMode mode, v4d::VoxelType type) {
+  if (coder == v4d::EntropyCoder::kDeflate) return 0;
+  return mode != ErrorMode::kLossless && type != v4d::VoxelType::kF32 ? 2 : 1;
+}
 
 inline constexpr size_t kHeaderFixedSize = 252;
 inline constexpr uint32_t kMaxHeaderSize = 16u << 20;

@@ -101,7 +101,7 @@ TEST(Mvd, given_lossless_expect_bit_exact_round_trip_for_every_type_and_geometry
   }
 }
 
-TEST(Mvd, given_deflate_payloads_expect_a_1_0_file_decoding_to_what_zstd_payloads_decode_to) {
+TEST(Mvd, given_deflate_payloads_expect_a_1_0_file_decoding_within_the_same_bound) {
   const auto steps = phantom_steps(v4d::PhantomKind::kVessels, VoxelType::kU16, {40, 36, 20}, 5);
   auto seq = as_sequence(steps);
   for (ErrorMode mode : {ErrorMode::kLossless, ErrorMode::kMaxAbs}) {
@@ -111,12 +111,20 @@ TEST(Mvd, given_deflate_payloads_expect_a_1_0_file_decoding_to_what_zstd_payload
     ASSERT_TRUE(a.ok() && b.ok());
     auto ra = open_bytes(*a), rb = open_bytes(*b);
     ASSERT_TRUE(ra && rb);
-    EXPECT_EQ(ra->info().version_minor, 1);
+    // Lossy zstd files of integer voxels use the prequantized coding (1.2).
+    EXPECT_EQ(ra->info().version_minor, mode == ErrorMode::kLossless ? 1 : 2);
     EXPECT_EQ(rb->info().version_minor, 0) << "deflate-only files stay readable by 1.0 decoders";
     const auto da = decode_all(*ra), db = decode_all(*rb);
     ASSERT_EQ(da.size(), steps.size());
     ASSERT_EQ(db.size(), steps.size());
-    for (size_t t = 0; t < steps.size(); ++t) EXPECT_TRUE(da[t] == db[t]) << "step " << t;
+    for (size_t t = 0; t < steps.size(); ++t) {
+      if (mode == ErrorMode::kLossless) {
+        EXPECT_TRUE(da[t] == steps[t] && db[t] == steps[t]) << "step " << t;
+      } else {
+        EXPECT_LE(v4d::compare_volumes(steps[t], da[t])->max_abs_error, 20.0) << "step " << t;
+        EXPECT_LE(v4d::compare_volumes(steps[t], db[t])->max_abs_error, 20.0) << "step " << t;
+      }
+    }
   }
 }
 

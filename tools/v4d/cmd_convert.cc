@@ -9,9 +9,10 @@ namespace v4d::cli {
 
 int run_convert(int argc, char** argv) {
   constexpr const char* kName = "convert";
-  auto args = Args::parse(argc, argv, {}, {"--allow-nonfinite"});
+  auto args = Args::parse(argc, argv, {}, {"--allow-nonfinite", "--sync"});
   if (!args.ok()) return usage_error(kName, args.status().message());
   if (args->wants_help()) return print_usage(kName);
+  apply_sync_flag(*args);
   if (args->positional().size() != 2) return usage_error(kName, "expected IN and OUT");
   const std::string& in = args->positional()[0];
   const std::string& out = args->positional()[1];

@@ -54,9 +54,10 @@ int run_encode(int argc, char** argv) {
   constexpr const char* kName = "encode";
   auto args = Args::parse(argc, argv, {"--max-error", "--ned", "--block", "--gov", "--threads", "--size",
                                        "--quantizer-share", "--payload"},
-                          {"--lossless", "--quiet"});
+                          {"--lossless", "--quiet", "--sync"});
   if (!args.ok()) return usage_error(kName, args.status().message());
   if (args->wants_help()) return print_usage(kName);
+  apply_sync_flag(*args);
   if (args->positional().size() != 2) return usage_error(kName, "expected IN and OUT.mvd");
   const std::string& in = args->positional()[0];
   const std::string& out = args->positional()[1];
@@ -124,9 +125,10 @@ int run_encode(int argc, char** argv) {
 
 int run_decode(int argc, char** argv) {
   constexpr const char* kName = "decode";
-  auto args = Args::parse(argc, argv, {"--time", "--range"});
+  auto args = Args::parse(argc, argv, {"--time", "--range"}, {"--sync"});
   if (!args.ok()) return usage_error(kName, args.status().message());
   if (args->wants_help()) return print_usage(kName);
+  apply_sync_flag(*args);
   if (args->positional().size() != 2) return usage_error(kName, "expected IN.mvd and OUT");
   if (args->has("--time") && args->has("--range")) return usage_error(kName, "choose --time or --range");
   const std::string& out = args->positional()[1];

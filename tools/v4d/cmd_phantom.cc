@@ -9,9 +9,10 @@ namespace v4d::cli {
 
 int run_phantom(int argc, char** argv) {
   constexpr const char* kName = "phantom";
-  auto args = Args::parse(argc, argv, {"--size", "--type", "--seed", "--noise", "--period"});
+  auto args = Args::parse(argc, argv, {"--size", "--type", "--seed", "--noise", "--period"}, {"--sync"});
   if (!args.ok()) return usage_error(kName, args.status().message());
   if (args->wants_help()) return print_usage(kName);
+  apply_sync_flag(*args);
   if (args->positional().size() != 2) return usage_error(kName, "expected NAME and OUT");
 
   PhantomOptions options;

@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "args.h"
 #include "v4d/status.h"
 
 namespace v4d::cli {
@@ -27,6 +28,10 @@ int run_metrics(int argc, char** argv);
 int run_encode(int argc, char** argv);
 int run_decode(int argc, char** argv);
 int run_verify(int argc, char** argv);
+
+// Output files are written atomically (temporary name, rename) but, as gzip does, not fsynced
+// unless the command line says --sync.
+void apply_sync_flag(const Args& args);
 
 // Prints "v4d NAME: <error>" to stderr and returns kExitFailure.
 int fail(const char* command, const Status& status);

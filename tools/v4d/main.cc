@@ -4,6 +4,7 @@
 #include <string>
 
 #include "commands.h"
+#include "v4d/atomic_file.h"
 
 namespace v4d::cli {
 namespace {
@@ -11,7 +12,7 @@ namespace {
 constexpr Command kCommands[] = {
     {"phantom", "write a built-in dynamic phantom (vessels, heart, abdomen) as a 4D file",
      "usage: v4d phantom NAME OUT [--size X,Y,Z,T] [--type u8|u16|i16|f32] [--seed N]\n"
-     "                   [--noise SIGMA] [--period STEPS]\n"
+     "                   [--noise SIGMA] [--period STEPS] [--sync]\n"
      "  NAME      vessels (bolus in a vessel tree, empty background), heart (periodic beat),\n"
      "            abdomen (low temporal coherence, noise everywhere)\n"
      "  OUT       .nii, .nii.gz (NIfTI) or .json (raw voxels + sidecar)\n"
@@ -19,18 +20,21 @@ constexpr Command kCommands[] = {
      "  --type    voxel type (default u16, 12-bit full scale)\n"
      "  --seed    generator seed (default 1): same seed, same voxels\n"
      "  --noise   noise sigma as a fraction of full scale (default: the phantom's own)\n"
-     "  --period  heart: steps per cardiac cycle (default 8)\n",
+     "  --period  heart: steps per cardiac cycle (default 8)\n"
+     "  --sync    fsync OUT before renaming it into place (safer if the system crashes; slower)\n",
      run_phantom},
     {"convert", "convert between NIfTI (.nii, .nii.gz) and raw voxels + JSON sidecar (.json)",
-     "usage: v4d convert IN OUT [--allow-nonfinite]\n"
+     "usage: v4d convert IN OUT [--allow-nonfinite] [--sync]\n"
      "  IN, OUT            .nii, .nii.gz, .hdr (NIfTI) or .json (raw + sidecar); geometry,\n"
      "                     scaling, timing and metadata are kept, voxels bit-exactly\n"
-     "  --allow-nonfinite  pass NaN/Inf f32 voxels through (default: reject them)\n",
+     "  --allow-nonfinite  pass NaN/Inf f32 voxels through (default: reject them)\n"
+     "  --sync             fsync OUT before renaming it into place (safer if the system\n"
+     "                     crashes; slower)\n",
      run_convert},
     {"encode", "encode a 4D sequence (file or phantom name) as MVD, lossless or error-bounded",
      "usage: v4d encode IN OUT.mvd [--lossless | --max-error E | --ned D] [--block X,Y,Z]\n"
      "                  [--gov N] [--threads N] [--quantizer-share F] [--payload zstd|deflate]\n"
-     "                  [--size X,Y,Z,T] [--quiet]\n"
+     "                  [--size X,Y,Z,T] [--quiet] [--sync]\n"
      "  IN                 .nii, .nii.gz, .json, .mvd, or a phantom: vessels, heart, abdomen\n"
      "  --lossless         bit-exact (default): only identical blocks share a KeyBlock\n"
      "  --max-error E      every decoded voxel within E of the input (stored units)\n"
@@ -40,15 +44,19 @@ constexpr Command kCommands[] = {
      "  --threads N        worker threads (default: one per core)\n"
      "  --quantizer-share  --max-error: share of E for quantizing KeyBlocks, 0..1 (default:\n"
      "                     chosen per GOV from how far apart successive steps' blocks lie)\n"
-     "  --payload          KeyBlock entropy coder: zstd (default; MVD 1.1) or deflate (readable\n"
-     "                     by MVD 1.0 decoders; 3x slower to decode)\n"
-     "  --size X,Y,Z,T     size of a phantom input (default 128,128,64,10)\n",
+     "  --payload          KeyBlock entropy coder: zstd (default; MVD 1.1, or 1.2 when lossy on\n"
+     "                     integer voxels) or deflate (readable by MVD 1.0 decoders; 3-6x slower\n"
+     "                     to decode)\n"
+     "  --size X,Y,Z,T     size of a phantom input (default 128,128,64,10)\n"
+     "  --sync             fsync OUT before renaming it into place (safer if the system\n"
+     "                     crashes; slower)\n",
      run_encode},
     {"decode", "decode an MVD file (all steps, one, or a range) to NIfTI or raw + JSON",
-     "usage: v4d decode IN.mvd OUT [--time T | --range A:B]\n"
+     "usage: v4d decode IN.mvd OUT [--time T | --range A:B] [--sync]\n"
      "  OUT        .nii, .nii.gz or .json\n"
      "  --time T   only step T\n"
-     "  --range    steps A..B-1\n",
+     "  --range    steps A..B-1\n"
+     "  --sync     fsync OUT before renaming it into place (safer if the system crashes; slower)\n",
      run_decode},
     {"info", "print the geometry, timing and metadata of a 4D file (for MVD: GOVs, KeyBlocks)",
      "usage: v4d info FILE [--json]\n"
@@ -89,6 +97,10 @@ void print_overview(std::FILE* out) {
 }
 
 }  // namespace
+
+void apply_sync_flag(const Args& args) {
+  set_default_durability(args.has("--sync") ? Durability::kSynced : Durability::kUnsynced);
+}
 
 int fail(const char* command, const Status& status) {
   std::fprintf(stderr, "v4d %s: %s\n", command, status.to_string().c_str());

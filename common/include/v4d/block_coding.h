@@ -9,7 +9,12 @@
 //                    residual quantized uniformly so that every decoded voxel is within
 //                    `max_error` (stored units) of the input, the codes deflated (after SZ).
 //   kPredictZstd,    the same two, with a zstd frame in place of the zlib stream: as small or
-//   kQuantizedZstd   smaller, and three times faster to decode (the encoder's default).
+//   kQuantizedZstd   smaller, and three times faster to decode.
+//   kPrequantizedZstd  error-bounded, integer voxels: each voxel quantized on its own to a bin
+//                    of width 2·max_error + 1, the bin numbers coded losslessly as differences
+//                    along chosen axes, zstd; several times faster to decode than kQuantizedZstd
+//                    (no voxel waits for its neighbours' decoded values). The encoder's default
+//                    for integer voxels.
 #ifndef V4D_BLOCK_CODING_H_
 #define V4D_BLOCK_CODING_H_
 
@@ -28,9 +33,10 @@ enum class BlockCoding : uint8_t {
   kQuantized = 2,
   kPredictZstd = 3,
   kQuantizedZstd = 4,
+  kPrequantizedZstd = 5,
 };
 bool is_valid_block_coding(uint8_t raw);
-// "raw", "predict-deflate", "quantized", "predict-zstd", "quantized-zstd"
+// "raw", "predict-deflate", "quantized", "predict-zstd", "quantized-zstd", "prequantized-zstd"
 const char* block_coding_name(BlockCoding coding);
 
 // The entropy stage of the predictive codings, and its level: deflate 0..9, zstd 1..19; −1 is

@@ -13,6 +13,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "v4d/byte_buffer.h"
 #include "v4d/checked_math.h"
 #include "v4d/status.h"
 
@@ -151,7 +152,7 @@ class Volume {
 
   Dims dims_{0, 0, 0};
   VoxelType type_ = VoxelType::kU8;
-  std::vector<uint8_t> data_;
+  ByteBuffer data_;  // reshape() leaves new bytes uninitialized: its callers overwrite them
 };
 
 }  // namespace v4d

@@ -42,7 +42,8 @@ struct EncoderOptions {
   double quantizer_share = -1;
   // Entropy stage of KeyBlock payloads (default zstd level 3: as small as zlib -6 on the
   // phantoms, 3× faster to decode, 5× faster to encode). Deflate writes codings 1 and 2, which
-  // every MVD 1.0 decoder reads; zstd writes codings 3 and 4 (MVD 1.1).
+  // every MVD 1.0 decoder reads; zstd writes codings 3 and 4 (MVD 1.1) and, for lossy modes on
+  // integer voxels, 5 (MVD 1.2).
   v4d::EntropyOptions payload_entropy{v4d::EntropyCoder::kZstd, 3};
   // zlib level 1..9 of the Volume-KeyBlock tables (default 4).
   int deflate_level = 4;

@@ -1,0 +1,133 @@
+#include "prequantization.h"
+
+#include <cstring>
+
+// The decoder's loops are simple enough that a wider vector unit speeds them up in proportion:
+// on x86-64 GCC builds an AVX2 copy beside the baseline (SSE2) one, picked at load time. Both
+// compute the same integers, so the output does not depend on the machine.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__)
+#define V4D_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define V4D_VECTOR_CLONES
+#endif
+
+namespace v4d::prequant {
+namespace {
+
+template <class T>
+[[gnu::always_inline]] inline void dequantize_as(const uint32_t* m, uint32_t q, std::span<T> out) {
+  constexpr int32_t lo = std::numeric_limits<T>::min(), hi = std::numeric_limits<T>::max();
+  const int32_t w = static_cast<int32_t>(2 * q + 1);
+  // Bin numbers beyond these give lo resp. hi once multiplied: clamping m first keeps the
+  // product below 2^18 in magnitude (|m·w| ≤ 2^16 + 2^17), where float arithmetic is exact.
+  // Float because baseline x86-64 (SSE2) vectorizes float multiply, min and max but not their
+  // 32-bit integer forms; the result is the same.
+  const float m_lo = static_cast<float>(lo / w - 1), m_hi = static_cast<float>(hi / w + 1);
+  const float wf = static_cast<float>(w), lo_f = lo, hi_f = hi;
+  for (size_t i = 0; i < out.size(); ++i) {
+    const float k = std::clamp(static_cast<float>(static_cast<int32_t>(m[i])), m_lo, m_hi);
+    out[i] = static_cast<T>(static_cast<int32_t>(std::clamp(k * wf, lo_f, hi_f)));
+  }
+}
+
+}  // namespace
+
+V4D_VECTOR_CLONES void dequantize(const uint32_t* m, uint32_t q, std::span<uint8_t> out) { dequantize_as(m, q, out); }
+V4D_VECTOR_CLONES void dequantize(const uint32_t* m, uint32_t q, std::span<uint16_t> out) { dequantize_as(m, q, out); }
+V4D_VECTOR_CLONES void dequantize(const uint32_t* m, uint32_t q, std::span<int16_t> out) { dequantize_as(m, q, out); }
+
+void write_codes(std::span<const uint32_t> d, ByteBuffer& codes) {
+  const size_t n = d.size();
+  size_t escapes = 0;
+  for (uint32_t v : d) escapes += zigzag(v) >= kLongCode;
+  codes.resize(n + 4 * escapes);
+  uint8_t* tail = codes.data() + n;
+  for (size_t i = 0; i < n; ++i) {
+    const uint32_t c = zigzag(d[i]);
+    if (c < kLongCode) {
+      codes[i] = static_cast<uint8_t>(c);
+    } else {
+      codes[i] = kLongCode;
+      for (int b = 0; b < 4; ++b) *tail++ = static_cast<uint8_t>(c >> (8 * b));
+    }
+  }
+}
+
+V4D_VECTOR_CLONES bool read_codes(std::span<const uint8_t> stream, std::span<uint32_t> d) {
+  const size_t n = d.size();
+  if (stream.size() < n) return false;
+  const uint8_t* bytes = stream.data();
+  size_t escapes = 0;
+  for (size_t i = 0; i < n; ++i) {
+    d[i] = unzigzag(bytes[i]);
+    escapes += bytes[i] == kLongCode;
+  }
+  if (stream.size() - n != 4 * escapes) return false;
+  const uint8_t* tail = bytes + n;
+  for (size_t i = 0; escapes > 0 && i < n; ++i) {
+    if (bytes[i] != kLongCode) continue;
+    d[i] = unzigzag(uint32_t{tail[0]} | uint32_t{tail[1]} << 8 | uint32_t{tail[2]} << 16 | uint32_t{tail[3]} << 24);
+    tail += 4;
+    --escapes;
+  }
+  return true;
+}
+
+void difference(const uint32_t* m, Dims s, uint8_t axes, uint32_t* r) {
+  const size_t sx = s.x, sy = s.y, slice = sx * sy, n = slice * s.z;
+  if (axes & kAxisX) {
+    for (size_t row = 0; row < n; row += sx) {
+      r[row] = m[row];
+      for (size_t x = 1; x < sx; ++x) r[row + x] = m[row + x] - m[row + x - 1];
+    }
+  } else {
+    std::memcpy(r, m, n * sizeof(uint32_t));
+  }
+  // From the last row (slice) back, so that each subtracts a neighbour not yet differenced.
+  if (axes & kAxisY) {
+    for (size_t z = 0; z < s.z; ++z) {
+      uint32_t* base = r + z * slice;
+      for (size_t y = sy - 1; y >= 1; --y) {
+        uint32_t* row = base + y * sx;
+        const uint32_t* above = row - sx;
+        for (size_t x = 0; x < sx; ++x) row[x] -= above[x];
+      }
+    }
+  }
+  if (axes & kAxisZ) {
+    for (size_t z = s.z - 1; z >= 1; --z) {
+      uint32_t* cur = r + z * slice;
+      const uint32_t* below = cur - slice;
+      for (size_t i = 0; i < slice; ++i) cur[i] -= below[i];
+    }
+  }
+}
+
+V4D_VECTOR_CLONES void integrate(uint32_t* r, Dims s, uint8_t axes) {
+  const size_t sx = s.x, sy = s.y, slice = sx * sy, n = slice * s.z;
+  if (axes & kAxisX) {
+    for (size_t row = 0; row < n; row += sx) {
+      uint32_t acc = r[row];
+      for (size_t x = 1; x < sx; ++x) r[row + x] = acc += r[row + x];
+    }
+  }
+  if (axes & kAxisY) {
+    for (size_t z = 0; z < s.z; ++z) {
+      uint32_t* base = r + z * slice;
+      for (size_t y = 1; y < sy; ++y) {
+        uint32_t* row = base + y * sx;
+        const uint32_t* above = row - sx;
+        for (size_t x = 0; x < sx; ++x) row[x] += above[x];
+      }
+    }
+  }
+  if (axes & kAxisZ) {
+    for (size_t z = 1; z < s.z; ++z) {
+      uint32_t* cur = r + z * slice;
+      const uint32_t* below = cur - slice;
+      for (size_t i = 0; i < slice; ++i) cur[i] += below[i];
+    }
+  }
+}
+
+}  // namespace v4d::prequant
