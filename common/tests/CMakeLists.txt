@@ -11,6 +11,7 @@ v4d_add_test(v4d_common_test
     byte_io_test.cc
     crc32_test.cc
     deflate_test.cc
+    gov_container_test.cc
     image_io_test.cc
     metrics_test.cc
     nifti_io_test.cc

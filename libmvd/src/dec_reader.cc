@@ -21,8 +21,6 @@ using v4d::Status;
 
 namespace {
 
-constexpr uint64_t kScanChunk = 1 << 20;
-
 struct LiveKeyBlock {
   KeyBlockKind kind = KeyBlockKind::kVoxels;
   v4d::Dims shape;
@@ -86,9 +84,9 @@ struct Reader::State {
     return b;
   }
 
+  v4d::gov::Layout layout() const;
   Status load_index();
   Status scan_govs();
-  Status validate_govs(const std::vector<GovInfo>& govs) const;
   Status load_gov(size_t g);
   Status read_step_record(uint32_t live_from);
   void invalidate() {
@@ -103,120 +101,46 @@ Status table_entry_error(uint64_t offset, const std::string& message) {
   return Status(ErrorCode::kCorrupt, message, static_cast<int64_t>(offset), "table");
 }
 
+std::vector<GovInfo> gov_infos(const std::vector<v4d::gov::GovSpan>& spans) {
+  std::vector<GovInfo> govs;
+  govs.reserve(spans.size());
+  for (const auto& g : spans) govs.push_back({g.offset, g.size, g.first_step, g.step_count, g.item_count});
+  return govs;
+}
+
 }  // namespace
 
-Status Reader::State::validate_govs(const std::vector<GovInfo>& govs) const {
-  uint64_t end = info.header_size;
-  uint32_t next = 0;
-  for (const GovInfo& g : govs) {
-    V4D_RETURN_ERROR_IF(g.offset < end, ErrorCode::kCorrupt, "GOV offsets overlap or go backwards",
-                        static_cast<int64_t>(g.offset), "gov_offset");
-    V4D_RETURN_ERROR_IF(g.offset > info.file_size || g.size > info.file_size - g.offset,
-                        ErrorCode::kCorrupt, "GOV extends past the end of the file",
-                        static_cast<int64_t>(g.offset), "gov_size");
-    V4D_RETURN_ERROR_IF(g.first_step < next || g.step_count < 1 || g.step_count > info.gov_length ||
-                            uint64_t{g.first_step} + g.step_count > info.step_count,
-                        ErrorCode::kCorrupt, "GOV steps out of order or out of range",
-                        static_cast<int64_t>(g.offset), "gov_first_step");
-    end = g.offset + g.size;
-    next = g.first_step + g.step_count;
-  }
-  return v4d::ok_status();
+v4d::gov::Layout Reader::State::layout() const {
+  return {info.header_size, info.file_size, info.step_count, info.gov_length, format::kStepRecordHeaderSize};
 }
 
 Status Reader::State::load_index() {
-  const uint64_t size = info.file_size;
-  V4D_RETURN_ERROR_IF(size < info.header_size + format::kFooterSize, ErrorCode::kTruncated,
-                      "no room for a footer", static_cast<int64_t>(size), "footer");
-  V4D_ASSIGN_OR_RETURN(auto footer_bytes, v4d::read_range(*source, size - format::kFooterSize, format::kFooterSize));
-  V4D_ASSIGN_OR_RETURN(format::Footer footer, format::parse_footer(footer_bytes, size - format::kFooterSize));
-  V4D_RETURN_ERROR_IF(footer.index_offset < info.header_size ||
-                          footer.index_offset > size - format::kFooterSize ||
-                          footer.index_size != size - format::kFooterSize - footer.index_offset,
-                      ErrorCode::kCorrupt, "GOV index offset or size out of range",
-                      static_cast<int64_t>(size - format::kFooterSize), "index_offset");
-  V4D_ASSIGN_OR_RETURN(auto index_bytes, v4d::read_range(*source, footer.index_offset, footer.index_size));
-  V4D_ASSIGN_OR_RETURN(auto entries, format::parse_index(index_bytes, footer.index_offset));
-  std::vector<GovInfo> govs;
-  for (size_t i = 0; i < entries.size(); ++i) {
-    GovInfo g;
-    g.offset = entries[i].offset;
-    g.first_step = entries[i].first_step;
-    g.step_count = entries[i].step_count;
-    const uint64_t end = i + 1 < entries.size() ? entries[i + 1].offset : footer.index_offset;
-    g.size = end >= g.offset ? end - g.offset : 0;
-    govs.push_back(g);
-  }
-  V4D_RETURN_ERROR_IF(!govs.empty() && govs[0].offset != info.header_size, ErrorCode::kCorrupt,
-                      "the first GOV does not follow the header", static_cast<int64_t>(footer.index_offset + 8),
-                      "gov_offset");
-  V4D_RETURN_IF_ERROR(validate_govs(govs));
-  uint64_t steps = 0;
-  for (const GovInfo& g : govs) steps += g.step_count;
-  V4D_RETURN_ERROR_IF(steps != info.step_count, ErrorCode::kCorrupt,
-                      "the GOV index covers " + std::to_string(steps) + " of " +
-                          std::to_string(info.step_count) + " steps",
-                      static_cast<int64_t>(footer.index_offset), "gov_count");
-  info.govs = std::move(govs);
+  V4D_ASSIGN_OR_RETURN(auto spans, v4d::gov::read_index(*source, layout(), format::kMagics));
+  info.govs = gov_infos(spans);
   return v4d::ok_status();
 }
 
-// Finds GOVs without the index: each intact GOV header gives the offset of the next; after a
-// damaged one, the scan looks for the next GOV magic whose header checks out.
 Status Reader::State::scan_govs() {
-  info.govs.clear();
+  V4D_ASSIGN_OR_RETURN(auto spans, v4d::gov::scan(*source, layout(), format::kMagics));
+  info.govs = gov_infos(spans);
   info.index_rebuilt = true;
-  uint64_t pos = info.header_size;
-  uint32_t expected_step = 0;
-  std::vector<uint8_t> buf;
-  while (pos + format::kGovHeaderSize <= info.file_size) {
-    V4D_ASSIGN_OR_RETURN(auto head, v4d::read_range(*source, pos, format::kGovHeaderSize));
-    auto g = format::parse_gov_header(head, pos);
-    if (g.ok() && g->gov_size <= info.file_size - pos && g->first_step >= expected_step &&
-        g->step_count <= info.gov_length && uint64_t{g->first_step} + g->step_count <= info.step_count) {
-      info.govs.push_back({pos, g->gov_size, g->first_step, g->step_count, g->keyblock_count});
-      expected_step = g->first_step + g->step_count;
-      pos += g->gov_size;
-      continue;
-    }
-    // Resynchronise: the next "MGOV" at or after pos + 1.
-    uint64_t from = pos + 1;
-    bool found = false;
-    while (from + 4 <= info.file_size && !found) {
-      const uint64_t n = std::min<uint64_t>(kScanChunk, info.file_size - from);
-      buf.resize(n);
-      V4D_RETURN_IF_ERROR(source->read(from, buf));
-      for (uint64_t i = 0; i + 4 <= n; ++i) {
-        if (buf[i] == 'M' && buf[i + 1] == 'G' && buf[i + 2] == 'O' && buf[i + 3] == 'V') {
-          pos = from + i;
-          found = true;
-          break;
-        }
-      }
-      if (!found) from += n > 3 ? n - 3 : n;  // overlap so a magic across chunks is seen
-    }
-    if (!found) break;
-  }
   return v4d::ok_status();
 }
 
 Status Reader::State::load_gov(size_t g) {
   invalidate();
   const GovInfo& info_g = info.govs[g];
-  V4D_ASSIGN_OR_RETURN(auto head, v4d::read_range(*source, info_g.offset, format::kGovHeaderSize));
-  V4D_ASSIGN_OR_RETURN(format::GovHeader h, format::parse_gov_header(head, info_g.offset));
-  V4D_RETURN_ERROR_IF(h.first_step != info_g.first_step || h.step_count != info_g.step_count ||
-                          h.gov_size != info_g.size,
-                      ErrorCode::kCorrupt, "GOV header disagrees with the GOV index",
-                      static_cast<int64_t>(info_g.offset), "gov_header");
+  const v4d::gov::GovSpan span{info_g.offset, info_g.size, info_g.first_step, info_g.step_count, 0};
+  V4D_ASSIGN_OR_RETURN(v4d::gov::GovHeader h, v4d::gov::read_gov_header(*source, span, layout(), format::kMagics));
+  const uint32_t keyblock_count = h.item_count;
   // Every KeyBlock record is at least 24 bytes: a count the GOV cannot hold is corrupt.
-  V4D_RETURN_ERROR_IF(uint64_t{h.keyblock_count} * format::kKeyBlockRecordHeaderSize > h.gov_size,
+  V4D_RETURN_ERROR_IF(uint64_t{keyblock_count} * format::kKeyBlockRecordHeaderSize > h.gov_size,
                       ErrorCode::kCorrupt, "keyblock_count exceeds what the GOV can hold",
                       static_cast<int64_t>(info_g.offset + 24), "keyblock_count");
-  info.govs[g].keyblock_count = h.keyblock_count;
+  info.govs[g].keyblock_count = keyblock_count;
   for (LiveKeyBlock& k : keyblocks) recycle(k.voxels);
   keyblocks.clear();
-  keyblocks.resize(h.keyblock_count);
+  keyblocks.resize(keyblock_count);
   defined = 0;
   gov = static_cast<int64_t>(g);
   record_offset = info_g.offset + format::kGovHeaderSize;

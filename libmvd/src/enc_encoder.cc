@@ -59,15 +59,13 @@ Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& options, En
   header.block = effective.block;
   header.gov_length = std::min(effective.gov_length, steps);
   header.version_minor = format::minor_version_for(options.payload_entropy.coder, effective.mode, info.type);
-  const auto header_bytes = format::write_file_header(header);
-  V4D_RETURN_IF_ERROR(write(header_bytes));
-  uint64_t offset = header_bytes.size();
+  v4d::gov::Writer out(format::kMagics, write, write_at);
+  V4D_RETURN_IF_ERROR(out.write_file_header(format::write_file_header(header)));
 
   EncodeStats local;
   const format::BlockGrid grid(info.dims, effective.block);
   enc::GovBlocks gov(grid, info.type);
   gov.reserve(header.gov_length);
-  std::vector<format::IndexEntry> index;
   v4d::Volume step;
   for (uint32_t first = 0; first < steps; first += header.gov_length) {
     const uint32_t count = std::min(header.gov_length, steps - first);
@@ -87,27 +85,18 @@ Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& options, En
     }
     // The input volume is not needed while the GOV is encoded: give its memory back.
     step = v4d::Volume();
-    const enc::GovSink sink{write, [&, gov_offset = offset](std::span<const uint8_t> gov_header) {
-                              return write_at(gov_offset, gov_header);
-                            }};
-    V4D_ASSIGN_OR_RETURN(enc::GovResult r,
-                         enc::encode_gov(gov, static_cast<uint32_t>(index.size()), first, effective, pool, sink));
-    index.push_back({offset, first, count});
-    offset += r.size;
+    V4D_ASSIGN_OR_RETURN(enc::GovResult r, enc::encode_gov(gov, first, effective, pool, out));
     local.empty_blocks += r.empty_blocks;
     local.homogeneous_keyblocks += r.homogeneous;
     local.voxel_keyblocks += r.voxel_keyblocks;
     local.max_abs_error = std::max(local.max_abs_error, r.max_abs_error);
     local.max_ned = std::max(local.max_ned, r.max_ned);
   }
-  const auto index_bytes = format::write_index(index);
-  V4D_RETURN_IF_ERROR(write(index_bytes));
-  const auto footer = format::write_footer({offset, static_cast<uint32_t>(index_bytes.size())});
-  V4D_RETURN_IF_ERROR(write(footer));
-  local.govs = static_cast<uint32_t>(index.size());
+  V4D_RETURN_IF_ERROR(out.finish());
+  local.govs = out.gov_count();
   local.blocks = grid.block_count() * steps;
   local.input_bytes = info.volume_bytes() * steps;
-  local.output_bytes = offset + index_bytes.size() + footer.size();
+  local.output_bytes = out.size();
   if (stats) *stats = local;
   return v4d::ok_status();
 }

@@ -504,9 +504,8 @@ double automatic_quantizer_share(const GovBlocks& gov, double bound) {
 }
 
 template <class T>
-v4d::Result<GovResult> encode_gov_typed(const GovBlocks& gov, uint32_t gov_index, uint32_t first_step,
-                                        const EncoderOptions& requested, v4d::ThreadPool& pool,
-                                        const GovSink& sink) {
+v4d::Result<GovResult> encode_gov_typed(const GovBlocks& gov, uint32_t first_step, const EncoderOptions& requested,
+                                        v4d::ThreadPool& pool, v4d::gov::Writer& out) {
   GovResult result;
   EncoderOptions options = requested;
   if (options.mode == ErrorMode::kMaxAbs && options.quantizer_share < 0) {
@@ -541,7 +540,7 @@ v4d::Result<GovResult> encode_gov_typed(const GovBlocks& gov, uint32_t gov_index
   }
   std::vector<KeyBlock> keyblocks(clusters.size());
   std::vector<uint32_t> number(clusters.size(), kNone), last_use(clusters.size(), 0);
-  V4D_RETURN_IF_ERROR(sink.write(std::vector<uint8_t>(format::kGovHeaderSize, 0)));
+  V4D_RETURN_IF_ERROR(out.begin_gov(first_step));
   uint64_t gov_size = format::kGovHeaderSize;
   uint32_t next_number = 0;
   std::vector<uint32_t> table(nb), previous;
@@ -625,35 +624,29 @@ v4d::Result<GovResult> encode_gov_typed(const GovBlocks& gov, uint32_t gov_index
     s.crc = crc;
     v4d::ByteWriter sealed;
     format::write_step_record_header(sealed, s);
-    V4D_RETURN_IF_ERROR(sink.write(sealed.data()));
-    V4D_RETURN_IF_ERROR(sink.write(coded.second));
+    V4D_RETURN_IF_ERROR(out.append(sealed.data()));
+    V4D_RETURN_IF_ERROR(out.append(coded.second));
     for (size_t i = 0; i < fresh.size(); ++i) {
       std::vector<uint8_t>& payload = keyblocks[fresh[i]].payload;
-      V4D_RETURN_IF_ERROR(sink.write(heads[i].data()));
-      V4D_RETURN_IF_ERROR(sink.write(payload));
+      V4D_RETURN_IF_ERROR(out.append(heads[i].data()));
+      V4D_RETURN_IF_ERROR(out.append(payload));
       std::vector<uint8_t>().swap(payload);
     }
     gov_size += sealed.size() + coded.second.size() + keyblocks_size;
     previous = table;
   }
-  format::GovHeader g;
-  g.gov_index = gov_index;
-  g.first_step = first_step;
-  g.step_count = gov.steps();
-  g.gov_size = gov_size;
-  g.keyblock_count = next_number;
   result.keyblock_count = next_number;
   result.size = gov_size;
-  V4D_RETURN_IF_ERROR(sink.patch_header(format::write_gov_header(g)));
+  V4D_RETURN_IF_ERROR(out.end_gov(gov.steps(), next_number));
   return result;
 }
 
 }  // namespace
 
-v4d::Result<GovResult> encode_gov(const GovBlocks& gov, uint32_t gov_index, uint32_t first_step,
-                                  const EncoderOptions& options, v4d::ThreadPool& pool, const GovSink& sink) {
+v4d::Result<GovResult> encode_gov(const GovBlocks& gov, uint32_t first_step, const EncoderOptions& options,
+                                  v4d::ThreadPool& pool, v4d::gov::Writer& out) {
   return v4d::visit_voxel_type(gov.type(), [&](auto tag) {
-    return encode_gov_typed<decltype(tag)>(gov, gov_index, first_step, options, pool, sink);
+    return encode_gov_typed<decltype(tag)>(gov, first_step, options, pool, out);
   });
 }
 

@@ -12,6 +12,7 @@
 
 #include "format.h"
 #include "mvd/encoder.h"
+#include "v4d/gov_container.h"
 #include "v4d/volume.h"
 
 namespace mvd::enc {
@@ -58,11 +59,6 @@ class GovBlocks {
 
 // Where a GOV's bytes go, in file order. The GOV header comes first as zeros, and patch_header
 // overwrites it (the GOV's first kGovHeaderSize bytes) once its sizes are known.
-struct GovSink {
-  std::function<v4d::Status(std::span<const uint8_t>)> write;
-  std::function<v4d::Status(std::span<const uint8_t>)> patch_header;
-};
-
 struct GovResult {
   uint64_t size = 0;  // bytes written: the GOV header and step records
   uint32_t keyblock_count = 0;
@@ -71,9 +67,9 @@ struct GovResult {
   double quantizer_share = 0;  // the share used (kMaxAbs)
 };
 
-// Clusters and serializes one GOV whose first step is `first_step` into `sink`.
-v4d::Result<GovResult> encode_gov(const GovBlocks& gov, uint32_t gov_index, uint32_t first_step,
-                                  const EncoderOptions& options, v4d::ThreadPool& pool, const GovSink& sink);
+// Clusters and serializes one GOV whose first step is `first_step` as the next GOV of `out`.
+v4d::Result<GovResult> encode_gov(const GovBlocks& gov, uint32_t first_step, const EncoderOptions& options,
+                                  v4d::ThreadPool& pool, v4d::gov::Writer& out);
 
 }  // namespace mvd::enc
 

@@ -9,15 +9,6 @@
 
 namespace mvd {
 
-const char* error_mode_name(ErrorMode mode) {
-  switch (mode) {
-    case ErrorMode::kLossless: return "lossless";
-    case ErrorMode::kMaxAbs: return "max-abs";
-    case ErrorMode::kNed: return "ned";
-  }
-  return "invalid";
-}
-
 namespace format {
 
 using v4d::ByteReader;
@@ -128,45 +119,6 @@ v4d::Result<FileHeader> parse_file_header(std::span<const uint8_t> bytes) {
   return h;
 }
 
-std::vector<uint8_t> write_gov_header(const GovHeader& g) {
-  ByteWriter w;
-  w.u32(kGovMagic);
-  w.u32(g.gov_index);
-  w.u32(g.first_step);
-  w.u32(g.step_count);
-  w.u64(g.gov_size);
-  w.u32(g.keyblock_count);
-  w.zeros(16);  // reserved
-  seal(w);
-  return w.take();
-}
-
-v4d::Result<GovHeader> parse_gov_header(std::span<const uint8_t> bytes, uint64_t offset) {
-  ByteReader r(bytes.first(std::min(bytes.size(), kGovHeaderSize)), offset);
-  GovHeader g;
-  const uint32_t magic = r.u32("gov_magic");
-  if (!r.ok()) return r.status();
-  V4D_RETURN_ERROR_IF(magic != kGovMagic, ErrorCode::kCorrupt, "no GOV header here (bad magic)",
-                      static_cast<int64_t>(offset), "gov_magic");
-  g.gov_index = r.u32("gov_index");
-  g.first_step = r.u32("first_step");
-  g.step_count = r.u32("step_count");
-  g.gov_size = r.u64("gov_size");
-  g.keyblock_count = r.u32("keyblock_count");
-  for (int i = 0; i < 4; ++i) r.reserved_zero(r.u32("reserved"), "reserved");
-  (void)r.u32("gov_header_crc32");
-  if (!r.ok()) return r.status();
-  V4D_RETURN_ERROR_IF(!crc_ok(bytes.first(kGovHeaderSize)), ErrorCode::kChecksumMismatch,
-                      "GOV header CRC-32 does not match", static_cast<int64_t>(offset + 44),
-                      "gov_header_crc32");
-  V4D_RETURN_ERROR_IF(g.step_count < 1, ErrorCode::kCorrupt, "a GOV must hold at least one step",
-                      static_cast<int64_t>(offset + 12), "step_count");
-  V4D_RETURN_ERROR_IF(g.gov_size < kGovHeaderSize + g.step_count * uint64_t{kStepRecordHeaderSize},
-                      ErrorCode::kCorrupt, "gov_size too small for its steps",
-                      static_cast<int64_t>(offset + 16), "gov_size");
-  return g;
-}
-
 void write_step_record_header(ByteWriter& w, const StepRecordHeader& s) {
   w.u32(s.step);
   w.u32(s.new_keyblock_count);
@@ -235,64 +187,6 @@ KeyBlockRecordHeader read_keyblock_record_header(ByteReader& r, v4d::Dims block)
     k.payload_size = tail;
   }
   return k;
-}
-
-std::vector<uint8_t> write_index(const std::vector<IndexEntry>& entries) {
-  ByteWriter w;
-  w.u32(kIndexMagic);
-  w.u32(static_cast<uint32_t>(entries.size()));
-  for (const IndexEntry& e : entries) {
-    w.u64(e.offset);
-    w.u32(e.first_step);
-    w.u32(e.step_count);
-  }
-  seal(w);
-  return w.take();
-}
-
-v4d::Result<std::vector<IndexEntry>> parse_index(std::span<const uint8_t> bytes, uint64_t offset) {
-  ByteReader r(bytes, offset);
-  const uint32_t magic = r.u32("index_magic");
-  const uint32_t count = r.u32("gov_count");
-  if (!r.ok()) return r.status();
-  V4D_RETURN_ERROR_IF(magic != kIndexMagic, ErrorCode::kCorrupt, "no GOV index here (bad magic)",
-                      static_cast<int64_t>(offset), "index_magic");
-  V4D_RETURN_ERROR_IF(bytes.size() != 8 + uint64_t{count} * kIndexEntrySize + 4, ErrorCode::kCorrupt,
-                      "index_size does not match gov_count", static_cast<int64_t>(offset + 4), "gov_count");
-  V4D_RETURN_ERROR_IF(!crc_ok(bytes), ErrorCode::kChecksumMismatch, "GOV index CRC-32 does not match",
-                      static_cast<int64_t>(offset + bytes.size() - 4), "index_crc32");
-  std::vector<IndexEntry> entries(count);
-  for (IndexEntry& e : entries) {
-    e.offset = r.u64("gov_offset");
-    e.first_step = r.u32("gov_first_step");
-    e.step_count = r.u32("gov_step_count");
-  }
-  if (!r.ok()) return r.status();
-  return entries;
-}
-
-std::vector<uint8_t> write_footer(const Footer& f) {
-  ByteWriter w;
-  w.u64(f.index_offset);
-  w.u32(f.index_size);
-  w.u32(v4d::crc32(w.data()));
-  w.bytes(kFooterMagic);
-  return w.take();
-}
-
-v4d::Result<Footer> parse_footer(std::span<const uint8_t> bytes, uint64_t offset) {
-  V4D_RETURN_ERROR_IF(bytes.size() != kFooterSize, ErrorCode::kTruncated, "no room for a footer",
-                      static_cast<int64_t>(offset), "footer");
-  V4D_RETURN_ERROR_IF(std::memcmp(bytes.data() + 16, kFooterMagic.data(), 8) != 0, ErrorCode::kCorrupt,
-                      "no footer (the file does not end with the footer magic)",
-                      static_cast<int64_t>(offset + 16), "footer_magic");
-  V4D_RETURN_ERROR_IF(!crc_ok(bytes.first(16)), ErrorCode::kChecksumMismatch,
-                      "footer CRC-32 does not match", static_cast<int64_t>(offset + 12), "footer_crc32");
-  ByteReader r(bytes, offset);
-  Footer f;
-  f.index_offset = r.u64("index_offset");
-  f.index_size = r.u32("index_size");
-  return f;
 }
 
 BlockGrid::BlockGrid(v4d::Dims volume_dims, v4d::Dims block_dims)

@@ -13,6 +13,7 @@
 #include "mvd/types.h"
 #include "v4d/block_coding.h"
 #include "v4d/byte_io.h"
+#include "v4d/gov_container.h"
 #include "v4d/status.h"
 #include "v4d/volume.h"
 
@@ -22,6 +23,8 @@ inline constexpr std::array<uint8_t, 8> kFileMagic = {0x89, 'M', 'V', 'D', '\r',
 inline constexpr std::array<uint8_t, 8> kFooterMagic = {0x1A, 'M', 'V', 'D', 'I', 'D', 'X', '\n'};
 inline constexpr uint32_t kGovMagic = 0x564F474D;    // "MGOV" little-endian
 inline constexpr uint32_t kIndexMagic = 0x5844494D;  // "MIDX"
+// The shared GOV container (v4d/gov_container.h) with MVD's magic numbers.
+inline const v4d::gov::Magics kMagics{kGovMagic, kIndexMagic, kFooterMagic};
 inline constexpr uint16_t kVersionMajor = 1;
 // Minor 1 added block codings 3 and 4 (zstd), minor 2 coding 5 (prequantized); a writer
 // declares the lowest minor version that has every coding it may use (minor_version_for).
@@ -35,11 +38,9 @@ inline uint16_t minor_version_for(v4d::EntropyCoder coder, ErrorMode mode, v4d::
 
 inline constexpr size_t kHeaderFixedSize = 252;
 inline constexpr uint32_t kMaxHeaderSize = 16u << 20;
-inline constexpr size_t kGovHeaderSize = 48;
+inline constexpr size_t kGovHeaderSize = v4d::gov::kGovHeaderSize;
 inline constexpr size_t kStepRecordHeaderSize = 28;
 inline constexpr size_t kKeyBlockRecordHeaderSize = 24;
-inline constexpr size_t kIndexEntrySize = 16;
-inline constexpr size_t kFooterSize = 24;
 inline constexpr uint32_t kEmptyBlock = 0xFFFFFFFF;
 inline constexpr uint16_t kMaxBlockEdge = 1024;
 
@@ -60,16 +61,6 @@ std::vector<uint8_t> write_file_header(const FileHeader& h);
 v4d::Result<uint32_t> parse_header_size(std::span<const uint8_t> fixed);
 // Parses the whole header (header_size bytes from offset 0).
 v4d::Result<FileHeader> parse_file_header(std::span<const uint8_t> bytes);
-
-struct GovHeader {
-  uint32_t gov_index = 0;
-  uint32_t first_step = 0;
-  uint32_t step_count = 0;
-  uint64_t gov_size = 0;  // from the GOV header's first byte through its last step record
-  uint32_t keyblock_count = 0;
-};
-std::vector<uint8_t> write_gov_header(const GovHeader& g);
-v4d::Result<GovHeader> parse_gov_header(std::span<const uint8_t> bytes, uint64_t offset);
 
 struct StepRecordHeader {
   uint32_t step = 0;
@@ -93,21 +84,6 @@ struct KeyBlockRecordHeader {
 void write_keyblock_record_header(v4d::ByteWriter& w, const KeyBlockRecordHeader& k);
 // Reads one record header from `r`, validating kind, coding, shape ≤ block and reserved fields.
 KeyBlockRecordHeader read_keyblock_record_header(v4d::ByteReader& r, v4d::Dims block);
-
-struct IndexEntry {
-  uint64_t offset = 0;
-  uint32_t first_step = 0;
-  uint32_t step_count = 0;
-};
-std::vector<uint8_t> write_index(const std::vector<IndexEntry>& entries);
-v4d::Result<std::vector<IndexEntry>> parse_index(std::span<const uint8_t> bytes, uint64_t offset);
-
-struct Footer {
-  uint64_t index_offset = 0;
-  uint32_t index_size = 0;
-};
-std::vector<uint8_t> write_footer(const Footer& f);
-v4d::Result<Footer> parse_footer(std::span<const uint8_t> bytes, uint64_t offset);
 
 // Block-grid helpers shared by encoder and decoder.
 struct BlockGrid {
