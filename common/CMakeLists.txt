@@ -2,6 +2,7 @@ add_library(v4d_common
   src/atomic_file.cc
   src/block_coding.cc
   src/gov_container.cc
+  src/output_sink.cc
   src/prequantization.cc
   src/byte_io.cc
   src/byte_source.cc

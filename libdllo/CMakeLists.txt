@@ -1,6 +1,9 @@
 add_library(v4d_dllo
+  src/encoder.cc
   src/forest.cc
+  src/format.cc
   src/llo.cc
+  src/reader.cc
   src/working_tree.cc
 )
 add_library(v4d::dllo ALIAS v4d_dllo)

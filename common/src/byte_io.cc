@@ -15,6 +15,35 @@ void ByteWriter::patch_u64(size_t offset, uint64_t v) {
   for (int i = 0; i < 8; ++i) buffer_.at(offset + i) = static_cast<uint8_t>(v >> (8 * i));
 }
 
+void ByteWriter::varint(uint64_t v) {
+  while (v >= 0x80) {
+    buffer_.push_back(static_cast<uint8_t>(v | 0x80));
+    v >>= 7;
+  }
+  buffer_.push_back(static_cast<uint8_t>(v));
+}
+
+uint64_t ByteReader::varint(const char* field) {
+  uint64_t v = 0;
+  for (int shift = 0; shift < 70; shift += 7) {
+    if (!ok()) return 0;
+    if (pos_ >= data_.size()) {
+      fail(ErrorCode::kTruncated, field, "data ends inside a varint");
+      return 0;
+    }
+    const uint8_t b = data_[pos_++];
+    // The tenth byte may only hold the top bit of a 64-bit value.
+    if (shift == 63 && b > 1) {
+      fail(ErrorCode::kCorrupt, field, "varint exceeds 64 bits");
+      return 0;
+    }
+    v |= uint64_t{b & 0x7Fu} << shift;
+    if ((b & 0x80) == 0) return v;
+  }
+  fail(ErrorCode::kCorrupt, field, "varint longer than 10 bytes");
+  return 0;
+}
+
 float ByteReader::f32(const char* field) { return std::bit_cast<float>(u32(field)); }
 double ByteReader::f64(const char* field) { return std::bit_cast<double>(u64(field)); }
 

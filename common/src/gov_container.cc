@@ -221,7 +221,7 @@ Result<GovHeader> read_gov_header(ByteSource& source, const GovSpan& span, const
 
 Status Writer::write_file_header(std::span<const uint8_t> header) {
   V4D_RETURN_ERROR_IF(size_ != 0, ErrorCode::kInternal, "the file header comes first");
-  V4D_RETURN_IF_ERROR(append_(header));
+  V4D_RETURN_IF_ERROR(sink_.append(header));
   size_ = header.size();
   return ok_status();
 }
@@ -229,7 +229,7 @@ Status Writer::write_file_header(std::span<const uint8_t> header) {
 Status Writer::begin_gov(uint32_t first_step) {
   V4D_RETURN_ERROR_IF(in_gov_ || size_ == 0, ErrorCode::kInternal, "begin_gov out of order");
   const std::vector<uint8_t> placeholder(kGovHeaderSize, 0);
-  V4D_RETURN_IF_ERROR(append_(placeholder));
+  V4D_RETURN_IF_ERROR(sink_.append(placeholder));
   in_gov_ = true;
   gov_offset_ = size_;
   gov_first_step_ = first_step;
@@ -239,7 +239,7 @@ Status Writer::begin_gov(uint32_t first_step) {
 
 Status Writer::append(std::span<const uint8_t> bytes) {
   V4D_RETURN_ERROR_IF(!in_gov_, ErrorCode::kInternal, "step records belong in a GOV");
-  V4D_RETURN_IF_ERROR(append_(bytes));
+  V4D_RETURN_IF_ERROR(sink_.append(bytes));
   size_ += bytes.size();
   return ok_status();
 }
@@ -252,7 +252,7 @@ Status Writer::end_gov(uint32_t step_count, uint32_t item_count) {
   g.step_count = step_count;
   g.gov_size = size_ - gov_offset_;
   g.item_count = item_count;
-  V4D_RETURN_IF_ERROR(overwrite_(gov_offset_, write_gov_header(g, magics_)));
+  V4D_RETURN_IF_ERROR(sink_.overwrite(gov_offset_, write_gov_header(g, magics_)));
   index_.push_back({gov_offset_, gov_first_step_, step_count});
   in_gov_ = false;
   return ok_status();
@@ -261,9 +261,9 @@ Status Writer::end_gov(uint32_t step_count, uint32_t item_count) {
 Status Writer::finish() {
   V4D_RETURN_ERROR_IF(in_gov_, ErrorCode::kInternal, "finish inside a GOV");
   const auto index = write_index(index_, magics_);
-  V4D_RETURN_IF_ERROR(append_(index));
+  V4D_RETURN_IF_ERROR(sink_.append(index));
   const auto footer = write_footer({size_, static_cast<uint32_t>(index.size())}, magics_);
-  V4D_RETURN_IF_ERROR(append_(footer));
+  V4D_RETURN_IF_ERROR(sink_.append(footer));
   size_ += index.size() + footer.size();
   return ok_status();
 }

@@ -92,3 +92,30 @@ TEST(ByteReader, given_failed_check_expect_the_given_code) {
 
 }  // namespace
 }  // namespace v4d
+
+namespace v4d {
+namespace {
+
+TEST(ByteReader, given_varints_expect_round_trip_and_overlong_ones_rejected) {
+  ByteWriter w;
+  const uint64_t values[] = {0, 1, 127, 128, 300, 1ull << 35, UINT64_MAX};
+  for (uint64_t v : values) w.varint(v);
+  EXPECT_EQ(w.size(), 1u + 1 + 1 + 2 + 2 + 6 + 10);
+  ByteReader r(w.data());
+  for (uint64_t v : values) EXPECT_EQ(r.varint("v"), v);
+  EXPECT_TRUE(r.ok());
+  EXPECT_EQ(r.remaining(), 0u);
+
+  const std::vector<uint8_t> too_big = {0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0x02};
+  ByteReader big(too_big);
+  (void)big.varint("v");
+  EXPECT_EQ(big.status().code(), ErrorCode::kCorrupt);
+  const std::vector<uint8_t> cut = {0x80, 0x80};
+  ByteReader short_read(cut, 100);
+  (void)short_read.varint("key");
+  EXPECT_EQ(short_read.status().code(), ErrorCode::kTruncated);
+  EXPECT_EQ(short_read.status().field(), "key");
+}
+
+}  // namespace
+}  // namespace v4d

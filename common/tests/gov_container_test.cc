@@ -14,27 +14,21 @@ constexpr uint32_t kRecord = 10;  // the test format's step records are 10 bytes
 // A file of `govs` GOVs of `per_gov` steps (the last may be shorter), `steps` in all, after a
 // 20-byte header; step record t is 10 bytes of value t.
 std::vector<uint8_t> make_file(uint32_t steps, uint32_t per_gov, const Magics& magics = kTest) {
-  std::vector<uint8_t> out;
-  Writer w(
-      magics,
-      [&](std::span<const uint8_t> b) {
-        out.insert(out.end(), b.begin(), b.end());
-        return ok_status();
-      },
-      [&](uint64_t offset, std::span<const uint8_t> b) {
-        std::memcpy(out.data() + offset, b.data(), b.size());
-        return ok_status();
-      });
-  EXPECT_TRUE(w.write_file_header(std::vector<uint8_t>(20, 0xEE)).ok());
+  auto out = produce_in_memory([&](const OutputSink& sink) {
+    Writer w(magics, sink);
+    EXPECT_TRUE(w.write_file_header(std::vector<uint8_t>(20, 0xEE)).ok());
   for (uint32_t first = 0; first < steps; first += per_gov) {
     const uint32_t count = std::min(per_gov, steps - first);
     EXPECT_TRUE(w.begin_gov(first).ok());
-    for (uint32_t t = first; t < first + count; ++t) EXPECT_TRUE(w.append(std::vector<uint8_t>(kRecord, uint8_t(t))).ok());
+    for (uint32_t t = first; t < first + count; ++t) {
+      EXPECT_TRUE(w.append(std::vector<uint8_t>(kRecord, uint8_t(t))).ok());
+    }
     EXPECT_TRUE(w.end_gov(count, 100 + first).ok());
   }
-  EXPECT_TRUE(w.finish().ok());
-  EXPECT_EQ(w.size(), out.size());
-  return out;
+  return w.finish();
+  });
+  EXPECT_TRUE(out.ok());
+  return *out;
 }
 
 Layout layout_of(const std::vector<uint8_t>& file, uint32_t steps, uint32_t per_gov) {
@@ -117,8 +111,9 @@ TEST(GovContainer, given_index_that_disagrees_with_the_layout_expect_corrupt) {
 }
 
 TEST(GovContainer, given_calls_out_of_order_expect_internal_errors) {
-  Writer w(kTest, [](std::span<const uint8_t>) { return ok_status(); },
-           [](uint64_t, std::span<const uint8_t>) { return ok_status(); });
+  const OutputSink nowhere{[](std::span<const uint8_t>) { return ok_status(); },
+                           [](uint64_t, std::span<const uint8_t>) { return ok_status(); }};
+  Writer w(kTest, nowhere);
   EXPECT_FALSE(w.begin_gov(0).ok()) << "the file header comes first";
   ASSERT_TRUE(w.write_file_header(std::vector<uint8_t>(4)).ok());
   EXPECT_FALSE(w.append(std::vector<uint8_t>(3)).ok());

@@ -163,17 +163,7 @@ class RootBuilder {
     leaf.kind = LeafKind::kVoxels;
     leaf.mean = mean(s);
     leaf.variance = variance(s);
-    leaf.voxels.resize(b.voxel_count() * sizeof(T));
-    const v4d::Dims d = volume_.dims();
-    const uint8_t* all = volume_.bytes().data();
-    uint8_t* dst = leaf.voxels.data();
-    const size_t row = size_t{b.extent.x} * sizeof(T);
-    for (uint32_t z = 0; z < b.extent.z; ++z) {
-      for (uint32_t y = 0; y < b.extent.y; ++y, dst += row) {
-        std::memcpy(dst, all + ((uint64_t{b.origin.z + z} * d.y + (b.origin.y + y)) * d.x + b.origin.x) * sizeof(T),
-                    row);
-      }
-    }
+    leaf.voxels = box_voxels(volume_, b);
     out_.push_back(std::move(leaf));
   }
 
@@ -207,6 +197,46 @@ v4d::Result<std::vector<Leaf>> build_llo(const v4d::Volume& volume, const Forest
   std::vector<Leaf> leaves;
   for (auto& r : per_root) std::move(r.begin(), r.end(), std::back_inserter(leaves));
   return leaves;
+}
+
+std::vector<uint8_t> box_voxels(const v4d::Volume& volume, const Box& b) {
+  const size_t vs = v4d::voxel_size(volume.type());
+  std::vector<uint8_t> out(b.voxel_count() * vs);
+  const v4d::Dims d = volume.dims();
+  const uint8_t* all = volume.bytes().data();
+  uint8_t* dst = out.data();
+  const size_t row = size_t{b.extent.x} * vs;
+  for (uint32_t z = 0; z < b.extent.z; ++z) {
+    for (uint32_t y = 0; y < b.extent.y; ++y, dst += row) {
+      std::memcpy(dst, all + ((uint64_t{b.origin.z + z} * d.y + (b.origin.y + y)) * d.x + b.origin.x) * vs, row);
+    }
+  }
+  return out;
+}
+
+namespace {
+
+void dense_walk(const v4d::Volume& volume, const Forest& forest, const OctantKey& node, std::vector<Leaf>& out) {
+  if (node.depth == forest.max_depth()) {
+    Leaf leaf;
+    leaf.key = node;
+    leaf.kind = LeafKind::kVoxels;
+    leaf.voxels = box_voxels(volume, forest.box(node));
+    out.push_back(std::move(leaf));
+    return;
+  }
+  for (uint32_t c = 0; c < 8; ++c) {  // child order is Morton order: the forest's
+    const OctantKey child = child_of(node, c);
+    if (forest.contains(child)) dense_walk(volume, forest, child, out);
+  }
+}
+
+}  // namespace
+
+std::vector<Leaf> dense_llo(const v4d::Volume& volume, const Forest& forest) {
+  std::vector<Leaf> out;
+  for (uint32_t r = 0; r < forest.root_count(); ++r) dense_walk(volume, forest, {r, 0, 0, 0, 0}, out);
+  return out;
 }
 
 void paint_leaf(const Forest& forest, const Leaf& leaf, v4d::Volume& out) {

@@ -44,6 +44,15 @@ v4d::Status WorkingTree::reset(std::vector<Leaf> leaves) {
   return v4d::ok_status();
 }
 
+bool WorkingTree::occupied(const OctantKey& key) const {
+  const uint64_t o = forest_.order(key), end = o + forest_.span(key.depth);
+  auto it = leaves_.lower_bound(o);
+  if (it != leaves_.end() && it->first < end) return true;
+  if (it == leaves_.begin()) return false;
+  --it;
+  return it->first + forest_.span(it->second.key.depth) > o;
+}
+
 void WorkingTree::split_ancestor(const OctantKey& key) {
   const uint64_t o = forest_.order(key);
   while (true) {

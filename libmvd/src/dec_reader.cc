@@ -515,58 +515,15 @@ uint64_t Reader::live_bytes() const {
   return n;
 }
 
-bool VerifyReport::ok() const {
-  if (info.index_rebuilt || intact_steps != info.step_count) return false;
-  return std::all_of(govs.begin(), govs.end(), [](const GovCheck& g) { return g.status.ok(); });
-}
-
 v4d::Result<VerifyReport> verify(const std::filesystem::path& path, const ReaderOptions& options) {
   V4D_ASSIGN_OR_RETURN(auto reader, Reader::open(path, options));
-  VerifyReport report;
-  report.info = reader->info();
-  v4d::Volume volume;
-  for (const GovInfo& g : report.info.govs) {
-    GovCheck check{g, reader->seek(g.first_step)};
-    for (uint32_t t = 0; t < g.step_count && check.status.ok(); ++t) {
-      auto frame = reader->next();
-      if (!frame.ok()) check.status = frame.status();
-      else check.status = reader->reconstruct(volume);
-    }
-    if (check.status.ok()) report.intact_steps += g.step_count;
-    report.govs.push_back(check);
-  }
-  report.info = reader->info();
-  return report;
+  return v4d::verify_govs<VerifyReport>(*reader);
 }
-
-namespace {
-
-class MvdSequence final : public v4d::VolumeSequence {
- public:
-  explicit MvdSequence(std::unique_ptr<Reader> reader) : reader_(std::move(reader)) {}
-  const v4d::VolumeInfo& info() const override { return reader_->info().volume; }
-  uint32_t step_count() const override { return reader_->info().step_count; }
-  Status read_step(uint32_t t, v4d::Volume& out) override {
-    if (t != next_) V4D_RETURN_IF_ERROR(reader_->seek(t));
-    next_ = UINT32_MAX;
-    V4D_ASSIGN_OR_RETURN(const StepFrame* frame, reader_->next());
-    (void)frame;
-    V4D_RETURN_IF_ERROR(reader_->reconstruct(out));
-    next_ = t + 1;
-    return v4d::ok_status();
-  }
-
- private:
-  std::unique_ptr<Reader> reader_;
-  uint32_t next_ = 0;
-};
-
-}  // namespace
 
 v4d::Result<std::unique_ptr<v4d::VolumeSequence>> open_sequence(const std::filesystem::path& path,
                                                                 const ReaderOptions& options) {
   V4D_ASSIGN_OR_RETURN(auto reader, Reader::open(path, options));
-  return std::unique_ptr<v4d::VolumeSequence>(new MvdSequence(std::move(reader)));
+  return std::unique_ptr<v4d::VolumeSequence>(new v4d::SteppedSequence<Reader>(std::move(reader)));
 }
 
 }  // namespace mvd

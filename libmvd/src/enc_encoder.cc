@@ -8,7 +8,7 @@
 #include "enc_gov.h"
 #include "format.h"
 #include "mvd/encoder.h"
-#include "v4d/atomic_file.h"
+#include "v4d/output_sink.h"
 
 namespace mvd {
 
@@ -37,11 +37,8 @@ Status validate(const EncoderOptions& o) {
   return v4d::ok_status();
 }
 
-// Encodes into `write`, a sink that receives the file's bytes in order; `write_at(offset, bytes)`
-// overwrites bytes already written (GOV headers).
-template <class Write, class WriteAt>
-Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& options, EncodeStats* stats, Write&& write,
-                   WriteAt&& write_at) {
+Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& options, EncodeStats* stats,
+                   const v4d::OutputSink& sink) {
   V4D_RETURN_IF_ERROR(validate(options));
   const v4d::VolumeInfo& info = input.info();
   V4D_RETURN_IF_ERROR(info.validate());
@@ -59,7 +56,7 @@ Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& options, En
   header.block = effective.block;
   header.gov_length = std::min(effective.gov_length, steps);
   header.version_minor = format::minor_version_for(options.payload_entropy.coder, effective.mode, info.type);
-  v4d::gov::Writer out(format::kMagics, write, write_at);
+  v4d::gov::Writer out(format::kMagics, sink);
   V4D_RETURN_IF_ERROR(out.write_file_header(format::write_file_header(header)));
 
   EncodeStats local;
@@ -105,27 +102,12 @@ Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& options, En
 
 Status encode(v4d::VolumeSequence& input, const std::filesystem::path& path, const EncoderOptions& options,
               EncodeStats* stats) {
-  V4D_ASSIGN_OR_RETURN(v4d::AtomicFile file, v4d::AtomicFile::create(path));
-  V4D_RETURN_IF_ERROR(encode_into(
-      input, options, stats, [&](std::span<const uint8_t> bytes) { return file.write(bytes); },
-      [&](uint64_t offset, std::span<const uint8_t> bytes) { return file.write_at(offset, bytes); }));
-  return file.commit();
+  return v4d::produce_file(path, [&](const v4d::OutputSink& sink) { return encode_into(input, options, stats, sink); });
 }
 
 v4d::Result<std::vector<uint8_t>> encode_to_memory(v4d::VolumeSequence& input, const EncoderOptions& options,
                                                    EncodeStats* stats) {
-  std::vector<uint8_t> out;
-  V4D_RETURN_IF_ERROR(encode_into(
-      input, options, stats,
-      [&](std::span<const uint8_t> bytes) {
-        out.insert(out.end(), bytes.begin(), bytes.end());
-        return v4d::ok_status();
-      },
-      [&](uint64_t offset, std::span<const uint8_t> bytes) {
-        std::memcpy(out.data() + offset, bytes.data(), bytes.size());
-        return v4d::ok_status();
-      }));
-  return out;
+  return v4d::produce_in_memory([&](const v4d::OutputSink& sink) { return encode_into(input, options, stats, sink); });
 }
 
 }  // namespace mvd

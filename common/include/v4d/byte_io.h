@@ -27,6 +27,8 @@ class ByteWriter {
   void i64(int64_t v) { u64(static_cast<uint64_t>(v)); }
   void f32(float v);
   void f64(double v);
+  // Unsigned LEB128: 7 bits per byte, least significant first, high bit set on all but the last.
+  void varint(uint64_t v);
   void bytes(std::span<const uint8_t> data) { buffer_.insert(buffer_.end(), data.begin(), data.end()); }
   void zeros(size_t n) { buffer_.resize(buffer_.size() + n, 0); }
 
@@ -61,6 +63,8 @@ class ByteReader {
   int64_t i64(const char* field) { return static_cast<int64_t>(u64(field)); }
   float f32(const char* field);
   double f64(const char* field);
+  // Unsigned LEB128 of at most 10 bytes whose value fits 64 bits (else kCorrupt).
+  uint64_t varint(const char* field);
   // A view of the next n bytes (empty on failure).
   std::span<const uint8_t> bytes(size_t n, const char* field);
   void skip(size_t n, const char* field) { (void)bytes(n, field); }

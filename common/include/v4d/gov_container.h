@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "v4d/byte_source.h"
+#include "v4d/output_sink.h"
 #include "v4d/status.h"
 
 namespace v4d::gov {
@@ -96,15 +97,13 @@ Result<GovHeader> read_gov_header(ByteSource& source, const GovSpan& span, const
 
 // ---- Writing ----
 
-// Writes the container GOV by GOV through two callbacks: append, and overwrite already written
-// bytes (for the GovHeader, whose size is known only at the GOV's end). What has been written is
+// Writes the container GOV by GOV into a sink (the GovHeader, whose size is known only at the
+// GOV's end, is overwritten then). What has been written is
 // always a readable prefix: a file cut short keeps every GOV completed before the cut.
 class Writer {
  public:
-  using Append = std::function<Status(std::span<const uint8_t>)>;
-  using Overwrite = std::function<Status(uint64_t offset, std::span<const uint8_t>)>;
-  Writer(const Magics& magics, Append append, Overwrite overwrite)
-      : magics_(magics), append_(std::move(append)), overwrite_(std::move(overwrite)) {}
+  // `sink` must outlive the writer.
+  Writer(const Magics& magics, const OutputSink& sink) : magics_(magics), sink_(sink) {}
 
   Status write_file_header(std::span<const uint8_t> header);
   // Starts a GOV at step first_step (writes a placeholder GovHeader).
@@ -121,8 +120,7 @@ class Writer {
 
  private:
   Magics magics_;
-  Append append_;
-  Overwrite overwrite_;
+  const OutputSink& sink_;
   uint64_t size_ = 0;
   bool in_gov_ = false;
   uint64_t gov_offset_ = 0;

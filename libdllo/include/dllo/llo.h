@@ -49,6 +49,13 @@ v4d::Status reconstruct_llo(const Forest& forest, v4d::VoxelType type, const std
 // Writes one leaf's voxels into `out` (of the forest's dims).
 void paint_leaf(const Forest& forest, const Leaf& leaf, v4d::Volume& out);
 
+// The voxels of `box` in `volume`, x fastest.
+std::vector<uint8_t> box_voxels(const v4d::Volume& volume, const Box& box);
+
+// `volume` as voxel leaves of the minimum size, every one of them, in forest order (a DLLO
+// dense step). Mean and variance are left 0.
+std::vector<Leaf> dense_llo(const v4d::Volume& volume, const Forest& forest);
+
 }  // namespace dllo
 
 #endif  // V4D_DLLO_LLO_H_

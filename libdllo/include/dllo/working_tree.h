@@ -37,6 +37,9 @@ class WorkingTree {
   // forest, and a voxel leaf that is not at the minimum size or does not hold its box's voxels.
   v4d::Status apply(const Change& change);
 
+  // Whether any leaf lies inside the node or covers it from above (precondition: the forest
+  // contains the key).
+  bool occupied(const OctantKey& key) const;
   // Leaves by Forest::order.
   const std::map<uint64_t, Leaf>& leaves() const { return leaves_; }
   v4d::Status reconstruct(v4d::Volume& out) const;

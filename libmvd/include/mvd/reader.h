@@ -26,6 +26,7 @@
 #include "mvd/types.h"
 #include "v4d/byte_source.h"
 #include "v4d/status.h"
+#include "v4d/stepped_reader.h"
 #include "v4d/volume.h"
 #include "v4d/volume_sequence.h"
 
@@ -122,17 +123,9 @@ class Reader {
   std::unique_ptr<State> state_;
 };
 
-// The outcome of decoding one GOV end to end.
-struct GovCheck {
-  GovInfo gov;
-  v4d::Status status;
-};
-struct VerifyReport {
-  FileInfo info;
-  std::vector<GovCheck> govs;
-  uint32_t intact_steps = 0;  // steps that decoded
-  bool ok() const;            // every declared step decoded and nothing was damaged
-};
+// The outcome of decoding each GOV end to end (v4d/stepped_reader.h).
+using GovCheck = v4d::GovCheckOf<GovInfo>;
+using VerifyReport = v4d::VerifyReportOf<FileInfo, GovInfo>;
 // Decodes every GOV of the file; damage in one GOV does not stop the others.
 v4d::Result<VerifyReport> verify(const std::filesystem::path& path, const ReaderOptions& options = {});
 

@@ -1,0 +1,296 @@
+// DLLO files end to end: encoder → bytes → reader, bounds, seeking, damage, hostile bytes.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "dllo/encoder.h"
+#include "dllo/reader.h"
+#include "v4d/byte_io.h"
+#include "v4d/crc32.h"
+#include "v4d/metrics.h"
+#include "v4d/phantom.h"
+#include "v4d/thread_pool.h"
+
+namespace dllo {
+namespace {
+
+using v4d::Dims;
+using v4d::ErrorCode;
+using v4d::Volume;
+using v4d::VoxelType;
+
+std::unique_ptr<v4d::InMemorySequence> phantom(v4d::PhantomKind kind, VoxelType type, Dims dims, uint32_t steps,
+                                               double noise = -1) {
+  v4d::PhantomOptions o;
+  o.kind = kind;
+  o.type = type;
+  o.dims = dims;
+  o.steps = steps;
+  o.noise = noise;
+  return std::move(v4d::read_all(**v4d::make_phantom(o))).value();
+}
+
+EncoderOptions options_for(ErrorMode mode, double bound, uint32_t gov = 4) {
+  EncoderOptions o;
+  o.mode = mode;
+  o.error_bound = bound;
+  o.gov_length = gov;
+  return o;
+}
+
+std::unique_ptr<Reader> open_bytes(std::vector<uint8_t> bytes, ReaderOptions options = {}) {
+  auto r = Reader::open(v4d::make_memory_source(std::move(bytes)), options);
+  EXPECT_TRUE(r.ok()) << r.status().to_string();
+  return r.ok() ? std::move(r).value() : nullptr;
+}
+
+std::vector<Volume> decode_all(Reader& reader) {
+  std::vector<Volume> out;
+  for (uint32_t t = 0; t < reader.info().step_count; ++t) {
+    auto frame = reader.next();
+    if (!frame.ok()) {
+      ADD_FAILURE() << "step " << t << ": " << frame.status().to_string();
+      break;
+    }
+    Volume v;
+    EXPECT_TRUE(reader.reconstruct(v).ok());
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
+double max_error(const Volume& a, const Volume& b) { return v4d::compare_volumes(a, b)->max_abs_error; }
+
+TEST(DlloFile, given_lossless_expect_every_step_bit_exact_for_every_type) {
+  for (VoxelType type : {VoxelType::kU8, VoxelType::kU16, VoxelType::kI16, VoxelType::kF32}) {
+    auto seq = phantom(v4d::PhantomKind::kVessels, type, {37, 30, 19}, 6);
+    EncodeStats stats;
+    auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kLossless, 0), &stats);
+    ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
+    EXPECT_EQ(stats.max_abs_error, 0.0);
+    auto reader = open_bytes(*bytes);
+    ASSERT_TRUE(reader);
+    EXPECT_TRUE(reader->info().volume == seq->info());
+    EXPECT_EQ(reader->info().govs.size(), 2u);
+    const auto decoded = decode_all(*reader);
+    ASSERT_EQ(decoded.size(), 6u);
+    for (uint32_t t = 0; t < 6; ++t) EXPECT_TRUE(decoded[t] == seq->step(t)) << voxel_type_name(type) << " step " << t;
+  }
+}
+
+TEST(DlloFile, given_max_abs_bound_expect_every_voxel_of_every_step_within_it) {
+  for (VoxelType type : {VoxelType::kU8, VoxelType::kU16, VoxelType::kI16, VoxelType::kF32}) {
+    for (auto kind : {v4d::PhantomKind::kHeart, v4d::PhantomKind::kAbdomen}) {
+      auto seq = phantom(kind, type, {40, 36, 18}, 7);
+      const double bound = 0.01 * v4d::phantom_full_scale(type);
+      EncodeStats stats;
+      auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kMaxAbs, bound, 3), &stats);
+      ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
+      const double effective = type == VoxelType::kF32 ? bound : std::floor(bound);
+      EXPECT_LE(stats.max_abs_error, effective);
+      auto reader = open_bytes(*bytes);
+      const auto decoded = decode_all(*reader);
+      ASSERT_EQ(decoded.size(), 7u);
+      for (uint32_t t = 0; t < 7; ++t) {
+        EXPECT_LE(max_error(seq->step(t), decoded[t]), effective) << voxel_type_name(type) << " step " << t;
+      }
+      auto lossless = encode_to_memory(*seq, options_for(ErrorMode::kLossless, 0, 3));
+      EXPECT_LT(bytes->size(), lossless->size()) << "a bound must buy a smaller file";
+    }
+  }
+}
+
+TEST(DlloFile, given_slow_ramp_expect_the_error_to_stay_bounded_over_100_steps) {
+  // Every step rises by 0.4 of the bound: compared with the previous *input* (the thesis) every
+  // change would be cropped and the error would grow without limit; against the decoded state
+  // it stays within the bound.
+  const Dims dims{24, 20, 10};
+  const double bound = 10;
+  std::vector<Volume> steps;
+  for (uint32_t t = 0; t < 100; ++t) {
+    Volume v(dims, VoxelType::kU16);
+    auto x = v.voxels<uint16_t>();
+    for (size_t i = 0; i < x.size(); ++i) x[i] = static_cast<uint16_t>(1000 + 4 * t + (i % 7));
+    steps.push_back(std::move(v));
+  }
+  v4d::VolumeInfo info;
+  info.dims = dims;
+  info.type = VoxelType::kU16;
+  auto ramp = v4d::InMemorySequence::create(info, steps);
+  ASSERT_TRUE(ramp.ok());
+  auto bytes = encode_to_memory(**ramp, options_for(ErrorMode::kMaxAbs, bound, 100));
+  ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
+  auto reader = open_bytes(*bytes);
+  const auto decoded = decode_all(*reader);
+  ASSERT_EQ(decoded.size(), 100u);
+  for (uint32_t t = 0; t < 100; ++t) ASSERT_LE(max_error(steps[t], decoded[t]), bound) << "step " << t;
+}
+
+TEST(DlloFile, given_anisotropic_noise_expect_lossless_file_within_one_percent_of_raw) {
+  // Pure noise in a 256×256×12-like slab: nothing to merge, nothing to crop.
+  auto seq = phantom(v4d::PhantomKind::kAbdomen, VoxelType::kU8, {96, 96, 12}, 3, 0.5);
+  EncodeStats stats;
+  auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kLossless, 0), &stats);
+  ASSERT_TRUE(bytes.ok());
+  const double raw = static_cast<double>(seq->info().volume_bytes()) * 3;
+  const size_t fixed = 4096;  // file header, GOV header, index, footer, step record headers
+  EXPECT_LE(static_cast<double>(bytes->size()), raw * 1.01 + fixed);
+  auto reader = open_bytes(*bytes);
+  const auto decoded = decode_all(*reader);
+  ASSERT_EQ(decoded.size(), 3u);
+  for (uint32_t t = 0; t < 3; ++t) EXPECT_TRUE(decoded[t] == seq->step(t));
+}
+
+TEST(DlloFile, given_coherent_data_expect_deltas_far_smaller_than_the_key_frame) {
+  auto seq = phantom(v4d::PhantomKind::kHeart, VoxelType::kU16, {48, 48, 24}, 8, 0.0);
+  auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kLossless, 0, 8));
+  ASSERT_TRUE(bytes.ok());
+  auto reader = open_bytes(*bytes);
+  auto first = reader->next();
+  ASSERT_TRUE(first.ok());
+  EXPECT_EQ((*first)->kind, StepKind::kKeyFrame);
+  const uint64_t key = (*first)->record_bytes;
+  uint64_t deltas = 0;
+  for (uint32_t t = 1; t < 8; ++t) {
+    auto f = reader->next();
+    ASSERT_TRUE(f.ok());
+    EXPECT_EQ((*f)->kind, StepKind::kDelta);
+    deltas += (*f)->record_bytes;
+  }
+  EXPECT_LT(deltas / 7, key / 2);
+}
+
+TEST(DlloFile, given_seek_expect_the_same_volumes_as_sequential_decoding) {
+  auto seq = phantom(v4d::PhantomKind::kHeart, VoxelType::kU16, {30, 28, 16}, 11);
+  auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kMaxAbs, 40, 4));
+  ASSERT_TRUE(bytes.ok());
+  auto reader = open_bytes(*bytes);
+  const auto sequential = decode_all(*reader);
+  ASSERT_EQ(sequential.size(), 11u);
+  for (uint32_t t : {7u, 2u, 10u, 0u, 5u, 4u}) {
+    ASSERT_TRUE(reader->seek(t).ok());
+    auto f = reader->next();
+    ASSERT_TRUE(f.ok());
+    EXPECT_EQ((*f)->step, t);
+    Volume v;
+    ASSERT_TRUE(reader->reconstruct(v).ok());
+    EXPECT_TRUE(v == sequential[t]) << "step " << t;
+  }
+}
+
+TEST(DlloFile, given_one_or_two_threads_expect_the_same_bytes) {
+  auto seq = phantom(v4d::PhantomKind::kAbdomen, VoxelType::kI16, {40, 30, 20}, 4);
+  v4d::ThreadPool one(1), two(2);
+  EncoderOptions a = options_for(ErrorMode::kMaxAbs, 20), b = a;
+  a.pool = &one;
+  b.pool = &two;
+  auto x = encode_to_memory(*seq, a), y = encode_to_memory(*seq, b);
+  ASSERT_TRUE(x.ok() && y.ok());
+  EXPECT_EQ(*x, *y);
+}
+
+TEST(DlloFile, given_truncated_file_expect_every_complete_gov_to_decode) {
+  auto seq = phantom(v4d::PhantomKind::kVessels, VoxelType::kU16, {32, 24, 16}, 9);
+  auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kLossless, 0, 3));
+  ASSERT_TRUE(bytes.ok());
+  auto whole = open_bytes(*bytes);
+  const auto govs = whole->info().govs;
+  ASSERT_EQ(govs.size(), 3u);
+  for (size_t g = 0; g < 3; ++g) {
+    const uint64_t cut = govs[g].offset + govs[g].size + (g < 2 ? 7 : 0);  // just past GOV g
+    std::vector<uint8_t> part(bytes->begin(), bytes->begin() + static_cast<ptrdiff_t>(cut));
+    auto reader = open_bytes(part);
+    ASSERT_TRUE(reader);
+    EXPECT_TRUE(reader->info().index_rebuilt);
+    ASSERT_EQ(reader->info().govs.size(), g + 1);
+    for (uint32_t t = 0; t < 3 * (g + 1); ++t) {
+      auto f = reader->next();
+      ASSERT_TRUE(f.ok()) << f.status().to_string();
+      Volume v;
+      ASSERT_TRUE(reader->reconstruct(v).ok());
+      EXPECT_TRUE(v == seq->step(t));
+    }
+    EXPECT_EQ(reader->next().status().code(), ErrorCode::kNotFound) << "later steps are missing, never invented";
+  }
+}
+
+TEST(DlloFile, given_any_single_byte_damage_expect_an_error_or_intact_voxels_never_a_crash) {
+  auto seq = phantom(v4d::PhantomKind::kHeart, VoxelType::kU8, {20, 18, 10}, 4);
+  auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kMaxAbs, 3, 2));
+  ASSERT_TRUE(bytes.ok());
+  for (size_t i = 0; i < bytes->size(); i += 3) {
+    auto damaged = *bytes;
+    damaged[i] ^= 0x5A;
+    auto reader = Reader::open(v4d::make_memory_source(damaged));
+    if (!reader.ok()) continue;
+    for (uint32_t t = 0; t < 4; ++t) {
+      auto f = (*reader)->next();
+      if (!f.ok()) {
+        // A damaged GOV fails; the next may still decode.
+        continue;
+      }
+      Volume v;
+      ASSERT_TRUE((*reader)->reconstruct(v).ok());
+      // CRCs cover every byte: a step that decodes is the encoder's.
+      EXPECT_LE(max_error(seq->step((*f)->step), v), 3.0) << "byte " << i;
+    }
+  }
+}
+
+// Rewrites the first step record of the first GOV through `edit` (body bytes), fixing its CRC.
+std::vector<uint8_t> edit_first_record(std::vector<uint8_t> bytes, const std::function<void(uint8_t* header)>& edit) {
+  auto reader = open_bytes(bytes);
+  const uint64_t rec = reader->info().govs[0].offset + 48;
+  edit(bytes.data() + rec);
+  uint64_t body_size = 0;
+  std::memcpy(&body_size, bytes.data() + rec + 12, 8);
+  uint32_t crc = v4d::crc32(std::span(bytes.data() + rec, 20));
+  crc = v4d::crc32(std::span(bytes.data() + rec + 24, body_size), crc);
+  std::memcpy(bytes.data() + rec + 20, &crc, 4);
+  return bytes;
+}
+
+TEST(DlloFile, given_hostile_records_expect_corrupt_with_field_and_offset) {
+  auto seq = phantom(v4d::PhantomKind::kVessels, VoxelType::kU16, {32, 24, 16}, 3);
+  auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kLossless, 0, 3));
+  ASSERT_TRUE(bytes.ok());
+  // A dLLO where the GOV's key frame belongs.
+  {
+    auto bad = edit_first_record(*bytes, [](uint8_t* h) { h[4] = 1; });
+    auto r = open_bytes(bad);
+    auto f = r->next();
+    ASSERT_FALSE(f.ok());
+    EXPECT_EQ(f.status().field(), "step_kind");
+    EXPECT_GE(f.status().byte_offset(), 0);
+  }
+  // An octant key outside the tree: the first record's key made a level deeper than the tree.
+  {
+    auto bad = edit_first_record(*bytes, [](uint8_t* h) {
+      uint8_t* body = h + 24;
+      body[1] = 0x7F;  // key code 127: depth 2 with digits ≠ 0 … or more than the tree allows
+    });
+    auto r = open_bytes(bad);
+    auto f = r->next();
+    EXPECT_FALSE(f.ok());
+  }
+  // Bad magic and an unknown major version.
+  auto bad_magic = *bytes;
+  bad_magic[1] = 'X';
+  EXPECT_EQ(Reader::open(v4d::make_memory_source(bad_magic)).status().field(), "magic");
+  auto major = *bytes;
+  major[8] = 2;
+  EXPECT_EQ(Reader::open(v4d::make_memory_source(major)).status().code(), ErrorCode::kUnsupported);
+  // An MVD file is not a DLLO file.
+  std::vector<uint8_t> mvd = {0x89, 'M', 'V', 'D', '\r', '\n', 0x1A, '\n'};
+  mvd.resize(400);
+  EXPECT_EQ(Reader::open(v4d::make_memory_source(mvd)).status().field(), "magic");
+}
+
+TEST(DlloFile, given_ned_mode_expect_unsupported_not_a_silent_fallback) {
+  auto seq = phantom(v4d::PhantomKind::kVessels, VoxelType::kU16, {16, 16, 8}, 2);
+  EXPECT_EQ(encode_to_memory(*seq, options_for(ErrorMode::kNed, 0.1)).status().code(), ErrorCode::kUnsupported);
+}
+
+}  // namespace
+}  // namespace dllo
