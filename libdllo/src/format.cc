@@ -151,7 +151,7 @@ bool representable(double v, v4d::VoxelType type) {
     case v4d::VoxelType::kU8: return v == std::floor(v) && v >= 0 && v <= 255;
     case v4d::VoxelType::kU16: return v == std::floor(v) && v >= 0 && v <= 65535;
     case v4d::VoxelType::kI16: return v == std::floor(v) && v >= -32768 && v <= 32767;
-    case v4d::VoxelType::kF32: return std::isfinite(v) && static_cast<double>(static_cast<float>(v)) == v;
+    case v4d::VoxelType::kF32: return true;  // any bit pattern: lossless files keep NaN and Inf
   }
   return false;
 }

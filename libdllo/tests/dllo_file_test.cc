@@ -79,6 +79,33 @@ TEST(DlloFile, given_lossless_expect_every_step_bit_exact_for_every_type) {
   }
 }
 
+TEST(DlloFile, given_lossless_f32_with_nan_inf_and_signed_zeros_expect_the_same_bits) {
+  const Dims dims{16, 16, 8};
+  v4d::VolumeInfo info;
+  info.dims = dims;
+  info.type = VoxelType::kF32;
+  std::vector<Volume> steps;
+  for (uint32_t t = 0; t < 3; ++t) {
+    Volume v(dims, VoxelType::kF32);
+    auto x = v.voxels<float>();
+    for (size_t i = 0; i < x.size(); ++i) {
+      x[i] = i < 512 ? std::nanf("5") : i < 1024 ? -0.0f : i < 1536 ? INFINITY : float(i % 13) + t;
+    }
+    steps.push_back(std::move(v));
+  }
+  auto seq = v4d::InMemorySequence::create(info, steps);
+  ASSERT_TRUE(seq.ok());
+  auto bytes = encode_to_memory(**seq, options_for(ErrorMode::kLossless, 0));
+  ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
+  auto reader = open_bytes(*bytes);
+  const auto decoded = decode_all(*reader);
+  ASSERT_EQ(decoded.size(), 3u);
+  for (uint32_t t = 0; t < 3; ++t) {
+    EXPECT_TRUE(std::equal(decoded[t].bytes().begin(), decoded[t].bytes().end(), steps[t].bytes().begin()))
+        << "step " << t;
+  }
+}
+
 TEST(DlloFile, given_max_abs_bound_expect_every_voxel_of_every_step_within_it) {
   for (VoxelType type : {VoxelType::kU8, VoxelType::kU16, VoxelType::kI16, VoxelType::kF32}) {
     for (auto kind : {v4d::PhantomKind::kHeart, v4d::PhantomKind::kAbdomen}) {

@@ -92,7 +92,7 @@ TEST(DlloFormat, given_hostile_records_expect_corrupt_naming_the_field) {
   EXPECT_EQ(parse({0, 0x40, 2, 0, 1, 0}, f).field(), "payload_size");
   EXPECT_EQ(parse({0, 0x40, 2, 9, 1, 0}, f).field(), "coding");
   EXPECT_EQ(parse({0, 0x40, 2, 0, 0x80, 0x80, 0x01}, f).field(), "payload_size") << "past the record";
-  // A homogeneous value: any u8 is one; an infinite f32 is not.
+  // A homogeneous value: any u8 is one, and any f32 bit pattern (lossless files keep NaN).
   EXPECT_TRUE(parse({0, 1, 1, 0xFF, 0, 0, 0, 0, 0, 0, 0, 0}, f, VoxelType::kU8).ok());
   v4d::ByteWriter w;
   w.varint(0);
@@ -101,7 +101,7 @@ TEST(DlloFormat, given_hostile_records_expect_corrupt_naming_the_field) {
   w.f32(std::numeric_limits<float>::infinity());
   w.f32(0);
   w.f32(0);
-  EXPECT_EQ(parse(w.take(), f, VoxelType::kF32).field(), "value");
+  EXPECT_TRUE(parse(w.take(), f, VoxelType::kF32).ok());
 }
 
 TEST(DlloFormat, given_header_expect_round_trip_and_bad_fields_rejected) {

@@ -116,6 +116,30 @@ case $case_name in
     expect_exit 2 "$v4d" encode heart b.mvd --lossless --max-error 3
     expect_exit 2 "$v4d" encode heart b.mvd --block 0,4,4
     ;;
+  dllo_encode_decode_verify_info)
+    expect_exit 0 "$v4d" phantom heart h.nii.gz --size 40,36,12,7
+    expect_exit 0 "$v4d" encode h.nii.gz h.dllo --max-error 20 --gov 3 --min-leaf 4 --quiet
+    expect_in 'wrote h.dllo: max-abs, 7 steps in 3 GOVs' out
+    expect_exit 0 "$v4d" verify h.dllo; expect_in '7 of 7 steps intact: ok' out
+    expect_exit 0 "$v4d" metrics h.nii.gz h.dllo --max-error 20
+    expect_exit 0 "$v4d" decode h.dllo back.nii --range 2:6
+    expect_exit 0 "$v4d" info back.nii; expect_in 'steps:       4' out
+    expect_exit 0 "$v4d" info h.dllo; expect_in 'DLLO 1.0' out; expect_in 'key frame' out; expect_in 'dLLO' out
+    expect_exit 0 "$v4d" info h.dllo --json
+    /usr/bin/python3 -c "import json; j=json.load(open('out')); assert j['format']=='dllo' and j['steps']==7 and j['min_leaf_edge']==4, j" \
+      || fail "info --json is not the expected DLLO report"
+    expect_exit 0 "$v4d" encode h.nii.gz l1.dllo --lossless --threads 1 --quiet
+    expect_exit 0 "$v4d" encode h.nii.gz l2.dllo --lossless --threads 2 --quiet
+    cmp -s l1.dllo l2.dllo || fail "the DLLO bytes depend on the thread count"
+    expect_exit 0 "$v4d" metrics h.nii.gz l1.dllo --max-error 0
+    size=$(stat -c %s l1.dllo)
+    head -c $((size / 2)) l1.dllo > cut.dllo
+    expect_exit 1 "$v4d" verify cut.dllo; expect_in 'found by scanning' out; expect_in 'DAMAGED' out
+    expect_exit 2 "$v4d" encode heart b.dllo --block 8,8,8
+    expect_exit 2 "$v4d" encode heart b.mvd --min-leaf 8
+    expect_exit 2 "$v4d" encode heart b.dllo --min-leaf 6
+    expect_exit 1 "$v4d" encode heart b.dllo --ned 0.1 --size 16,16,8,2; expect_in 'not implemented' err
+    ;;
   *)
     fail "unknown case $case_name"
     ;;

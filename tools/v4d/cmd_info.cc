@@ -4,6 +4,7 @@
 
 #include "args.h"
 #include "commands.h"
+#include "dllo/reader.h"
 #include "mvd/reader.h"
 #include "sequence_input.h"
 #include "v4d/sequence_io.h"
@@ -121,6 +122,101 @@ int mvd_info(const std::string& path, bool json) {
   return kExitOk;
 }
 
+const char* step_kind_name(dllo::StepKind kind) {
+  switch (kind) {
+    case dllo::StepKind::kKeyFrame: return "key frame";
+    case dllo::StepKind::kDelta: return "dLLO";
+    case dllo::StepKind::kDense: return "dense";
+  }
+  return "invalid";
+}
+
+int dllo_info(const std::string& path, bool json) {
+  constexpr const char* kName = "info";
+  auto reader = dllo::Reader::open(path);
+  if (!reader.ok()) return fail(kName, reader.status());
+  dllo::Reader& r = **reader;
+  const dllo::FileInfo& fi = r.info();
+  nlohmann::json steps = nlohmann::json::array();
+  Status status;
+  for (const dllo::GovInfo& g : fi.govs) {
+    status = r.seek(g.first_step);
+    for (uint32_t t = 0; t < g.step_count && status.ok(); ++t) {
+      auto frame = r.next();
+      if (!frame.ok()) {
+        status = frame.status();
+        break;
+      }
+      uint64_t homogeneous = 0, voxels = 0;
+      for (const auto& [order, leaf] : r.leaves()) (leaf.kind == dllo::LeafKind::kVoxels ? voxels : homogeneous)++;
+      steps.push_back({{"step", (*frame)->step}, {"kind", step_kind_name((*frame)->kind)},
+                       {"bytes", (*frame)->record_bytes}, {"changed_octants", (*frame)->changed.size()},
+                       {"pseudo_empty", (*frame)->pseudo_empty}, {"homogeneous_leaves", homogeneous},
+                       {"voxel_leaves", voxels}});
+    }
+    if (!status.ok()) break;
+  }
+  const VolumeInfo& v = fi.volume;
+  const dllo::Forest& f = r.forest();
+  if (json) {
+    nlohmann::json j;
+    j["file"] = path;
+    j["format"] = "dllo";
+    j["version"] = "1." + std::to_string(fi.version_minor);
+    j["file_size"] = fi.file_size;
+    j["dims"] = {v.dims.x, v.dims.y, v.dims.z};
+    j["steps"] = fi.step_count;
+    j["voxel_type"] = voxel_type_name(v.type);
+    j["spacing"] = v.spacing;
+    j["voxel_to_world"] = v.voxel_to_world;
+    j["error_mode"] = error_mode_name(fi.error_mode);
+    j["error_bound"] = fi.error_bound;
+    j["root_edge"] = f.root_edge();
+    j["roots"] = {f.root_grid().x, f.root_grid().y, f.root_grid().z};
+    j["min_leaf_edge"] = 1u << fi.min_leaf_level;
+    j["levels"] = f.max_depth() + 1;
+    j["background"] = fi.background;
+    j["gov_length"] = fi.gov_length;
+    j["index_rebuilt"] = fi.index_rebuilt;
+    j["govs"] = nlohmann::json::array();
+    for (const auto& g : fi.govs) {
+      j["govs"].push_back({{"offset", g.offset}, {"bytes", g.size}, {"first_step", g.first_step},
+                           {"step_count", g.step_count}, {"octants", g.octant_count}});
+    }
+    j["steps_detail"] = steps;
+    j["metadata"] = v.metadata;
+    if (!status.ok()) j["error"] = status.to_string();
+    std::printf("%s\n", j.dump(2).c_str());
+  } else {
+    std::printf("file:        %s (DLLO 1.%u, %llu bytes)\n", path.c_str(), fi.version_minor,
+                static_cast<unsigned long long>(fi.file_size));
+    print_volume_info(v, fi.step_count);
+    std::printf("error bound: %s %.9g\n", error_mode_name(fi.error_mode), fi.error_bound);
+    std::printf("octree:      roots of %u³ (%ux%ux%u), leaves from %u³, %u levels, background %.9g\n",
+                f.root_edge(), f.root_grid().x, f.root_grid().y, f.root_grid().z, 1u << fi.min_leaf_level,
+                f.max_depth() + 1, fi.background);
+    std::printf("GOVs:        %zu of up to %u steps%s\n", fi.govs.size(), fi.gov_length,
+                fi.index_rebuilt ? " (index rebuilt by scanning)" : "");
+    for (const auto& g : fi.govs) {
+      std::printf("  steps %u..%u: %llu bytes at %llu, %u octant records\n", g.first_step,
+                  g.first_step + g.step_count - 1, static_cast<unsigned long long>(g.size),
+                  static_cast<unsigned long long>(g.offset), g.octant_count);
+    }
+    for (const auto& s : steps) {
+      std::printf("  step %u: %s, %llu bytes, %llu octants changed (%u pseudo-empty); leaves: %llu homogeneous, "
+                  "%llu with voxels\n",
+                  s["step"].get<uint32_t>(), s["kind"].get<std::string>().c_str(),
+                  static_cast<unsigned long long>(s["bytes"].get<uint64_t>()),
+                  static_cast<unsigned long long>(s["changed_octants"].get<uint64_t>()),
+                  s["pseudo_empty"].get<uint32_t>(),
+                  static_cast<unsigned long long>(s["homogeneous_leaves"].get<uint64_t>()),
+                  static_cast<unsigned long long>(s["voxel_leaves"].get<uint64_t>()));
+    }
+  }
+  if (!status.ok()) return fail(kName, status);
+  return kExitOk;
+}
+
 }  // namespace
 
 int run_info(int argc, char** argv) {
@@ -131,6 +227,7 @@ int run_info(int argc, char** argv) {
   if (args->positional().size() != 1) return usage_error(kName, "expected one FILE");
   const std::string& path = args->positional()[0];
   if (is_mvd_path(path)) return mvd_info(path, args->has("--json"));
+  if (is_dllo_path(path)) return dllo_info(path, args->has("--json"));
   auto source = open_sequence(path);
   if (!source.ok()) return fail(kName, source.status());
   std::printf("file:        %s\n", path.c_str());

@@ -31,40 +31,52 @@ constexpr Command kCommands[] = {
      "  --sync             fsync OUT before renaming it into place (safer if the system\n"
      "                     crashes; slower)\n",
      run_convert},
-    {"encode", "encode a 4D sequence (file or phantom name) as MVD, lossless or error-bounded",
-     "usage: v4d encode IN OUT.mvd [--lossless | --max-error E | --ned D] [--block X,Y,Z]\n"
-     "                  [--gov N] [--threads N] [--quantizer-share F] [--payload zstd|deflate]\n"
-     "                  [--size X,Y,Z,T] [--quiet] [--sync]\n"
-     "  IN                 .nii, .nii.gz, .json, .mvd, or a phantom: vessels, heart, abdomen\n"
-     "  --lossless         bit-exact (default): only identical blocks share a KeyBlock\n"
+    {"encode", "encode a 4D sequence (file or phantom name) as MVD or DLLO, lossless or error-bounded",
+     "usage: v4d encode IN OUT.mvd|OUT.dllo [--lossless | --max-error E | --ned D] [--gov N]\n"
+     "                  [--threads N] [--size X,Y,Z,T] [--quiet] [--sync]\n"
+     "                  MVD:  [--block X,Y,Z] [--quantizer-share F] [--payload zstd|deflate]\n"
+     "                  DLLO: [--min-leaf EDGE] [--variance V] [--background V]\n"
+     "  IN                 .nii, .nii.gz, .json, .mvd, .dllo, or a phantom: vessels, heart, abdomen\n"
+     "  OUT                .mvd (clustered KeyBlocks) or .dllo (linear level octrees + dLLO)\n"
+     "  --lossless         bit-exact (default)\n"
      "  --max-error E      every decoded voxel within E of the input (stored units)\n"
-     "  --ned D            every block within D of the input in the thesis's NED\n"
-     "  --block X,Y,Z      block size in voxels (default 32,32,16)\n"
+     "  --ned D            MVD: every block within D of the input in the thesis's NED (DLLO: not\n"
+     "                     yet)\n"
      "  --gov N            steps per group of volumes: seek granularity (default 8)\n"
      "  --threads N        worker threads (default: one per core)\n"
+     "  --size X,Y,Z,T     size of a phantom input (default 128,128,64,10)\n"
+     "  --sync             fsync OUT before renaming it into place (safer if the system\n"
+     "                     crashes; slower)\n"
+     "  MVD:\n"
+     "  --block X,Y,Z      block size in voxels (default 32,32,16)\n"
      "  --quantizer-share  --max-error: share of E for quantizing KeyBlocks, 0..1 (default:\n"
      "                     chosen per GOV from how far apart successive steps' blocks lie)\n"
      "  --payload          KeyBlock entropy coder: zstd (default; MVD 1.1, or 1.2 when lossy on\n"
      "                     integer voxels) or deflate (readable by MVD 1.0 decoders; 3-6x slower\n"
      "                     to decode)\n"
-     "  --size X,Y,Z,T     size of a phantom input (default 128,128,64,10)\n"
-     "  --sync             fsync OUT before renaming it into place (safer if the system\n"
-     "                     crashes; slower)\n",
+     "  DLLO:\n"
+     "  --min-leaf EDGE    smallest leaf octant edge, a power of two (default 8)\n"
+     "  --variance V       the thesis's ν: homogeneous leaves also need a variance ≤ V (default:\n"
+     "                     only the error bound decides)\n"
+     "  --background V     voxels of exactly V are white: octants of them are not stored\n"
+     "                     (default 0)\n",
      run_encode},
-    {"decode", "decode an MVD file (all steps, one, or a range) to NIfTI or raw + JSON",
-     "usage: v4d decode IN.mvd OUT [--time T | --range A:B] [--sync]\n"
+    {"decode", "decode an MVD or DLLO file (all steps, one, or a range) to NIfTI or raw + JSON",
+     "usage: v4d decode IN OUT [--time T | --range A:B] [--sync]\n"
+     "  IN         .mvd or .dllo\n"
      "  OUT        .nii, .nii.gz or .json\n"
      "  --time T   only step T\n"
      "  --range    steps A..B-1\n"
      "  --sync     fsync OUT before renaming it into place (safer if the system crashes; slower)\n",
      run_decode},
-    {"info", "print the geometry, timing and metadata of a 4D file (for MVD: GOVs, KeyBlocks)",
+    {"info", "print the geometry, timing and metadata of a 4D file (MVD: GOVs, KeyBlocks; DLLO: octrees)",
      "usage: v4d info FILE [--json]\n"
-     "  FILE    .nii, .nii.gz, .hdr (NIfTI), .json (raw + sidecar) or .mvd\n"
-     "  --json  MVD: print the report as JSON\n",
+     "  FILE    .nii, .nii.gz, .hdr (NIfTI), .json (raw + sidecar), .mvd or .dllo\n"
+     "  --json  MVD, DLLO: print the report as JSON\n",
      run_info},
-    {"verify", "check every GOV of an MVD file; report which are intact",
-     "usage: v4d verify FILE.mvd [--strict]\n"
+    {"verify", "check every GOV of an MVD or DLLO file; report which are intact",
+     "usage: v4d verify FILE [--strict]\n"
+     "  FILE      .mvd or .dllo\n"
      "  --strict  a missing or damaged footer / GOV index is an error\n"
      "  exit status 0 only if every step decodes\n",
      run_verify},

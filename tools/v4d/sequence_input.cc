@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "args.h"
+#include "dllo/reader.h"
 #include "mvd/reader.h"
 #include "v4d/phantom.h"
 #include "v4d/sequence_io.h"
@@ -13,6 +14,10 @@ bool is_mvd_path(const std::string& path) {
   return path.size() > 4 && path.ends_with(".mvd");
 }
 
+bool is_dllo_path(const std::string& path) {
+  return path.size() > 5 && path.ends_with(".dllo");
+}
+
 Result<std::unique_ptr<VolumeSequence>> open_input(const std::string& input,
                                                    const std::optional<std::string>& size,
                                                    const ReadOptions& options) {
@@ -20,6 +25,11 @@ Result<std::unique_ptr<VolumeSequence>> open_input(const std::string& input,
     mvd::ReaderOptions mo;
     mo.max_volume_bytes = options.max_volume_bytes;
     return mvd::open_sequence(input, mo);
+  }
+  if (is_dllo_path(input)) {
+    dllo::ReaderOptions dopt;
+    dopt.max_volume_bytes = options.max_volume_bytes;
+    return dllo::open_sequence(input, dopt);
   }
   std::error_code ec;
   if (!std::filesystem::exists(input, ec)) {

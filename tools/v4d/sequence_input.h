@@ -1,4 +1,4 @@
-// Opening the input of a tool command: a NIfTI or raw + JSON file, an MVD file, or a built-in
+// Opening the input of a tool command: a NIfTI or raw + JSON file, an MVD or DLLO file, or a built-in
 // phantom by name ("vessels", "heart", "abdomen", optionally sized with "--size X,Y,Z,T").
 #ifndef V4D_TOOLS_SEQUENCE_INPUT_H_
 #define V4D_TOOLS_SEQUENCE_INPUT_H_
@@ -13,6 +13,7 @@
 namespace v4d::cli {
 
 bool is_mvd_path(const std::string& path);
+bool is_dllo_path(const std::string& path);
 
 // `size` is the --size value for phantoms (X,Y,Z,T), if given.
 Result<std::unique_ptr<VolumeSequence>> open_input(const std::string& input,
