@@ -55,7 +55,7 @@ class MemorySource final : public ByteSource {
     if (offset > bytes_.size() || out.size() > bytes_.size() - offset) {
       return past_end(offset, out.size(), bytes_.size());
     }
-    std::memcpy(out.data(), bytes_.data() + offset, out.size());
+    if (!out.empty()) std::memcpy(out.data(), bytes_.data() + offset, out.size());  // empty: data() may be null
     return ok_status();
   }
 

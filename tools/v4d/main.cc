@@ -55,7 +55,7 @@ constexpr Command kCommands[] = {
      "                     integer voxels) or deflate (readable by MVD 1.0 decoders; 3-6x slower\n"
      "                     to decode)\n"
      "  DLLO:\n"
-     "  --min-leaf EDGE    smallest leaf octant edge, a power of two (default 8)\n"
+     "  --min-leaf EDGE    smallest leaf octant edge, a power of two (default 16)\n"
      "  --variance V       the thesis's ν: homogeneous leaves also need a variance ≤ V (default:\n"
      "                     only the error bound decides)\n"
      "  --background V     voxels of exactly V are white: octants of them are not stored\n"

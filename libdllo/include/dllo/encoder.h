@@ -26,7 +26,7 @@ namespace dllo {
 struct EncoderOptions {
   ErrorMode mode = ErrorMode::kLossless;  // kLossless or kMaxAbs
   double error_bound = 0;                 // kMaxAbs: stored units, ≥ 0 (integer types: its floor)
-  uint8_t min_leaf_level = 3;             // leaves are at least 2^l voxels on a side (8³)
+  uint8_t min_leaf_level = 4;             // leaves are at least 2^l voxels on a side (16³: measured best)
   uint8_t root_level = 0;                 // roots of 2^level (0: the smallest covering the largest dim, ≤ 10)
   double variance_threshold = std::numeric_limits<double>::infinity();  // ν (thesis); inf: the bound decides
   double background = 0;                  // a voxel value: octants of exactly it are white, not stored
