@@ -32,9 +32,21 @@ struct Coded {
   std::vector<uint8_t> payload;
 };
 
+// The max-abs bound a voxel leaf of `voxels` voxels is coded within: the file's max-abs bound, or
+// under NED the largest that keeps the leaf's NED within it (|e| ≤ q gives NED ≤ q / sqrt(n)).
+struct VoxelBound {
+  double max_abs = 0, ned = 0;
+  v4d::VoxelType type = v4d::VoxelType::kU8;
+  double for_leaf(uint64_t voxels) const {
+    if (ned <= 0) return max_abs;
+    const double q = ned * std::sqrt(static_cast<double>(voxels)) * (1 - 1e-9);
+    return type == v4d::VoxelType::kF32 ? q : std::floor(q);
+  }
+};
+
 // Codes the voxels of the voxel leaves among `leaves` (in parallel) and replaces them by what a
 // decoder will get back, so that the working tree holds decoded voxels.
-Status code_voxels(std::vector<Leaf*>& leaves, v4d::VoxelType type, const Forest& forest, double bound,
+Status code_voxels(std::vector<Leaf*>& leaves, v4d::VoxelType type, const Forest& forest, const VoxelBound& bound,
                    const v4d::EntropyOptions& entropy, v4d::ThreadPool& pool, std::vector<Coded>& out) {
   out.assign(leaves.size(), {});
   std::vector<Status> status(leaves.size());
@@ -49,7 +61,8 @@ Status code_voxels(std::vector<Leaf*>& leaves, v4d::VoxelType type, const Forest
       c.record.variance = static_cast<float>(leaf.variance);
       return;
     }
-    auto coded = v4d::encode_block_auto(type, forest.box(leaf.key).extent, leaf.voxels, bound, entropy);
+    const Box box = forest.box(leaf.key);
+    auto coded = v4d::encode_block_auto(type, box.extent, leaf.voxels, bound.for_leaf(box.voxel_count()), entropy);
     if (!coded.ok()) {
       status[i] = coded.status();
       return;
@@ -80,13 +93,13 @@ Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& o, EncodeSt
   V4D_RETURN_IF_ERROR(info.validate());
   const uint32_t steps = input.step_count();
   V4D_RETURN_ERROR_IF(steps == 0, ErrorCode::kInvalidArgument, "the sequence has no steps");
-  V4D_RETURN_ERROR_IF(o.mode == ErrorMode::kNed, ErrorCode::kUnsupported,
-                      "DLLO encodes lossless or with --max-error; --ned is not implemented for DLLO yet");
-  V4D_RETURN_ERROR_IF(o.mode == ErrorMode::kMaxAbs && (!std::isfinite(o.error_bound) || o.error_bound < 0),
+  V4D_RETURN_ERROR_IF(o.mode != ErrorMode::kLossless && (!std::isfinite(o.error_bound) || o.error_bound < 0),
                       ErrorCode::kInvalidArgument, "the error bound must be finite and ≥ 0");
   V4D_RETURN_ERROR_IF(o.gov_length < 1, ErrorCode::kInvalidArgument, "gov_length must be ≥ 1");
   double bound = o.mode == ErrorMode::kMaxAbs ? o.error_bound : 0;
   if (info.type != v4d::VoxelType::kF32) bound = std::floor(bound);
+  const double ned = o.mode == ErrorMode::kNed ? o.error_bound : 0;
+  const VoxelBound voxel_bound{bound, ned, info.type};
   const uint8_t root_level = o.root_level ? o.root_level : default_root_level(info.dims, o.min_leaf_level);
   V4D_ASSIGN_OR_RETURN(Forest forest, Forest::make(info.dims, root_level, o.min_leaf_level));
   v4d::ThreadPool& pool = o.pool ? *o.pool : v4d::default_thread_pool();
@@ -99,13 +112,14 @@ Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& o, EncodeSt
   header.min_leaf_level = o.min_leaf_level;
   header.gov_length = std::min(o.gov_length, steps);
   header.background = o.background;
-  header.error_bound = bound;
+  header.error_bound = o.mode == ErrorMode::kNed ? ned : bound;
   header.variance_threshold = o.variance_threshold;
   v4d::gov::Writer out(format::kMagics, sink);
   V4D_RETURN_IF_ERROR(out.write_file_header(format::write_file_header(header)));
 
   BuildOptions build;
   build.max_error = bound;
+  build.ned = ned;
   build.variance_threshold = o.variance_threshold;
   build.background = o.background;
   EncodeStats local;
@@ -121,6 +135,10 @@ Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& o, EncodeSt
       V4D_RETURN_ERROR_IF(next.dims() != info.dims || next.type() != info.type, ErrorCode::kInvalidArgument,
                           "step " + std::to_string(t) + " does not match the sequence geometry");
       V4D_ASSIGN_OR_RETURN(std::vector<Leaf> llo, build_llo(next, forest, build, &pool));
+      std::vector<Box> leaf_boxes;  // NED mode: the octants whose NED the stats report
+      if (ned > 0) {
+        for (const Leaf& l : llo) leaf_boxes.push_back(forest.box(l.key));
+      }
       std::vector<Coded> coded;
       format::StepRecordHeader record;
       record.step = t;
@@ -128,18 +146,18 @@ Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& o, EncodeSt
         // Key frame: the whole LLO.
         std::vector<Leaf*> all;
         for (Leaf& l : llo) all.push_back(&l);
-        V4D_RETURN_IF_ERROR(code_voxels(all, info.type, forest, bound, o.payload_entropy, pool, coded));
+        V4D_RETURN_IF_ERROR(code_voxels(all, info.type, forest, voxel_bound, o.payload_entropy, pool, coded));
         record.kind = StepKind::kKeyFrame;
         V4D_RETURN_IF_ERROR(state.reset(std::move(llo)));
         V4D_RETURN_IF_ERROR(state.reconstruct(decoded));
       } else {
-        V4D_ASSIGN_OR_RETURN(std::vector<Change> changes, diff_llo(llo, next, bound, state, decoded));
+        V4D_ASSIGN_OR_RETURN(std::vector<Change> changes, diff_llo(llo, next, bound, state, decoded, ned));
         std::vector<Leaf*> leaves;
         for (Change& c : changes) {
           if (!c.pseudo_empty) leaves.push_back(&c.leaf);
         }
         std::vector<Coded> coded_leaves;
-        V4D_RETURN_IF_ERROR(code_voxels(leaves, info.type, forest, bound, o.payload_entropy, pool, coded_leaves));
+        V4D_RETURN_IF_ERROR(code_voxels(leaves, info.type, forest, voxel_bound, o.payload_entropy, pool, coded_leaves));
         size_t next_leaf = 0;
         for (Change& c : changes) {
           if (c.pseudo_empty) {
@@ -151,7 +169,7 @@ Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& o, EncodeSt
             continue;
           }
           coded.push_back(std::move(coded_leaves[next_leaf++]));
-          if (c.leaf.kind == LeafKind::kVoxels && bound > 0) {
+          if (c.leaf.kind == LeafKind::kVoxels && (bound > 0 || ned > 0)) {
             // diff_llo applied the input's voxels: the decoder gets the coded ones.
             V4D_RETURN_IF_ERROR(state.apply(c));
             paint_leaf(forest, c.leaf, decoded);
@@ -176,6 +194,7 @@ Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& o, EncodeSt
       V4D_RETURN_IF_ERROR(out.append(format::write_step_record_header(record, body)));
       V4D_RETURN_IF_ERROR(out.append(body));
       V4D_RETURN_IF_ERROR(error.add(next, decoded));
+      for (const Box& b : leaf_boxes) local.max_ned = std::max(local.max_ned, box_ned(decoded, next, b));
       if (o.progress) o.progress(t + 1, steps);
     }
     V4D_RETURN_IF_ERROR(out.end_gov(count, gov_octants));

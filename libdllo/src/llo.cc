@@ -121,6 +121,17 @@ class RootBuilder {
     if (variance(s) > options_.variance_threshold) return false;
     if (s.same_bits) {
       s.value = s.first;
+    } else if (options_.ned > 0) {
+      const double m = std::clamp(mean(s), static_cast<double>(s.lo), static_cast<double>(s.hi));
+      if constexpr (std::is_same_v<T, float>) {
+        s.value = static_cast<float>(m);
+      } else {
+        s.value = static_cast<T>(std::nearbyint(m));
+      }
+      // Σ (v − value)² from the sums; the margin covers their rounding.
+      const double v = static_cast<double>(s.value), n = static_cast<double>(s.n);
+      const double sse = std::max(0.0, s.sum_sq - 2 * v * s.sum + n * v * v);
+      if (std::sqrt(sse) / n > options_.ned * (1 - 1e-9)) return false;
     } else if (options_.max_error <= 0) {
       return false;
     } else {
@@ -183,6 +194,8 @@ v4d::Result<std::vector<Leaf>> build_llo(const v4d::Volume& volume, const Forest
                       "the volume's dims are not the forest's");
   V4D_RETURN_ERROR_IF(!(options.max_error >= 0) || std::isinf(options.max_error), ErrorCode::kInvalidArgument,
                       "max_error must be finite and ≥ 0");
+  V4D_RETURN_ERROR_IF(!(options.ned >= 0) || std::isinf(options.ned), ErrorCode::kInvalidArgument,
+                      "ned must be finite and ≥ 0");
   V4D_RETURN_ERROR_IF(std::isnan(options.variance_threshold) || options.variance_threshold < 0,
                       ErrorCode::kInvalidArgument, "the variance threshold must be ≥ 0");
   std::vector<std::vector<Leaf>> per_root(forest.root_count());

@@ -127,9 +127,10 @@ bool within(const v4d::Volume& decoded, const v4d::Volume& next, const Box& box,
 
 class Differ {
  public:
-  Differ(const std::vector<Leaf>& llo, const v4d::Volume& next, double max_error, WorkingTree& state,
+  Differ(const std::vector<Leaf>& llo, const v4d::Volume& next, double max_error, double ned, WorkingTree& state,
          v4d::Volume& decoded)
-      : llo_(llo), next_(next), max_error_(max_error), state_(state), decoded_(decoded), forest_(state.forest()) {
+      : llo_(llo), next_(next), max_error_(max_error), ned_(ned), state_(state), decoded_(decoded),
+        forest_(state.forest()) {
     orders_.reserve(llo.size());
     for (const Leaf& l : llo) orders_.push_back(forest_.order(l.key));
   }
@@ -147,11 +148,11 @@ class Differ {
     const size_t i = static_cast<size_t>(std::lower_bound(orders_.begin(), orders_.end(), o) - orders_.begin());
     const Box box = forest_.box(node);
     if (i < orders_.size() && orders_[i] == o && llo_[i].key.depth == node.depth) {  // a leaf of the new LLO
-      if (!within(decoded_, next_, box, max_error_)) return change({node, false, llo_[i]});
+      if (!meets_bound(box)) return change({node, false, llo_[i]});
       return v4d::ok_status();
     }
     if (i == orders_.size() || orders_[i] >= end) {  // white in the new LLO
-      if (!within(decoded_, next_, box, max_error_)) return change({node, true, {}});
+      if (!meets_bound(box)) return change({node, true, {}});
       return v4d::ok_status();
     }
     for (uint32_t c = 0; c < 8; ++c) {
@@ -159,6 +160,12 @@ class Differ {
       if (forest_.contains(child)) V4D_RETURN_IF_ERROR(walk(child));
     }
     return v4d::ok_status();
+  }
+
+  bool meets_bound(const Box& box) const {
+    // The NED test is written so that a NaN fails it.
+    if (ned_ > 0) return box_ned(decoded_, next_, box) <= ned_;
+    return within(decoded_, next_, box, max_error_);
   }
 
   v4d::Status change(Change c) {
@@ -177,7 +184,7 @@ class Differ {
 
   const std::vector<Leaf>& llo_;
   const v4d::Volume& next_;
-  double max_error_;
+  double max_error_, ned_;
   WorkingTree& state_;
   v4d::Volume& decoded_;
   const Forest& forest_;
@@ -187,12 +194,32 @@ class Differ {
 
 }  // namespace
 
+double box_ned(const v4d::Volume& a, const v4d::Volume& b, const Box& box) {
+  const v4d::Dims d = a.dims();
+  double sse = 0;
+  v4d::visit_voxel_type(a.type(), [&](auto tag) {
+    using T = decltype(tag);
+    auto va = a.voxels<T>();
+    auto vb = b.voxels<T>();
+    for (uint32_t z = 0; z < box.extent.z; ++z) {
+      for (uint32_t y = 0; y < box.extent.y; ++y) {
+        const uint64_t i = (uint64_t{box.origin.z + z} * d.y + (box.origin.y + y)) * d.x + box.origin.x;
+        for (uint32_t x = 0; x < box.extent.x; ++x) {
+          const double e = static_cast<double>(va[i + x]) - static_cast<double>(vb[i + x]);
+          sse += e * e;
+        }
+      }
+    }
+  });
+  return std::sqrt(sse) / static_cast<double>(box.voxel_count());
+}
+
 v4d::Result<std::vector<Change>> diff_llo(const std::vector<Leaf>& llo, const v4d::Volume& next, double max_error,
-                                          WorkingTree& state, v4d::Volume& decoded) {
+                                          WorkingTree& state, v4d::Volume& decoded, double ned) {
   V4D_RETURN_ERROR_IF(next.dims() != state.forest().dims() || decoded.dims() != next.dims() ||
                           next.type() != state.type() || decoded.type() != next.type(),
                       ErrorCode::kInvalidArgument, "volumes do not match the working tree");
-  return Differ(llo, next, max_error, state, decoded).run();
+  return Differ(llo, next, max_error, ned, state, decoded).run();
 }
 
 }  // namespace dllo

@@ -6,6 +6,7 @@
 
 #include "dllo/encoder.h"
 #include "dllo/reader.h"
+#include "dllo/working_tree.h"
 #include "v4d/byte_io.h"
 #include "v4d/crc32.h"
 #include "v4d/metrics.h"
@@ -314,9 +315,38 @@ TEST(DlloFile, given_hostile_records_expect_corrupt_with_field_and_offset) {
   EXPECT_EQ(Reader::open(v4d::make_memory_source(mvd)).status().field(), "magic");
 }
 
-TEST(DlloFile, given_ned_mode_expect_unsupported_not_a_silent_fallback) {
-  auto seq = phantom(v4d::PhantomKind::kVessels, VoxelType::kU16, {16, 16, 8}, 2);
-  EXPECT_EQ(encode_to_memory(*seq, options_for(ErrorMode::kNed, 0.1)).status().code(), ErrorCode::kUnsupported);
+TEST(DlloFile, given_ned_bound_expect_every_leaf_octant_of_every_decoded_step_within_it) {
+  for (VoxelType type : {VoxelType::kU8, VoxelType::kU16, VoxelType::kF32}) {
+    for (auto kind : {v4d::PhantomKind::kHeart, v4d::PhantomKind::kVessels}) {
+      auto seq = phantom(kind, type, {40, 36, 18}, 6);
+      // The thesis's NED values (0.1-0.2) in stored units; f32 phantoms span 0..1.
+      const double ned = type == VoxelType::kF32 ? 0.2 * v4d::phantom_full_scale(type) / 4095 : 0.2;
+      EncodeStats stats;
+      auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kNed, ned, 3), &stats);
+      ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
+      EXPECT_LE(stats.max_ned, ned);
+      EXPECT_GT(stats.max_abs_error, 0.0) << "a NED bound is not lossless";
+      auto reader = open_bytes(*bytes);
+      EXPECT_EQ(reader->info().error_mode, ErrorMode::kNed);
+      EXPECT_EQ(reader->info().error_bound, ned);
+      const auto decoded = decode_all(*reader);
+      ASSERT_EQ(decoded.size(), 6u);
+      // The octants are those of each step's own octree, built from the input alone.
+      const Forest& forest = reader->forest();
+      BuildOptions build;
+      build.ned = ned;
+      for (uint32_t t = 0; t < 6; ++t) {
+        auto llo = build_llo(seq->step(t), forest, build);
+        ASSERT_TRUE(llo.ok());
+        for (const Leaf& leaf : *llo) {
+          ASSERT_LE(box_ned(decoded[t], seq->step(t), forest.box(leaf.key)), ned)
+              << voxel_type_name(type) << " step " << t;
+        }
+      }
+      auto lossless = encode_to_memory(*seq, options_for(ErrorMode::kLossless, 0, 3));
+      EXPECT_LT(bytes->size(), lossless->size());
+    }
+  }
 }
 
 }  // namespace

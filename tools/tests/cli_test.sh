@@ -138,7 +138,8 @@ case $case_name in
     expect_exit 2 "$v4d" encode heart b.dllo --block 8,8,8
     expect_exit 2 "$v4d" encode heart b.mvd --min-leaf 8
     expect_exit 2 "$v4d" encode heart b.dllo --min-leaf 6
-    expect_exit 1 "$v4d" encode heart b.dllo --ned 0.1 --size 16,16,8,2; expect_in 'not implemented' err
+    expect_exit 0 "$v4d" encode h.nii.gz n.dllo --ned 0.5 --quiet; expect_in 'wrote n.dllo: ned' out
+    expect_exit 0 "$v4d" verify n.dllo
     ;;
   *)
     fail "unknown case $case_name"

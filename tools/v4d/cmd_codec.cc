@@ -173,9 +173,10 @@ int encode_dllo(const Args& args, VolumeSequence& input, const std::string& out,
   const auto start = std::chrono::steady_clock::now();
   dllo::EncodeStats stats;
   if (Status s = dllo::encode(input, out, options, &stats); !s.ok()) return fail(kName, s);
-  char errors[160];
-  std::snprintf(errors, sizeof errors, "max abs error %.6g, %llu key-frame and %llu delta octants, %llu dense steps",
-                stats.max_abs_error, static_cast<unsigned long long>(stats.key_frame_octants),
+  char errors[192];
+  std::snprintf(errors, sizeof errors,
+                "max abs error %.6g, max octant NED %.6g, %llu key-frame and %llu delta octants, %llu dense steps",
+                stats.max_abs_error, stats.max_ned, static_cast<unsigned long long>(stats.key_frame_octants),
                 static_cast<unsigned long long>(stats.delta_octants),
                 static_cast<unsigned long long>(stats.dense_steps));
   print_summary(out, options.mode, input.step_count(), stats.govs, stats.input_bytes, stats.output_bytes, errors,

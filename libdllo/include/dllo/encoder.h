@@ -24,8 +24,10 @@
 namespace dllo {
 
 struct EncoderOptions {
-  ErrorMode mode = ErrorMode::kLossless;  // kLossless or kMaxAbs
-  double error_bound = 0;                 // kMaxAbs: stored units, ≥ 0 (integer types: its floor)
+  ErrorMode mode = ErrorMode::kLossless;
+  // kMaxAbs: stored units, ≥ 0 (integer types: its floor). kNed: every leaf octant of every
+  // decoded step has sqrt(Σ (decoded − input)²) / n ≤ error_bound over its n voxels.
+  double error_bound = 0;
   uint8_t min_leaf_level = 4;             // leaves are at least 2^l voxels on a side (16³: measured best)
   uint8_t root_level = 0;                 // roots of 2^level (0: the smallest covering the largest dim, ≤ 10)
   double variance_threshold = std::numeric_limits<double>::infinity();  // ν (thesis); inf: the bound decides
@@ -41,6 +43,7 @@ struct EncodeStats {
   uint32_t govs = 0;
   uint64_t key_frame_octants = 0, delta_octants = 0, pseudo_empty = 0, dense_steps = 0;
   double max_abs_error = 0;  // measured on the decoded values
+  double max_ned = 0;        // kNed: the largest NED of a leaf octant of any step, decoded
 };
 
 // Writes atomically (a temporary file renamed on success).

@@ -33,6 +33,9 @@ struct Leaf {
 
 struct BuildOptions {
   double max_error = 0;  // ≥ 0, stored units; 0 = homogeneous means bit-identical voxels
+  // > 0: the thesis's NED decides instead of max_error: a leaf is homogeneous when
+  // sqrt(Σ (v − value)²) / n ≤ ned over its n voxels.
+  double ned = 0;
   double variance_threshold = std::numeric_limits<double>::infinity();  // ν
   double background = 0;  // a voxel value; homogeneous leaves of exactly this value are white
 };

@@ -61,9 +61,14 @@ class WorkingTree {
 // with the same bound. Returns the changes that bring the decoder from `state` (what it holds
 // now; `decoded` is its reconstruction, kept by the encoder) to within `max_error` of `next` at
 // every voxel (bit-identical when 0), and applies them to both. Regions of `llo` whose decoded
-// voxels already meet the bound are cropped: they cost nothing.
+// voxels already meet the bound are cropped: they cost nothing. With `ned` > 0 the bound is the
+// thesis's NED instead, per octant: a leaf of `llo` (or a white node) is cropped when
+// sqrt(Σ (decoded − next)²) / n ≤ ned over its n voxels.
 v4d::Result<std::vector<Change>> diff_llo(const std::vector<Leaf>& llo, const v4d::Volume& next, double max_error,
-                                          WorkingTree& state, v4d::Volume& decoded);
+                                          WorkingTree& state, v4d::Volume& decoded, double ned = 0);
+
+// sqrt(Σ (a − b)²) / n over the n voxels of `box` (volumes of one shape and type).
+double box_ned(const v4d::Volume& a, const v4d::Volume& b, const Box& box);
 
 }  // namespace dllo
 
