@@ -4,6 +4,7 @@ add_library(v4d_dllo
   src/format.cc
   src/llo.cc
   src/reader.cc
+  src/traversal.cc
   src/working_tree.cc
 )
 add_library(v4d::dllo ALIAS v4d_dllo)
