@@ -8,6 +8,9 @@
 #include <fstream>
 #include <iterator>
 
+#include "v4d/metrics.h"
+#include "v4d/nifti_io.h"
+
 namespace v4d::testing {
 
 TempDir::TempDir() {
@@ -156,6 +159,72 @@ void expect_same_nifti(const std::filesystem::path& expected, const std::filesys
   ASSERT_EQ(a->nbyper, b->nbyper) << where;
   EXPECT_EQ(std::memcmp(a->data, b->data, static_cast<size_t>(a->nvox * a->nbyper)), 0)
       << where << ": voxels differ";
+}
+
+}  // namespace v4d::testing
+
+namespace v4d::testing {
+
+const std::vector<RealNiftiFile>& real_nifti_files() {
+  static const std::vector<RealNiftiFile> files = {
+      {"example4d.nii.gz", false},          {"example_nifti2.nii.gz", false},
+      {"functional.nii", false},            {"anatomical.nii", false},
+      {"reoriented_anat_moved.nii", false}, {"resampled_anat_moved.nii", true},
+      {"standard.nii.gz", false}};
+  return files;
+}
+
+std::string real_file_test_name(const RealNiftiFile& file) {
+  std::string name = file.name;
+  for (char& c : name) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+  return name;
+}
+
+void expect_real_file_round_trip(const std::filesystem::path& original, bool has_nan, const RoundTripCodec& codec) {
+  const std::string name = original.filename().string();
+  ASSERT_TRUE(std::filesystem::exists(original)) << original << " is missing: run conformance/data/fetch-real-data";
+  ReadOptions read;
+  read.allow_non_finite = has_nan;
+  auto source = open_nifti(original, read);
+  ASSERT_TRUE(source.ok()) << source.status().to_string();
+  auto input = read_all(**source);
+  ASSERT_TRUE(input.ok());
+  TempDir dir;
+
+  const auto lossless_path = dir / ("l" + codec.extension);
+  ASSERT_TRUE(codec.encode(**input, lossless_path, -1).ok());
+  auto decoded = codec.open(lossless_path);
+  ASSERT_TRUE(decoded.ok()) << decoded.status().to_string();
+  EXPECT_TRUE((*decoded)->info() == (*input)->info()) << "geometry and metadata survive";
+  Volume v;
+  for (uint32_t t = 0; t < (*input)->step_count(); ++t) {
+    ASSERT_TRUE((*decoded)->read_step(t, v).ok());
+    EXPECT_TRUE(v == (*input)->step(t)) << name << " step " << t;
+  }
+  const std::string back = "back-" + name;
+  ASSERT_TRUE(write_nifti(**decoded, dir / back).ok());
+  expect_same_nifti(original, dir / back);
+
+  ErrorAccumulator range;
+  for (uint32_t t = 0; t < (*input)->step_count(); ++t) (void)range.add((*input)->step(t), (*input)->step(t));
+  const ErrorStats r = range.stats();
+  const double requested = 0.01 * (r.ref_max - r.ref_min);
+  const auto lossy_path = dir / ("q" + codec.extension);
+  if (has_nan) {
+    EXPECT_EQ(codec.encode(**input, lossy_path, requested).code(), ErrorCode::kInvalidArgument)
+        << "NaN voxels cannot be bounded";
+    return;
+  }
+  ASSERT_TRUE(codec.encode(**input, lossy_path, requested).ok());
+  auto q = codec.open(lossy_path);
+  ASSERT_TRUE(q.ok());
+  const double bound = (*input)->info().type != VoxelType::kF32 ? std::floor(requested) : requested;
+  for (uint32_t t = 0; t < (*input)->step_count(); ++t) {
+    ASSERT_TRUE((*q)->read_step(t, v).ok());
+    auto err = compare_volumes((*input)->step(t), v);
+    ASSERT_TRUE(err.ok());
+    EXPECT_LE(err->max_abs_error, bound) << name << " step " << t;
+  }
 }
 
 }  // namespace v4d::testing

@@ -4,6 +4,8 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <string>
 #include <memory>
 #include <vector>
 
@@ -42,6 +44,33 @@ namespace v4d::testing {
 // same dims, datatype, pixdim, units, qform/sform (codes, parameters, matrices), scaling,
 // calibration, intent, slice timing, descrip and extensions, and bit-identical voxels.
 void expect_same_nifti(const std::filesystem::path& expected, const std::filesystem::path& actual);
+}  // namespace v4d::testing
+
+namespace v4d::testing {
+
+// The real NIfTI files conformance/data/fetch-real-data fetches from Debian's python3-nibabel.
+struct RealNiftiFile {
+  const char* name;
+  bool has_nan;
+};
+const std::vector<RealNiftiFile>& real_nifti_files();
+// A gtest parameter name for one of them ("example4d_nii_gz").
+std::string real_file_test_name(const RealNiftiFile& file);
+
+// A container format as the real-file tests see it: encode a sequence losslessly (max_abs < 0)
+// or within a max-abs bound, and open the result as a sequence.
+struct RoundTripCodec {
+  std::function<Status(VolumeSequence& input, const std::filesystem::path& out, double max_abs)> encode;
+  std::function<Result<std::unique_ptr<VolumeSequence>>(const std::filesystem::path&)> open;
+  std::string extension;  // ".mvd", ".dllo"
+};
+
+// One of the real NIfTI files Debian's python3-nibabel ships (`has_nan`: it holds NaN voxels),
+// through `codec`: lossless is bit-exact with the whole header kept (written back to NIfTI it is
+// the same file to libnifti), and max-abs at 1 % of the value range holds on every voxel (or,
+// with NaN voxels, is refused as kInvalidArgument). A missing file fails: it never skips.
+void expect_real_file_round_trip(const std::filesystem::path& original, bool has_nan, const RoundTripCodec& codec);
+
 }  // namespace v4d::testing
 
 #endif  // V4D_COMMON_TESTS_TEST_UTIL_H_
