@@ -229,6 +229,18 @@ v4d::Result<std::unique_ptr<Reader>> Reader::open(std::unique_ptr<v4d::ByteSourc
   auto forest = Forest::make(h.info.dims, h.root_level, h.min_leaf_level);
   V4D_RETURN_ERROR_IF(!forest.ok(), ErrorCode::kCorrupt, "the header's tree is invalid: " + forest.status().message(),
                       34, "root_level");
+  // The working tree holds up to one leaf per position of the deepest level (a Leaf in a map
+  // node, about 150 bytes with its allocations): a tree of tiny leaves over a large volume could
+  // need far more memory than its voxels, so the positions are capped by the same limit.
+  constexpr uint64_t kBytesPerLeaf = 160;
+  const uint64_t edge = uint64_t{1} << h.min_leaf_level;
+  const uint64_t positions = ((h.info.dims.x + edge - 1) / edge) * ((h.info.dims.y + edge - 1) / edge) *
+                             ((h.info.dims.z + edge - 1) / edge);
+  V4D_RETURN_ERROR_IF(positions > limit / kBytesPerLeaf, ErrorCode::kLimitExceeded,
+                      "a tree of " + std::to_string(positions) + " leaf positions (leaves from " +
+                          std::to_string(edge) + " voxels) needs more memory than the limit of " +
+                          std::to_string(limit) + " bytes allows",
+                      35, "min_leaf_level");
   st->forest.emplace(*forest);
   st->tree.emplace(*st->forest, h.info.type, h.background);
   auto spans = v4d::gov::read_index(*st->source, st->layout(), format::kMagics);

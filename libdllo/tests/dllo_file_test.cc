@@ -207,6 +207,22 @@ TEST(DlloFile, given_seek_expect_the_same_volumes_as_sequential_decoding) {
   }
 }
 
+TEST(DlloFile, given_tiny_leaves_on_a_volume_near_the_limit_expect_the_tree_refused_not_a_memory_bomb) {
+  auto seq = phantom(v4d::PhantomKind::kVessels, VoxelType::kU8, {64, 64, 32}, 1);
+  EncoderOptions one_voxel_leaves = options_for(ErrorMode::kLossless, 0);
+  one_voxel_leaves.min_leaf_level = 0;
+  auto bytes = encode_to_memory(*seq, one_voxel_leaves);
+  ASSERT_TRUE(bytes.ok());
+  ReaderOptions tight;
+  tight.max_volume_bytes = 64 * 64 * 32;  // the volume fits; 131072 one-voxel leaf positions do not
+  auto refused = Reader::open(v4d::make_memory_source(*bytes), tight);
+  EXPECT_EQ(refused.status().code(), ErrorCode::kLimitExceeded);
+  EXPECT_EQ(refused.status().field(), "min_leaf_level");
+  auto bigger = encode_to_memory(*seq, options_for(ErrorMode::kLossless, 0));  // 16³ leaves: 32 positions
+  ASSERT_TRUE(bigger.ok());
+  EXPECT_TRUE(Reader::open(v4d::make_memory_source(*bigger), tight).ok());
+}
+
 TEST(DlloFile, given_one_or_two_threads_expect_the_same_bytes) {
   auto seq = phantom(v4d::PhantomKind::kAbdomen, VoxelType::kI16, {40, 30, 20}, 4);
   v4d::ThreadPool one(1), two(2);

@@ -23,7 +23,9 @@
 namespace dllo {
 
 struct ReaderOptions {
-  uint64_t max_volume_bytes = 0;  // 0: v4d's default limit
+  // 0: v4d's default limit. Also caps the working tree: files whose deepest level has more than
+  // max_volume_bytes / 160 leaf positions are refused (kLimitExceeded).
+  uint64_t max_volume_bytes = 0;
   bool strict = false;            // a damaged footer or index is an error instead of a scan
 };
 
