@@ -12,13 +12,6 @@ namespace {
 
 void seal(ByteWriter& w) { w.u32(crc32(w.data())); }
 
-// Whether the last 4 bytes of `bytes` are the CRC-32 of the rest.
-bool crc_ok(std::span<const uint8_t> bytes) {
-  if (bytes.size() < 4) return false;
-  ByteReader r(bytes.subspan(bytes.size() - 4));
-  return r.u32("crc32") == crc32(bytes.first(bytes.size() - 4));
-}
-
 constexpr uint64_t kScanChunk = 1 << 20;
 
 Status check_spans(const std::vector<GovSpan>& govs, const Layout& layout) {
@@ -70,7 +63,7 @@ Result<GovHeader> parse_gov_header(std::span<const uint8_t> bytes, uint64_t offs
   for (int i = 0; i < 4; ++i) r.reserved_zero(r.u32("reserved"), "reserved");
   (void)r.u32("gov_header_crc32");
   if (!r.ok()) return r.status();
-  V4D_RETURN_ERROR_IF(!crc_ok(bytes.first(kGovHeaderSize)), ErrorCode::kChecksumMismatch,
+  V4D_RETURN_ERROR_IF(!trailing_crc32_ok(bytes.first(kGovHeaderSize)), ErrorCode::kChecksumMismatch,
                       "GOV header CRC-32 does not match", static_cast<int64_t>(offset + 44), "gov_header_crc32");
   V4D_RETURN_ERROR_IF(g.step_count < 1, ErrorCode::kCorrupt, "a GOV must hold at least one step",
                       static_cast<int64_t>(offset + 12), "step_count");
@@ -101,7 +94,7 @@ Result<std::vector<IndexEntry>> parse_index(std::span<const uint8_t> bytes, uint
                       static_cast<int64_t>(offset), "index_magic");
   V4D_RETURN_ERROR_IF(bytes.size() != 8 + uint64_t{count} * kIndexEntrySize + 4, ErrorCode::kCorrupt,
                       "index_size does not match gov_count", static_cast<int64_t>(offset + 4), "gov_count");
-  V4D_RETURN_ERROR_IF(!crc_ok(bytes), ErrorCode::kChecksumMismatch, "GOV index CRC-32 does not match",
+  V4D_RETURN_ERROR_IF(!trailing_crc32_ok(bytes), ErrorCode::kChecksumMismatch, "GOV index CRC-32 does not match",
                       static_cast<int64_t>(offset + bytes.size() - 4), "index_crc32");
   std::vector<IndexEntry> entries(count);
   for (IndexEntry& e : entries) {
@@ -128,7 +121,7 @@ Result<Footer> parse_footer(std::span<const uint8_t> bytes, uint64_t offset, con
   V4D_RETURN_ERROR_IF(std::memcmp(bytes.data() + 16, magics.footer.data(), 8) != 0, ErrorCode::kCorrupt,
                       "no footer (the file does not end with the footer magic)", static_cast<int64_t>(offset + 16),
                       "footer_magic");
-  V4D_RETURN_ERROR_IF(!crc_ok(bytes.first(16)), ErrorCode::kChecksumMismatch, "footer CRC-32 does not match",
+  V4D_RETURN_ERROR_IF(!trailing_crc32_ok(bytes.first(16)), ErrorCode::kChecksumMismatch, "footer CRC-32 does not match",
                       static_cast<int64_t>(offset + 12), "footer_crc32");
   ByteReader r(bytes, offset);
   Footer f;
@@ -208,6 +201,14 @@ Result<std::vector<GovSpan>> scan(ByteSource& source, const Layout& layout, cons
     if (!found) break;
   }
   return govs;
+}
+
+Result<FoundGovs> find_govs(ByteSource& source, const Layout& layout, const Magics& magics, bool strict) {
+  auto indexed = read_index(source, layout, magics);
+  if (indexed.ok()) return FoundGovs{std::move(indexed).value(), false};
+  if (strict) return indexed.status();
+  V4D_ASSIGN_OR_RETURN(auto scanned, scan(source, layout, magics));
+  return FoundGovs{std::move(scanned), true};
 }
 
 Result<GovHeader> read_gov_header(ByteSource& source, const GovSpan& span, const Layout& layout, const Magics& magics) {

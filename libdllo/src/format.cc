@@ -58,10 +58,7 @@ v4d::Result<uint32_t> parse_header_size(std::span<const uint8_t> fixed) {
 
 v4d::Result<FileHeader> parse_file_header(std::span<const uint8_t> bytes) {
   const auto size = static_cast<int64_t>(bytes.size());
-  V4D_RETURN_ERROR_IF(v4d::crc32(bytes.first(bytes.size() - 4)) !=
-                          (uint32_t{bytes[size - 4]} | uint32_t{bytes[size - 3]} << 8 |
-                           uint32_t{bytes[size - 2]} << 16 | uint32_t{bytes[size - 1]} << 24),
-                      ErrorCode::kChecksumMismatch, "file header CRC-32 does not match", size - 4, "header_crc32");
+  V4D_RETURN_ERROR_IF(!v4d::trailing_crc32_ok(bytes), ErrorCode::kChecksumMismatch, "file header CRC-32 does not match", size - 4, "header_crc32");
   FileHeader h;
   ByteReader r(bytes.first(bytes.size() - 4));
   r.skip(16, "magic");

@@ -215,15 +215,14 @@ v4d::Result<std::vector<Leaf>> build_llo(const v4d::Volume& volume, const Forest
 std::vector<uint8_t> box_voxels(const v4d::Volume& volume, const Box& b) {
   const size_t vs = v4d::voxel_size(volume.type());
   std::vector<uint8_t> out(b.voxel_count() * vs);
-  const v4d::Dims d = volume.dims();
   const uint8_t* all = volume.bytes().data();
   uint8_t* dst = out.data();
   const size_t row = size_t{b.extent.x} * vs;
-  for (uint32_t z = 0; z < b.extent.z; ++z) {
-    for (uint32_t y = 0; y < b.extent.y; ++y, dst += row) {
-      std::memcpy(dst, all + ((uint64_t{b.origin.z + z} * d.y + (b.origin.y + y)) * d.x + b.origin.x) * vs, row);
-    }
-  }
+  for_each_row(volume.dims(), b, [&](uint64_t i) {
+    std::memcpy(dst, all + i * vs, row);
+    dst += row;
+    return true;
+  });
   return out;
 }
 
@@ -254,23 +253,20 @@ std::vector<Leaf> dense_llo(const v4d::Volume& volume, const Forest& forest) {
 
 void paint_leaf(const Forest& forest, const Leaf& leaf, v4d::Volume& out) {
   const Box b = forest.box(leaf.key);
-  const v4d::Dims d = out.dims();
   v4d::visit_voxel_type(out.type(), [&](auto tag) {
     using T = decltype(tag);
-    auto all = out.voxels<T>();
+    T* all = out.voxels<T>().data();
     const T value = static_cast<T>(leaf.value);
     const T* src = reinterpret_cast<const T*>(leaf.voxels.data());
-    for (uint32_t z = 0; z < b.extent.z; ++z) {
-      for (uint32_t y = 0; y < b.extent.y; ++y) {
-        T* row = all.data() + (uint64_t{b.origin.z + z} * d.y + (b.origin.y + y)) * d.x + b.origin.x;
-        if (leaf.kind == LeafKind::kVoxels) {
-          std::memcpy(row, src, b.extent.x * sizeof(T));
-          src += b.extent.x;
-        } else {
-          std::fill(row, row + b.extent.x, value);
-        }
+    for_each_row(out.dims(), b, [&](uint64_t i) {
+      if (leaf.kind == LeafKind::kVoxels) {
+        std::memcpy(all + i, src, b.extent.x * sizeof(T));
+        src += b.extent.x;
+      } else {
+        std::fill(all + i, all + i + b.extent.x, value);
       }
-    }
+      return true;
+    });
   });
 }
 

@@ -192,11 +192,7 @@ Reader::Reader(std::unique_ptr<State> state) : state_(std::move(state)) {}
 Reader::~Reader() = default;
 
 v4d::Result<std::unique_ptr<Reader>> Reader::open(const std::filesystem::path& path, const ReaderOptions& options) {
-  auto source = v4d::open_file_source(path);
-  if (!source.ok()) return source.status();
-  auto reader = open(std::move(source).value(), options);
-  if (!reader.ok()) return reader.status().with_context("'" + path.string() + "'");
-  return reader;
+  return v4d::open_path<Reader>(path, options);
 }
 
 v4d::Result<std::unique_ptr<Reader>> Reader::open(std::unique_ptr<v4d::ByteSource> source,
@@ -243,13 +239,9 @@ v4d::Result<std::unique_ptr<Reader>> Reader::open(std::unique_ptr<v4d::ByteSourc
                       35, "min_leaf_level");
   st->forest.emplace(*forest);
   st->tree.emplace(*st->forest, h.info.type, h.background);
-  auto spans = v4d::gov::read_index(*st->source, st->layout(), format::kMagics);
-  if (!spans.ok()) {
-    if (options.strict) return spans.status();
-    V4D_ASSIGN_OR_RETURN(spans, v4d::gov::scan(*st->source, st->layout(), format::kMagics));
-    info.index_rebuilt = true;
-  }
-  for (const auto& g : *spans) info.govs.push_back({g.offset, g.size, g.first_step, g.step_count, g.item_count});
+  V4D_ASSIGN_OR_RETURN(auto found, v4d::gov::find_govs(*st->source, st->layout(), format::kMagics, options.strict));
+  info.index_rebuilt = found.index_rebuilt;
+  for (const auto& g : found.govs) info.govs.push_back({g.offset, g.size, g.first_step, g.step_count, g.item_count});
   return std::unique_ptr<Reader>(new Reader(std::move(st)));
 }
 

@@ -103,25 +103,18 @@ namespace {
 
 // Whether every voxel of `box` in `decoded` is within max_error of `next` (bit-identical when 0).
 bool within(const v4d::Volume& decoded, const v4d::Volume& next, const Box& box, double max_error) {
-  const v4d::Dims d = next.dims();
   return v4d::visit_voxel_type(next.type(), [&](auto tag) {
     using T = decltype(tag);
     auto a = decoded.voxels<T>();
     auto b = next.voxels<T>();
-    for (uint32_t z = 0; z < box.extent.z; ++z) {
-      for (uint32_t y = 0; y < box.extent.y; ++y) {
-        const uint64_t i = (uint64_t{box.origin.z + z} * d.y + (box.origin.y + y)) * d.x + box.origin.x;
-        if (max_error <= 0) {
-          if (std::memcmp(a.data() + i, b.data() + i, box.extent.x * sizeof(T)) != 0) return false;
-          continue;
-        }
-        for (uint32_t x = 0; x < box.extent.x; ++x) {
-          // Written so that a NaN on either side fails the test.
-          if (!(std::fabs(static_cast<double>(a[i + x]) - static_cast<double>(b[i + x])) <= max_error)) return false;
-        }
+    return for_each_row(next.dims(), box, [&](uint64_t i) {
+      if (max_error <= 0) return std::memcmp(a.data() + i, b.data() + i, box.extent.x * sizeof(T)) == 0;
+      for (uint32_t x = 0; x < box.extent.x; ++x) {
+        // Written so that a NaN on either side fails the test.
+        if (!(std::fabs(static_cast<double>(a[i + x]) - static_cast<double>(b[i + x])) <= max_error)) return false;
       }
-    }
-    return true;
+      return true;
+    });
   });
 }
 
@@ -195,21 +188,18 @@ class Differ {
 }  // namespace
 
 double box_ned(const v4d::Volume& a, const v4d::Volume& b, const Box& box) {
-  const v4d::Dims d = a.dims();
   double sse = 0;
   v4d::visit_voxel_type(a.type(), [&](auto tag) {
     using T = decltype(tag);
     auto va = a.voxels<T>();
     auto vb = b.voxels<T>();
-    for (uint32_t z = 0; z < box.extent.z; ++z) {
-      for (uint32_t y = 0; y < box.extent.y; ++y) {
-        const uint64_t i = (uint64_t{box.origin.z + z} * d.y + (box.origin.y + y)) * d.x + box.origin.x;
-        for (uint32_t x = 0; x < box.extent.x; ++x) {
-          const double e = static_cast<double>(va[i + x]) - static_cast<double>(vb[i + x]);
-          sse += e * e;
-        }
+    for_each_row(a.dims(), box, [&](uint64_t i) {
+      for (uint32_t x = 0; x < box.extent.x; ++x) {
+        const double e = static_cast<double>(va[i + x]) - static_cast<double>(vb[i + x]);
+        sse += e * e;
       }
-    }
+      return true;
+    });
   });
   return std::sqrt(sse) / static_cast<double>(box.voxel_count());
 }

@@ -85,8 +85,6 @@ struct Reader::State {
   }
 
   v4d::gov::Layout layout() const;
-  Status load_index();
-  Status scan_govs();
   Status load_gov(size_t g);
   Status read_step_record(uint32_t live_from);
   void invalidate() {
@@ -112,19 +110,6 @@ std::vector<GovInfo> gov_infos(const std::vector<v4d::gov::GovSpan>& spans) {
 
 v4d::gov::Layout Reader::State::layout() const {
   return {info.header_size, info.file_size, info.step_count, info.gov_length, format::kStepRecordHeaderSize};
-}
-
-Status Reader::State::load_index() {
-  V4D_ASSIGN_OR_RETURN(auto spans, v4d::gov::read_index(*source, layout(), format::kMagics));
-  info.govs = gov_infos(spans);
-  return v4d::ok_status();
-}
-
-Status Reader::State::scan_govs() {
-  V4D_ASSIGN_OR_RETURN(auto spans, v4d::gov::scan(*source, layout(), format::kMagics));
-  info.govs = gov_infos(spans);
-  info.index_rebuilt = true;
-  return v4d::ok_status();
 }
 
 Status Reader::State::load_gov(size_t g) {
@@ -332,11 +317,7 @@ Reader::Reader(std::unique_ptr<State> state) : state_(std::move(state)) {}
 Reader::~Reader() = default;
 
 v4d::Result<std::unique_ptr<Reader>> Reader::open(const std::filesystem::path& path, const ReaderOptions& options) {
-  auto source = v4d::open_file_source(path);
-  if (!source.ok()) return source.status();
-  auto reader = open(std::move(source).value(), options);
-  if (!reader.ok()) return reader.status().with_context("'" + path.string() + "'");
-  return reader;
+  return v4d::open_path<Reader>(path, options);
 }
 
 v4d::Result<std::unique_ptr<Reader>> Reader::open(std::unique_ptr<v4d::ByteSource> source,
@@ -364,11 +345,9 @@ v4d::Result<std::unique_ptr<Reader>> Reader::open(std::unique_ptr<v4d::ByteSourc
                           std::to_string(limit),
                       16, "dims");
   st->grid = std::make_unique<BlockGrid>(h.info.dims, h.block);
-  Status index = st->load_index();
-  if (!index.ok()) {
-    if (options.strict) return index;
-    V4D_RETURN_IF_ERROR(st->scan_govs());
-  }
+  V4D_ASSIGN_OR_RETURN(auto found, v4d::gov::find_govs(*st->source, st->layout(), format::kMagics, options.strict));
+  st->info.govs = gov_infos(found.govs);
+  st->info.index_rebuilt = found.index_rebuilt;
   return std::unique_ptr<Reader>(new Reader(std::move(st)));
 }
 

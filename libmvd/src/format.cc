@@ -21,14 +21,6 @@ namespace {
 // Appends the CRC-32 of everything written so far.
 void seal(ByteWriter& w) { w.u32(v4d::crc32(w.data())); }
 
-// Checks that the last 4 bytes of `bytes` are the CRC-32 of the rest.
-bool crc_ok(std::span<const uint8_t> bytes) {
-  if (bytes.size() < 4) return false;
-  const auto body = bytes.first(bytes.size() - 4);
-  ByteReader r(bytes.subspan(bytes.size() - 4));
-  return r.u32("crc32") == v4d::crc32(body);
-}
-
 }  // namespace
 
 std::vector<uint8_t> write_file_header(const FileHeader& h) {
@@ -78,7 +70,7 @@ v4d::Result<FileHeader> parse_file_header(std::span<const uint8_t> bytes) {
   V4D_RETURN_ERROR_IF(bytes.size() < size, ErrorCode::kTruncated, "file header is cut short",
                       static_cast<int64_t>(bytes.size()), "header_size");
   bytes = bytes.first(size);
-  V4D_RETURN_ERROR_IF(!crc_ok(bytes), ErrorCode::kChecksumMismatch,
+  V4D_RETURN_ERROR_IF(!v4d::trailing_crc32_ok(bytes), ErrorCode::kChecksumMismatch,
                       "file header CRC-32 does not match", size - 4, "header_crc32");
   FileHeader h;
   ByteReader r(bytes);

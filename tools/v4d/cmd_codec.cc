@@ -105,17 +105,24 @@ void print_summary(const std::string& out, ErrorMode mode, uint32_t steps, uint3
               static_cast<double>(in_bytes) / 1e6 / seconds);
 }
 
-int encode_mvd(const Args& args, VolumeSequence& input, const std::string& out, CommonEncodeOptions& common,
+// Copies the shared options into a format's encoder options (both name them alike).
+template <class Options>
+void apply_common(const Args& args, const CommonEncodeOptions& common, ProgressBar& bar, Options& options) {
+  options.mode = common.mode;
+  options.error_bound = common.bound;
+  if (common.gov_length) options.gov_length = *common.gov_length;
+  options.pool = common.pool.get();
+  if (!args.has("--quiet")) options.progress = [&bar](uint32_t done, uint32_t total) { bar.update(done, total); };
+}
+
+int encode_mvd(const Args& args, VolumeSequence& input, const std::string& out, const CommonEncodeOptions& common,
                ProgressBar& bar) {
   constexpr const char* kName = "encode";
   if (auto bad = reject_flags(args, {"--min-leaf", "--variance", "--background"}, "DLLO"); !bad.empty()) {
     return usage_error(kName, bad);
   }
   mvd::EncoderOptions options;
-  options.mode = common.mode;
-  options.error_bound = common.bound;
-  if (common.gov_length) options.gov_length = *common.gov_length;
-  options.pool = common.pool.get();
+  apply_common(args, common, bar, options);
   if (auto b = args.value("--block")) {
     auto list = parse_uint_list(*b, "--block");
     if (!list.ok() || list->size() != 3) return usage_error(kName, "--block takes X,Y,Z");
@@ -130,7 +137,6 @@ int encode_mvd(const Args& args, VolumeSequence& input, const std::string& out, 
     if (*p == "deflate") options.payload_entropy = {EntropyCoder::kDeflate, 6};
     else if (*p != "zstd") return usage_error(kName, "--payload takes zstd or deflate");
   }
-  if (!args.has("--quiet")) options.progress = [&](uint32_t done, uint32_t total) { bar.update(done, total); };
   const auto start = std::chrono::steady_clock::now();
   mvd::EncodeStats stats;
   if (Status s = mvd::encode(input, out, options, &stats); !s.ok()) return fail(kName, s);
@@ -141,17 +147,14 @@ int encode_mvd(const Args& args, VolumeSequence& input, const std::string& out, 
   return kExitOk;
 }
 
-int encode_dllo(const Args& args, VolumeSequence& input, const std::string& out, CommonEncodeOptions& common,
+int encode_dllo(const Args& args, VolumeSequence& input, const std::string& out, const CommonEncodeOptions& common,
                 ProgressBar& bar) {
   constexpr const char* kName = "encode";
   if (auto bad = reject_flags(args, {"--block", "--quantizer-share", "--payload"}, "MVD"); !bad.empty()) {
     return usage_error(kName, bad);
   }
   dllo::EncoderOptions options;
-  options.mode = common.mode;
-  options.error_bound = common.bound;
-  if (common.gov_length) options.gov_length = *common.gov_length;
-  options.pool = common.pool.get();
+  apply_common(args, common, bar, options);
   if (auto m = args.value("--min-leaf")) {
     auto v = parse_uint(*m, "--min-leaf");
     if (!v.ok() || *v < 1 || *v > 1024 || (*v & (*v - 1)) != 0) {
@@ -169,7 +172,6 @@ int encode_dllo(const Args& args, VolumeSequence& input, const std::string& out,
     if (!v.ok()) return usage_error(kName, "--background takes a voxel value");
     options.background = *v;
   }
-  if (!args.has("--quiet")) options.progress = [&](uint32_t done, uint32_t total) { bar.update(done, total); };
   const auto start = std::chrono::steady_clock::now();
   dllo::EncodeStats stats;
   if (Status s = dllo::encode(input, out, options, &stats); !s.ok()) return fail(kName, s);

@@ -36,6 +36,30 @@ void print_volume_info(const VolumeInfo& info, uint32_t steps) {
   for (const auto& [key, value] : info.metadata) std::printf("metadata:    %s = %s\n", key.c_str(), value.c_str());
 }
 
+// The JSON fields both container reports start with.
+template <class FileInfo>
+nlohmann::json container_json(const std::string& path, const char* format, const FileInfo& fi) {
+  const VolumeInfo& v = fi.volume;
+  nlohmann::json j;
+  j["file"] = path;
+  j["format"] = format;
+  j["version"] = "1." + std::to_string(fi.version_minor);
+  j["file_size"] = fi.file_size;
+  j["dims"] = {v.dims.x, v.dims.y, v.dims.z};
+  j["steps"] = fi.step_count;
+  j["voxel_type"] = voxel_type_name(v.type);
+  j["spacing"] = v.spacing;
+  j["voxel_to_world"] = v.voxel_to_world;
+  j["time_step"] = v.time_step;
+  j["time_unit"] = time_unit_name(v.time_unit);
+  j["error_mode"] = error_mode_name(fi.error_mode);
+  j["error_bound"] = fi.error_bound;
+  j["gov_length"] = fi.gov_length;
+  j["index_rebuilt"] = fi.index_rebuilt;
+  j["metadata"] = v.metadata;
+  return j;
+}
+
 int mvd_info(const std::string& path, bool json) {
   constexpr const char* kName = "info";
   auto reader = mvd::Reader::open(path);
@@ -68,23 +92,8 @@ int mvd_info(const std::string& path, bool json) {
   }
   const VolumeInfo& v = fi.volume;
   if (json) {
-    nlohmann::json j;
-    j["file"] = path;
-    j["format"] = "mvd";
-    j["version"] = "1." + std::to_string(fi.version_minor);
-    j["file_size"] = fi.file_size;
-    j["dims"] = {v.dims.x, v.dims.y, v.dims.z};
-    j["steps"] = fi.step_count;
-    j["voxel_type"] = voxel_type_name(v.type);
-    j["spacing"] = v.spacing;
-    j["voxel_to_world"] = v.voxel_to_world;
-    j["time_step"] = v.time_step;
-    j["time_unit"] = time_unit_name(v.time_unit);
-    j["error_mode"] = mvd::error_mode_name(fi.error_mode);
-    j["error_bound"] = fi.error_bound;
+    nlohmann::json j = container_json(path, "mvd", fi);
     j["block"] = {fi.block.x, fi.block.y, fi.block.z};
-    j["gov_length"] = fi.gov_length;
-    j["index_rebuilt"] = fi.index_rebuilt;
     j["govs"] = nlohmann::json::array();
     for (const auto& g : fi.govs) {
       j["govs"].push_back({{"offset", g.offset}, {"bytes", g.size}, {"first_step", g.first_step},
@@ -93,7 +102,6 @@ int mvd_info(const std::string& path, bool json) {
     j["keyblocks"] = {{"homogeneous", homogeneous}, {"voxels", voxels}, {"empty_block_uses", empty}};
     j["peak_live_keyblock_bytes"] = peak_live;
     j["steps_detail"] = steps;
-    j["metadata"] = v.metadata;
     if (!status.ok()) j["error"] = status.to_string();
     std::printf("%s\n", j.dump(2).c_str());
   } else {
@@ -159,32 +167,18 @@ int dllo_info(const std::string& path, bool json) {
   const VolumeInfo& v = fi.volume;
   const dllo::Forest& f = r.forest();
   if (json) {
-    nlohmann::json j;
-    j["file"] = path;
-    j["format"] = "dllo";
-    j["version"] = "1." + std::to_string(fi.version_minor);
-    j["file_size"] = fi.file_size;
-    j["dims"] = {v.dims.x, v.dims.y, v.dims.z};
-    j["steps"] = fi.step_count;
-    j["voxel_type"] = voxel_type_name(v.type);
-    j["spacing"] = v.spacing;
-    j["voxel_to_world"] = v.voxel_to_world;
-    j["error_mode"] = error_mode_name(fi.error_mode);
-    j["error_bound"] = fi.error_bound;
+    nlohmann::json j = container_json(path, "dllo", fi);
     j["root_edge"] = f.root_edge();
     j["roots"] = {f.root_grid().x, f.root_grid().y, f.root_grid().z};
     j["min_leaf_edge"] = 1u << fi.min_leaf_level;
     j["levels"] = f.max_depth() + 1;
     j["background"] = fi.background;
-    j["gov_length"] = fi.gov_length;
-    j["index_rebuilt"] = fi.index_rebuilt;
     j["govs"] = nlohmann::json::array();
     for (const auto& g : fi.govs) {
       j["govs"].push_back({{"offset", g.offset}, {"bytes", g.size}, {"first_step", g.first_step},
                            {"step_count", g.step_count}, {"octants", g.octant_count}});
     }
     j["steps_detail"] = steps;
-    j["metadata"] = v.metadata;
     if (!status.ok()) j["error"] = status.to_string();
     std::printf("%s\n", j.dump(2).c_str());
   } else {

@@ -11,6 +11,10 @@ namespace v4d {
 // 0 starts a new checksum). crc32("123456789") == 0xCBF43926.
 uint32_t crc32(std::span<const uint8_t> data, uint32_t crc = 0);
 
+// Whether the last 4 bytes of `bytes` are the little-endian CRC-32 of the bytes before them (the
+// layout of every sealed section of both formats).
+bool trailing_crc32_ok(std::span<const uint8_t> bytes);
+
 }  // namespace v4d
 
 #endif  // V4D_CRC32_H_

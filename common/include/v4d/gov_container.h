@@ -92,6 +92,13 @@ Result<std::vector<GovSpan>> read_index(ByteSource& source, const Layout& layout
 // for the next GOV magic whose header checks out. Reports only I/O errors.
 Result<std::vector<GovSpan>> scan(ByteSource& source, const Layout& layout, const Magics& magics);
 
+// The GOVs from the index, or, when it is unusable and `strict` is false, from a scan.
+struct FoundGovs {
+  std::vector<GovSpan> govs;
+  bool index_rebuilt = false;  // found by scanning
+};
+Result<FoundGovs> find_govs(ByteSource& source, const Layout& layout, const Magics& magics, bool strict);
+
 // Reads the GovHeader of `span` and checks that it agrees with the span.
 Result<GovHeader> read_gov_header(ByteSource& source, const GovSpan& span, const Layout& layout, const Magics& magics);
 

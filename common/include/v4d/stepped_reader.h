@@ -6,14 +6,25 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <filesystem>
 #include <memory>
 #include <vector>
 
+#include "v4d/byte_source.h"
 #include "v4d/status.h"
 #include "v4d/volume.h"
 #include "v4d/volume_sequence.h"
 
 namespace v4d {
+
+// Reader::open(path): the file as a byte source, errors prefixed with its name.
+template <class Reader, class Options>
+Result<std::unique_ptr<Reader>> open_path(const std::filesystem::path& path, const Options& options) {
+  V4D_ASSIGN_OR_RETURN(auto source, open_file_source(path));
+  auto reader = Reader::open(std::move(source), options);
+  if (!reader.ok()) return reader.status().with_context("'" + path.string() + "'");
+  return reader;
+}
 
 // The outcome of decoding one GOV end to end.
 template <class GovInfo>

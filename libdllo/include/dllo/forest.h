@@ -35,6 +35,18 @@ struct Box {
   uint64_t voxel_count() const { return extent.voxel_count(); }
 };
 
+// Calls row(i) for each x-row of `box` in a volume of `dims`, z then y, with i the linear index of
+// the row's first voxel (the row holds box.extent.x voxels); stops early if row returns false.
+template <class Row>
+bool for_each_row(v4d::Dims dims, const Box& box, Row&& row) {
+  for (uint32_t z = 0; z < box.extent.z; ++z) {
+    for (uint32_t y = 0; y < box.extent.y; ++y) {
+      if (!row((uint64_t{box.origin.z + z} * dims.y + (box.origin.y + y)) * dims.x + box.origin.x)) return false;
+    }
+  }
+  return true;
+}
+
 class Forest {
  public:
   // Checks: dims ≥ 1; min_leaf_level ≤ root_level ≤ 10 (roots of at most 1024³, at most ten
