@@ -51,6 +51,7 @@ set(V4D_REAL_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/conformance/data/real" CACHE 
 add_subdirectory(common)
 add_subdirectory(libmvd)
 add_subdirectory(libdllo)
+add_subdirectory(decoders)
 add_subdirectory(tools)
 add_subdirectory(conformance)
 if(V4D_BUILD_BENCHMARKS)

@@ -12,6 +12,7 @@ v4d_add_test(v4d_common_test
     crc32_test.cc
     deflate_test.cc
     gov_container_test.cc
+    image_test.cc
     image_io_test.cc
     metrics_test.cc
     nifti_io_test.cc

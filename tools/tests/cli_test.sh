@@ -17,12 +17,28 @@ expect_exit() {
   [[ $got == "$want" ]] || { cat out err >&2; fail "'$*' exited $got, expected $want"; }
 }
 expect_in() { grep -q -- "$1" "$2" || { cat "$2" >&2; fail "'$1' not in $2"; }; }
+# write_png OUT W H SEED: an 8-bit RGBA PNG of a seeded pattern (no v4d command writes PNG yet;
+# zlib + struct only, so no imaging package is needed).
+write_png() {
+  /usr/bin/python3 - "$@" <<'PY' || fail "could not write $1"
+import struct, sys, zlib
+out, w, h, seed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
+rows = b"".join(b"\0" + bytes(v for x in range(w) for v in
+                ((x * 7 + seed) % 256, (y * 11 + seed) % 256, (x ^ y) % 256, 255))
+                for y in range(h))
+def chunk(kind, data):
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+with open(out, "wb") as f:
+    f.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 6, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(rows)) + chunk(b"IEND", b""))
+PY
+}
 
 case $case_name in
   version_and_help)
     expect_exit 0 "$v4d" --version; expect_in '^v4d [0-9]' out
     expect_exit 0 "$v4d" --help; expect_in 'phantom' out; expect_in 'convert' out
-    for cmd in phantom convert info metrics; do
+    for cmd in phantom convert info metrics compare render demo; do
       expect_exit 0 "$v4d" "$cmd" --help; expect_in "usage: v4d $cmd" out
     done
     expect_exit 2 "$v4d"
@@ -140,6 +156,73 @@ case $case_name in
     expect_exit 2 "$v4d" encode heart b.dllo --min-leaf 6
     expect_exit 0 "$v4d" encode h.nii.gz n.dllo --ned 0.5 --quiet; expect_in 'wrote n.dllo: ned' out
     expect_exit 0 "$v4d" verify n.dllo
+    ;;
+  render_frames_and_playback)
+    # One step of a phantom: a PNG of the requested size that is not all background.
+    expect_exit 0 "$v4d" render heart --phantom-size 32,32,16,3 --time 1 --size 48x40 --out one.png --quiet
+    /usr/bin/python3 - <<'PY' || fail "one.png is not a 48x40 PNG"
+import struct
+b = open("one.png", "rb").read()
+assert b[:8] == b"\x89PNG\r\n\x1a\n"
+w, h = struct.unpack(">II", b[16:24]); assert (w, h) == (48, 40), (w, h)
+PY
+    # Lossless MVD and DLLO play back with reuse and match the regular ray-caster on the NIfTI.
+    expect_exit 0 "$v4d" phantom vessels seq.nii.gz --size 40,40,24,4 --noise 0
+    expect_exit 0 "$v4d" encode seq.nii.gz seq.mvd --quiet
+    expect_exit 0 "$v4d" encode seq.nii.gz seq.dllo --quiet
+    expect_exit 0 "$v4d" render seq.nii.gz --regular --size 64x64 --ert 1 --out regular/ --quiet
+    for f in seq.mvd seq.dllo; do
+      expect_exit 0 "$v4d" render $f --size 64x64 --ert 1 --out "${f%.*}_${f##*.}/" --contact-sheet sheet.png
+      expect_in 'render: 4 step(s) 64x64' err
+      expect_in 'of pixels re-cast' err
+      for t in 0000 0003; do
+        expect_exit 0 "$v4d" compare regular/step_$t.png "${f%.*}_${f##*.}/step_$t.png" --json
+        /usr/bin/python3 -c 'import json,sys; j=json.load(open("out")); assert j["max_pixel_error"] <= 1, j' \
+          || fail "$f step $t differs from the regular rendering"
+      done
+    done
+    [[ -s sheet.png ]] || fail "no contact sheet"
+    # Modes, projections, renderers, a TF file; the resolved TF parses back.
+    expect_exit 0 "$v4d" render seq.mvd --time 2 --mode mip --perspective 40 --size 32x32 --out mip.exr --quiet
+    expect_exit 0 "$v4d" render seq.mvd --time 2 --renderer xray --size 32x32 --out xray.png --quiet
+    expect_exit 0 "$v4d" render seq.mvd --time 0 --tf ct-bone --print-tf --size 16x16 --out tf.png --quiet
+    cp out tf.json
+    expect_exit 0 "$v4d" render seq.mvd --time 0 --tf tf.json --size 16x16 --out tf2.png --quiet
+    expect_exit 0 "$v4d" compare tf.png tf2.png; expect_in 'E_A 0 ' out
+    # Bad requests.
+    expect_exit 2 "$v4d" render seq.mvd --time 9; expect_in 'has 4 steps' err
+    expect_exit 2 "$v4d" render seq.mvd --size 0x4
+    expect_exit 2 "$v4d" render seq.mvd --mode xray
+    expect_exit 2 "$v4d" render seq.mvd --tf nosuch
+    expect_exit 1 "$v4d" render seq.mvd --range 0:2 --out single.png; expect_in 'need a folder' err
+    expect_exit 1 "$v4d" render seq.mvd --renderer nosuch --time 0
+    # The demo, small.
+    expect_exit 0 "$v4d" demo --out demo --size 32,32,16,3 --image 32
+    expect_in 'vessels-1pct.mvd | max-abs 1 %' out
+    expect_in 'partial-image reuse' out
+    [[ -s demo/contact_sheet.png && -s demo/vessels-lossless.dllo ]] || fail "demo files missing"
+    expect_exit 2 "$v4d" demo --image 4
+    ;;
+  compare_images)
+    write_png a.png 40 30 0; write_png a2.png 40 30 0; write_png b.png 40 30 9
+    write_png small.png 20 30 0
+    expect_exit 0 "$v4d" compare a.png a2.png
+    expect_in '^E_A 0  E_T 0  max_D 0  PSNR inf dB  (40x30)$' out
+    expect_exit 0 "$v4d" compare a.png b.png
+    expect_in '^E_A [0-9.]*  E_T [0-9.]*  max_D [0-9.]*  PSNR [0-9.]* dB  (40x30)$' out
+    grep -q '^E_A 0 ' out && fail "different images gave E_A 0"
+    expect_exit 0 "$v4d" compare a.png b.png --json
+    /usr/bin/python3 -c "import json; j=json.load(open('out')); assert j['e_a'] > 0 and j['psnr_db'] > 0 and j['max_pixel_error'] > 0 and (j['width'], j['height']) == (40, 30), j" \
+      || fail "compare --json is not the expected report"
+    expect_exit 0 "$v4d" compare a.png a2.png --json --threshold 0
+    /usr/bin/python3 -c "import json; j=json.load(open('out')); assert j['e_a'] == 0 and j['psnr_db'] is None, j" \
+      || fail "identical images: compare --json should give e_a 0 and psnr_db null"
+    # A higher threshold never raises E_T.
+    expect_exit 0 "$v4d" compare a.png b.png --threshold 255; expect_in '  E_T 0  ' out
+    expect_exit 1 "$v4d" compare a.png small.png; expect_in 'differ in size: 40x30 vs 20x30' err
+    expect_exit 1 "$v4d" compare a.png missing.png; expect_in 'not found' err
+    expect_exit 2 "$v4d" compare a.png; expect_in 'expected A.png and B.png' err
+    expect_exit 2 "$v4d" compare a.png b.png --threshold -1
     ;;
   *)
     fail "unknown case $case_name"

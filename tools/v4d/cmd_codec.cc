@@ -18,26 +18,10 @@
 #include "v4d/metrics.h"
 #include "v4d/nifti_io.h"
 #include "v4d/sequence_io.h"
+#include "progress_bar.h"
 
 namespace v4d::cli {
 namespace {
-
-// A one-line progress bar on stderr, drawn only on a terminal.
-class ProgressBar {
- public:
-  explicit ProgressBar(const char* label) : label_(label), enabled_(::isatty(2) != 0) {}
-  void update(uint32_t done, uint32_t total) {
-    if (!enabled_ || total == 0) return;
-    const int width = 30, filled = static_cast<int>(int64_t{width} * done / total);
-    std::fprintf(stderr, "\r%s [%s%s] %u/%u", label_, std::string(filled, '#').c_str(),
-                 std::string(width - filled, '.').c_str(), done, total);
-    if (done == total) std::fprintf(stderr, "\r%*s\r", width + 40, "");
-  }
-
- private:
-  const char* label_;
-  bool enabled_;
-};
 
 // A sequence view over steps [first, first + count) of another.
 class StepRange final : public VolumeSequence {

@@ -89,6 +89,50 @@ constexpr Command kCommands[] = {
      "  --threshold  images: E_T threshold T on the 0..255 scale (default 5)\n"
      "  --size       size of a phantom input\n",
      run_metrics},
+    {"compare", "compare two PNG renderings: E_A, E_T, max pixel error and RGB PSNR",
+     "usage: v4d compare A.png B.png [--threshold T] [--json]\n"
+     "  A, B         two PNG images of equal size (exit status 1 if they differ in size)\n"
+     "  --threshold  E_T threshold T on the 0..255 scale (default 5)\n"
+     "  --json       print e_a, e_t, threshold, max_pixel_error, psnr_db (null when the\n"
+     "               images are identical), width and height as JSON\n"
+     "  E_A, E_T, max_D: the thesis's image errors (alpha ignored); PSNR = 10·log10(255²/MSE)\n"
+     "  over R, G, B, inf when identical\n",
+     run_compare},
+    {"render", "render steps of a 4D file with the reference ray-caster (PNG/EXR frames, contact sheet)",
+     "usage: v4d render IN [--time T | --range A:B] [--size WxH] [--azimuth A] [--elevation E]\n"
+     "                  [--zoom Z] [--perspective FOV] [--tf FILE.json|PRESET] [--mode composite|mip]\n"
+     "                  [--out FRAME.png|FRAME.exr|DIR/] [--contact-sheet SHEET.png] [--threads N]\n"
+     "                  [--sample-distance D] [--ert T] [--regular] [--no-reuse] [--block EDGE]\n"
+     "                  [--renderer NAME] [--print-tf] [--quiet]\n"
+     "  IN                 .mvd or .dllo (brick frames: only what changed is re-rendered), or any\n"
+     "                     dense input: .nii, .nii.gz, .json, a phantom name (--phantom-size X,Y,Z,T)\n"
+     "  --time, --range    one step, or steps A..B-1 (default: every step)\n"
+     "  --size WxH         image size (default 512x512)\n"
+     "  --azimuth, --elevation  view direction in degrees (default 30, 20; spec/rendering.md §2)\n"
+     "  --zoom Z           magnification (default 1: the volume's bounding sphere fills the image)\n"
+     "  --perspective FOV  perspective projection with a vertical field of view (default: orthographic)\n"
+     "  --tf               transfer function: a JSON file (spec/rendering.md §4) or a preset over the\n"
+     "                     first step's value range: grey, ct-bone, mri-soft, vessels (default)\n"
+     "  --mode             composite (default, shaded) or mip (maximum intensity projection)\n"
+     "  --out              one image (.png 8-bit, .exr float) or a folder of step_NNNN.png\n"
+     "  --contact-sheet    all rendered steps side by side in one PNG\n"
+     "  --sample-distance  world units between samples (default half the smallest voxel spacing)\n"
+     "  --ert T            early ray termination threshold (default 0.99; 1 = off)\n"
+     "  --regular          the regular ray-caster baseline: every step rendered whole\n"
+     "  --no-reuse         render every step afresh (no partial images kept between steps)\n"
+     "  --block EDGE       render-block edge for reuse, a multiple of 8 (default 32)\n"
+     "  --renderer NAME    a registered renderer other than the ray-caster (e.g. xray)\n"
+     "  --print-tf         print the resolved transfer function as JSON\n",
+     run_render},
+    {"demo", "the whole job on a phantom: encode to MVD and DLLO, decode, render; a table and a contact sheet",
+     "usage: v4d demo [--out DIR] [--phantom vessels|heart|abdomen] [--size X,Y,Z,T] [--image PIXELS]\n"
+     "  Builds the phantom (default vessels, 128,128,64,8), encodes it to MVD and DLLO losslessly and\n"
+     "  within 1 % of full scale, decodes every file back and measures it, renders every step (the\n"
+     "  original with the regular ray-caster, the 1 % MVD file played back with partial-image reuse)\n"
+     "  and prints sizes, ratios, errors and timings.\n"
+     "  --out DIR      where the files and contact_sheet.png go (default v4d-demo)\n"
+     "  --image N      rendered image size, N x N pixels (default 256)\n",
+     run_demo},
 };
 
 const Command* find_command(const char* name) {

@@ -1,0 +1,71 @@
+// The CPU reference ray-caster (spec/rendering.md) and the regular ray-caster baseline.
+//
+// Both run one kernel: samples on each ray's lattice, trilinear values and central-difference
+// gradients, a TF table, Blinn-Phong headlight shading, front-to-back compositing, early ray
+// termination and a min–max grid (8³ cells) that skips transparent space exactly. Pixels are
+// computed independently in 32×32 tiles spread over the pool, so the image does not depend on the
+// thread count.
+//
+// RayCaster renders brick frames block-wise: the volume is cut into render blocks (32³ by default),
+// each ray into the runs of samples each block owns, and each run is composited on its own into a
+// partial pixel, then the partials front to back (the *over* operator, thesis eq. 2.7). Runs inside
+// regions of one value are composited in closed form (eq. 3.5, 3.6). Between frames of one playback
+// (same settings, frame.all_changed false) it keeps the partials and recomputes only the pixels
+// whose rays cross a block that can read a changed voxel, and in those only the dirty blocks' runs:
+// the image is bit-identical to rendering the frame afresh. When more than reuse_limit (60 %) of the pixels
+// would have to be cast again, reuse costs more than it saves: the frame is rendered by marching whole
+// rays (equal within rounding) and reuse resumes after a frame that changes less.
+//
+// render_regular is the baseline a user would otherwise run: the same kernel over the dense volume
+// in one pass per ray, min–max skipping and ERT, with no bricks, no closed form and no reuse.
+#ifndef RENDER_RAY_CASTER_H_
+#define RENDER_RAY_CASTER_H_
+
+#include <cstdint>
+#include <memory>
+
+#include "render/renderer.h"
+
+namespace render {
+
+struct RayCasterOptions {
+  uint32_t block_edge = 32;  // render-block edge in voxels: a multiple of 8, 8..256
+  bool reuse = true;         // keep partial images between frames
+  bool closed_form = true;   // composite runs through constant regions in closed form
+  // Reuse only while at most this share of the pixels the volume covers must be cast again
+  // (above it, whole rays are faster); 1 = always reuse.
+  double reuse_limit = 0.6;
+};
+
+struct RenderStats {
+  uint64_t samples = 0;           // samples interpolated
+  uint64_t shaded_samples = 0;    // of those, with a gradient computed
+  uint64_t closed_form_runs = 0;  // runs composited in closed form
+  uint64_t pixels_rendered = 0;   // pixels whose rays were (re)cast
+  uint64_t blocks_dirty = 0, blocks_total = 0;
+  bool reused = false;            // partials of the previous frame were reused
+  bool whole_rays = false;        // too much changed: rays were marched whole, no partials kept
+};
+
+class RayCaster final : public Renderer {
+ public:
+  explicit RayCaster(const RayCasterOptions& options = {});
+  ~RayCaster() override;
+  std::string_view name() const override { return "raycast"; }
+  v4d::Result<v4d::ImageRgbaF> render(const BrickFrame& frame, const RenderSettings& settings) override;
+  const RenderStats& last_stats() const;
+  // Forgets the kept partials: the next frame renders afresh.
+  void reset();
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
+// The regular ray-caster baseline on a dense volume (builds its min–max grid each call).
+v4d::Result<v4d::ImageRgbaF> render_regular(const v4d::Volume& volume, const v4d::VolumeInfo& info,
+                                            const RenderSettings& settings, RenderStats* stats = nullptr);
+
+}  // namespace render
+
+#endif  // RENDER_RAY_CASTER_H_

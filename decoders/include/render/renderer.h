@@ -1,0 +1,58 @@
+// The renderer interface: anything that turns a brick frame (or a dense volume), a camera and a
+// transfer function into an image. Renderers outside the libraries plug in by implementing it and
+// registering a factory under a name (see decoders/plugins/xray for a small one).
+#ifndef RENDER_RENDERER_H_
+#define RENDER_RENDERER_H_
+
+#include <array>
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "render/brick_frame.h"
+#include "render/camera.h"
+#include "render/transfer_function.h"
+#include "v4d/image.h"
+#include "v4d/status.h"
+#include "v4d/thread_pool.h"
+#include "v4d/volume.h"
+
+namespace render {
+
+enum class RenderMode : uint8_t { kComposite, kMip };
+
+struct RenderSettings {
+  Camera camera;
+  TransferFunction tf;
+  RenderMode mode = RenderMode::kComposite;
+  double ert_threshold = 0.99;             // early ray termination; 1 = off
+  std::array<double, 3> background{0, 0, 0};
+  v4d::ThreadPool* pool = nullptr;         // nullptr = v4d::default_thread_pool()
+};
+
+class Renderer {
+ public:
+  virtual ~Renderer() = default;
+  virtual std::string_view name() const = 0;
+  // Renders one step. A stateful renderer may reuse what it kept from the previous call when the
+  // frame says what changed and the settings are the same.
+  virtual v4d::Result<v4d::ImageRgbaF> render(const BrickFrame& frame, const RenderSettings& settings) = 0;
+  // The dense path: one plain volume. The default wraps it in a frame with one brick.
+  virtual v4d::Result<v4d::ImageRgbaF> render_volume(const v4d::Volume& volume, const v4d::VolumeInfo& info,
+                                                     const RenderSettings& settings);
+};
+
+// A frame holding `volume` whole, as one changed voxel brick.
+BrickFrame dense_frame(const v4d::Volume& volume, const v4d::VolumeInfo& info);
+
+using RendererFactory = std::function<std::unique_ptr<Renderer>()>;
+// Registers a renderer under `name` (replacing one of the same name). "raycast" is built in.
+void register_renderer(std::string name, RendererFactory factory);
+v4d::Result<std::unique_ptr<Renderer>> make_renderer(std::string_view name);
+std::vector<std::string> renderer_names();
+
+}  // namespace render
+
+#endif  // RENDER_RENDERER_H_

@@ -1,0 +1,244 @@
+#include "render/brick_source.h"
+
+#include <cstring>
+#include <fstream>
+
+namespace render {
+namespace {
+
+using v4d::ErrorCode;
+using v4d::Status;
+
+// Whether a and b differ inside `box`.
+bool box_differs(const v4d::Volume& a, const v4d::Volume& b, const VoxelBox& box) {
+  const size_t vs = v4d::voxel_size(b.type());
+  for (uint32_t z = box.origin.z; z < box.origin.z + box.extent.z; ++z) {
+    for (uint32_t y = box.origin.y; y < box.origin.y + box.extent.y; ++y) {
+      const size_t at = static_cast<size_t>(b.index(box.origin.x, y, z)) * vs;
+      if (std::memcmp(a.bytes().data() + at, b.bytes().data() + at, size_t{box.extent.x} * vs) != 0) return true;
+    }
+  }
+  return false;
+}
+
+// The 8³ pieces of `boxes` where a and b differ.
+std::vector<VoxelBox> refine_changes(const v4d::Volume& a, const v4d::Volume& b, const std::vector<VoxelBox>& boxes) {
+  constexpr uint32_t kPiece = 8;
+  std::vector<VoxelBox> out;
+  for (const VoxelBox& box : boxes) {
+    const v4d::Dims o = box.origin, e = box.extent;
+    for (uint32_t z = o.z; z < o.z + e.z; z += kPiece)
+      for (uint32_t y = o.y; y < o.y + e.y; y += kPiece)
+        for (uint32_t x = o.x; x < o.x + e.x; x += kPiece) {
+          const VoxelBox piece{{x, y, z}, {std::min(kPiece, o.x + e.x - x), std::min(kPiece, o.y + e.y - y), std::min(kPiece, o.z + e.z - z)}};
+          if (box_differs(a, b, piece)) out.push_back(piece);
+        }
+  }
+  return out;
+}
+
+// What every source does around its format's decoding: keep the previous step, and turn "the
+// format cannot say" into a region-by-region comparison.
+class SourceBase : public BrickSource {
+ public:
+  v4d::Status seek(uint32_t t) override {
+    V4D_RETURN_IF_ERROR(seek_format(t));
+    have_previous_ = false;
+    return Status();
+  }
+
+  v4d::Result<const BrickFrame*> next() override {
+    // Decode into the buffers of the frame before last: the last frame stays valid meanwhile.
+    const int at = 1 - last_;
+    const v4d::Volume& previous = volumes_[last_];
+    BrickFrame& frame = frames_[at];
+    frame = BrickFrame{};
+    frame.info = &info();
+    frame.volume = &volumes_[at];
+    bool tracked = false;
+    auto status = decode_next(volumes_[at], frame, tracked);
+    if (!status.ok()) {
+      have_previous_ = false;
+      return status;
+    }
+    if (!have_previous_) {
+      frame.all_changed = true;
+      frame.changed.assign(1, VoxelBox{{0, 0, 0}, info().dims});
+    } else {
+      frame.all_changed = false;
+      // The format's changed regions are whole blocks or octants; keep only the parts (8³) whose
+      // voxels differ, so a renderer re-renders no more than what it must.
+      frame.changed = tracked ? refine_changes(previous, volumes_[at], frame.changed) : changed_regions(previous, volumes_[at]);
+    }
+    have_previous_ = true;
+    last_ = at;
+    return &frame;
+  }
+
+ protected:
+  virtual v4d::Status seek_format(uint32_t t) = 0;
+  // Decodes into `volume`, fills bricks and, where the format tracks them, changed (tracked=true).
+  virtual v4d::Status decode_next(v4d::Volume& volume, BrickFrame& frame, bool& tracked) = 0;
+
+ private:
+  v4d::Volume volumes_[2];
+  BrickFrame frames_[2];
+  int last_ = 0;  // the buffers of the frame last returned
+  bool have_previous_ = false;
+};
+
+VoxelBox to_box(v4d::Dims origin, v4d::Dims extent) { return VoxelBox{origin, extent}; }
+
+class MvdSource final : public SourceBase {
+ public:
+  explicit MvdSource(std::unique_ptr<mvd::Reader> reader) : reader_(std::move(reader)) {}
+  std::string_view format() const override { return "mvd"; }
+  const v4d::VolumeInfo& info() const override { return reader_->info().volume; }
+  uint32_t step_count() const override { return reader_->info().step_count; }
+
+ protected:
+  v4d::Status seek_format(uint32_t t) override {
+    last_gov_ = UINT32_MAX;
+    return reader_->seek(t);
+  }
+  v4d::Status decode_next(v4d::Volume& volume, BrickFrame& frame, bool& tracked) override {
+    V4D_ASSIGN_OR_RETURN(const mvd::StepFrame* step, reader_->next());
+    V4D_RETURN_IF_ERROR(reader_->reconstruct(volume));
+    frame.step = step->step;
+    frame.background = 0;
+    // Within a GOV the table says which blocks changed; a new GOV renumbers its KeyBlocks.
+    tracked = step->gov == last_gov_;
+    last_gov_ = step->gov;
+    for (uint64_t loc = 0; loc < step->table.size(); ++loc) {
+      const VoxelBox box = to_box(reader_->block_origin(loc), reader_->block_shape(loc));
+      const bool changed = step->changed[loc] != 0;
+      if (tracked && changed) frame.changed.push_back(box);
+      const uint32_t index = step->table[loc];
+      if (index == mvd::kEmptyBlock) continue;
+      V4D_ASSIGN_OR_RETURN(mvd::KeyBlockView kb, reader_->keyblock(index));
+      frame.bricks.push_back({box, kb.kind == mvd::KeyBlockKind::kHomogeneous ? BrickKind::kHomogeneous : BrickKind::kVoxels,
+                              kb.value, changed});
+    }
+    return Status();
+  }
+
+ private:
+  std::unique_ptr<mvd::Reader> reader_;
+  uint32_t last_gov_ = UINT32_MAX;
+};
+
+class DlloSource final : public SourceBase {
+ public:
+  explicit DlloSource(std::unique_ptr<dllo::Reader> reader) : reader_(std::move(reader)) {}
+  std::string_view format() const override { return "dllo"; }
+  const v4d::VolumeInfo& info() const override { return reader_->info().volume; }
+  uint32_t step_count() const override { return reader_->info().step_count; }
+
+ protected:
+  v4d::Status seek_format(uint32_t t) override { return reader_->seek(t); }
+  v4d::Status decode_next(v4d::Volume& volume, BrickFrame& frame, bool& tracked) override {
+    V4D_ASSIGN_OR_RETURN(const dllo::StepFrame* step, reader_->next());
+    V4D_RETURN_IF_ERROR(reader_->reconstruct(volume));
+    frame.step = step->step;
+    frame.background = reader_->info().background;
+    const dllo::Forest& forest = reader_->forest();
+    // A key frame or dense step replaces the whole tree: compare voxels instead.
+    tracked = step->kind == dllo::StepKind::kDelta;
+    if (tracked) {
+      for (const dllo::OctantKey& key : step->changed) {
+        if (!forest.contains(key)) continue;
+        const dllo::Box b = forest.box(key);
+        frame.changed.push_back(to_box(b.origin, b.extent));
+      }
+    }
+    // Leaves named in this delta changed; all others kept their voxels.
+    std::vector<uint64_t> changed_orders;
+    if (tracked) {
+      for (const dllo::OctantKey& key : step->changed) if (forest.contains(key)) changed_orders.push_back(forest.order(key));
+      std::sort(changed_orders.begin(), changed_orders.end());
+    }
+    for (const auto& [order, leaf] : reader_->leaves()) {
+      const dllo::Box b = forest.box(leaf.key);
+      const bool changed = !tracked || std::binary_search(changed_orders.begin(), changed_orders.end(), order);
+      frame.bricks.push_back({to_box(b.origin, b.extent),
+                              leaf.kind == dllo::LeafKind::kHomogeneous ? BrickKind::kHomogeneous : BrickKind::kVoxels,
+                              leaf.value, changed});
+    }
+    return Status();
+  }
+
+ private:
+  std::unique_ptr<dllo::Reader> reader_;
+};
+
+class DenseSource final : public SourceBase {
+ public:
+  explicit DenseSource(std::unique_ptr<v4d::VolumeSequence> sequence) : sequence_(std::move(sequence)) {}
+  std::string_view format() const override { return "dense"; }
+  const v4d::VolumeInfo& info() const override { return sequence_->info(); }
+  uint32_t step_count() const override { return sequence_->step_count(); }
+
+ protected:
+  v4d::Status seek_format(uint32_t t) override {
+    if (t >= step_count()) return Status(ErrorCode::kNotFound, "step " + std::to_string(t) + " is past the end");
+    next_ = t;
+    return Status();
+  }
+  v4d::Status decode_next(v4d::Volume& volume, BrickFrame& frame, bool& tracked) override {
+    if (next_ >= step_count()) return Status(ErrorCode::kNotFound, "no more steps");
+    V4D_RETURN_IF_ERROR(sequence_->read_step(next_, volume));
+    frame.step = next_++;
+    frame.bricks.push_back({VoxelBox{{0, 0, 0}, volume.dims()}, BrickKind::kVoxels, 0, true});
+    tracked = false;
+    return Status();
+  }
+
+ private:
+  std::unique_ptr<v4d::VolumeSequence> sequence_;
+  uint32_t next_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<BrickSource> mvd_brick_source(std::unique_ptr<mvd::Reader> reader) {
+  return std::make_unique<MvdSource>(std::move(reader));
+}
+std::unique_ptr<BrickSource> dllo_brick_source(std::unique_ptr<dllo::Reader> reader) {
+  return std::make_unique<DlloSource>(std::move(reader));
+}
+std::unique_ptr<BrickSource> dense_brick_source(std::unique_ptr<v4d::VolumeSequence> sequence) {
+  return std::make_unique<DenseSource>(std::move(sequence));
+}
+
+v4d::Result<std::unique_ptr<BrickSource>> open_brick_source(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status(ErrorCode::kIoError, "cannot open " + path.string());
+  char magic[4] = {};
+  in.read(magic, 4);
+  if (std::memcmp(magic, "\x89MVD", 4) == 0) {
+    V4D_ASSIGN_OR_RETURN(auto reader, mvd::Reader::open(path));
+    return mvd_brick_source(std::move(reader));
+  }
+  if (std::memcmp(magic, "\x89" "DLO", 4) == 0) {
+    V4D_ASSIGN_OR_RETURN(auto reader, dllo::Reader::open(path));
+    return dllo_brick_source(std::move(reader));
+  }
+  return Status(ErrorCode::kUnsupported, path.string() + " is neither an MVD nor a DLLO file");
+}
+
+std::vector<VoxelBox> changed_regions(const v4d::Volume& a, const v4d::Volume& b, uint32_t edge) {
+  const v4d::Dims d = b.dims();
+  if (a.dims() != d || a.type() != b.type()) return {VoxelBox{{0, 0, 0}, d}};
+  std::vector<VoxelBox> out;
+  for (uint32_t z0 = 0; z0 < d.z; z0 += edge) {
+    for (uint32_t y0 = 0; y0 < d.y; y0 += edge) {
+      for (uint32_t x0 = 0; x0 < d.x; x0 += edge) {
+        const VoxelBox box{{x0, y0, z0}, {std::min(edge, d.x - x0), std::min(edge, d.y - y0), std::min(edge, d.z - z0)}};
+        if (box_differs(a, b, box)) out.push_back(box);
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace render

@@ -1,0 +1,52 @@
+// The min–max grid for empty-space skipping: the volume's voxel ownership regions in cells of
+// kCellEdge³ voxels, each with the minimum and maximum of every voxel a sample owned by the cell
+// can read — its voxels grown by the interpolation and gradient stencil and a rounding margin
+// (kReach voxels),
+// clamped to the volume. So a cell whose [min, max] the TF maps to opacity 0 holds only
+// transparent samples, and a cell whose min equals its max holds only samples of that value with
+// zero gradient: both exact, not estimates.
+#ifndef RENDER_SRC_CELL_GRID_H_
+#define RENDER_SRC_CELL_GRID_H_
+
+#include <cstdint>
+#include <vector>
+
+#include "render/brick_frame.h"
+#include "v4d/thread_pool.h"
+#include "v4d/volume.h"
+
+namespace render::internal {
+
+inline constexpr uint32_t kCellShift = 3;
+inline constexpr uint32_t kCellEdge = 1u << kCellShift;
+inline constexpr uint32_t kStencilReach = 2;  // a sample owned by voxel v reads v − 2 .. v + 2
+// Runs of samples are cut where the ray crosses a cell or block face, in floating point, so a
+// sample within rounding distance of a face may be counted in the cell beside its owner's: one
+// more voxel of margin keeps skipping and reuse exact for it.
+inline constexpr uint32_t kAttributionSlack = 1;
+inline constexpr uint32_t kReach = kStencilReach + kAttributionSlack;
+
+class CellGrid {
+ public:
+  // Computes every cell of `volume`.
+  void build(const v4d::Volume& volume, v4d::ThreadPool& pool);
+  // Recomputes the cells that can read a voxel of `changed` (after those voxels changed).
+  void update(const v4d::Volume& volume, const std::vector<VoxelBox>& changed, v4d::ThreadPool& pool);
+
+  v4d::Dims cells() const { return cells_; }
+  uint64_t index(uint32_t cx, uint32_t cy, uint32_t cz) const { return (uint64_t{cz} * cells_.y + cy) * cells_.x + cx; }
+  float min(uint64_t i) const { return min_[i]; }
+  float max(uint64_t i) const { return max_[i]; }
+  uint64_t size() const { return min_.size(); }
+
+ private:
+  void compute_cells(const v4d::Volume& volume, const std::vector<uint64_t>& cells, v4d::ThreadPool& pool);
+  void compute_cell(const v4d::Volume& volume, uint64_t cell);
+
+  v4d::Dims dims_{0, 0, 0}, cells_{0, 0, 0};
+  std::vector<float> min_, max_;
+};
+
+}  // namespace render::internal
+
+#endif  // RENDER_SRC_CELL_GRID_H_

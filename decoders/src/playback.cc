@@ -1,0 +1,45 @@
+#include "render/playback.h"
+
+#include <chrono>
+#include <future>
+
+namespace render {
+namespace {
+
+double ms_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
+
+v4d::Status play(BrickSource& source, Renderer& renderer, const RenderSettings& settings, uint32_t first, uint32_t count,
+                 const FrameSink& sink, bool overlap_decoding) {
+  if (count == 0) return v4d::Status();
+  V4D_RETURN_IF_ERROR(source.seek(first));
+  auto decode = [&source] { return source.next(); };
+  std::future<v4d::Result<const BrickFrame*>> pending = std::async(std::launch::deferred, decode);
+  for (uint32_t i = 0; i < count; ++i) {
+    PlaybackTiming timing;
+    auto start = std::chrono::steady_clock::now();
+    v4d::Result<const BrickFrame*> frame = pending.get();
+    timing.decode_ms = ms_since(start);
+    if (!frame.ok()) return frame.status();
+    // The source keeps this frame valid through the next decode (brick_source.h).
+    if (i + 1 < count) pending = std::async(overlap_decoding ? std::launch::async : std::launch::deferred, decode);
+    start = std::chrono::steady_clock::now();
+    auto image = renderer.render(**frame, settings);
+    timing.render_ms = ms_since(start);
+    if (!image.ok()) {
+      if (pending.valid()) pending.wait();
+      return image.status();
+    }
+    auto status = sink(**frame, *image, timing);
+    if (!status.ok()) {
+      if (pending.valid()) pending.wait();
+      return status;
+    }
+  }
+  return v4d::Status();
+}
+
+}  // namespace render

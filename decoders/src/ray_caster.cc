@@ -1,0 +1,456 @@
+#include "render/ray_caster.h"
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+
+#include "cell_grid.h"
+#include "gradient_volume.h"
+#include "ray_march.h"
+#include "tf_table.h"
+#include "v4d/volume_sequence.h"
+
+namespace render {
+namespace {
+
+using internal::CellGrid;
+using internal::MarchContext;
+using internal::MarchCounters;
+using internal::Marcher;
+using internal::Partial;
+using internal::TfTable;
+using v4d::ErrorCode;
+using v4d::Status;
+
+constexpr uint32_t kTile = 32;
+
+// Everything fixed for one image.
+struct Prepared {
+  RayGeometry geometry;
+  std::unique_ptr<TfTable> table;
+  std::vector<uint8_t> cell_class;
+  MarchContext ctx;
+  float ert = 0.99f;
+  std::array<float, 3> background{};
+  std::array<float, 2> window{};
+};
+
+bool needs_gradients(const RenderSettings& s) {
+  return s.mode == RenderMode::kComposite && (s.tf.shading.enabled || !s.tf.gradient_opacity.empty());
+}
+
+// Gradients take 16 bytes per voxel: at most a quarter of physical memory, as for volumes.
+uint64_t gradient_limit() { return v4d::effective_max_volume_bytes(v4d::ReadOptions{}); }
+
+// J⁻ᵀ of the camera's geometry as the gradient volume stores gradients (world space).
+v4d::Result<std::array<float, 9>> gradient_to_world(const RenderSettings& settings, const v4d::VolumeInfo& info) {
+  V4D_ASSIGN_OR_RETURN(const RayGeometry g, RayGeometry::make(settings.camera, info));
+  std::array<float, 9> m{};
+  for (int i = 0; i < 9; ++i) m[i] = static_cast<float>(g.gradient_to_world()[i]);
+  return m;
+}
+
+v4d::Result<std::unique_ptr<Prepared>> prepare(const v4d::Volume& volume, const v4d::VolumeInfo& info,
+                                               const RenderSettings& settings, const CellGrid& grid,
+                                               const internal::GradientVolume* gradients, bool closed_form) {
+  V4D_RETURN_IF_ERROR(settings.tf.validate());
+  if (!(settings.ert_threshold > 0 && settings.ert_threshold <= 1)) {
+    return Status(ErrorCode::kInvalidArgument, "render: the ERT threshold must be in (0, 1]");
+  }
+  auto p = std::make_unique<Prepared>();
+  V4D_ASSIGN_OR_RETURN(p->geometry, RayGeometry::make(settings.camera, info));
+  const TransferFunction& tf = settings.tf;
+  const double unit = tf.unit_distance.value_or(p->geometry.min_spacing());
+  p->table = std::make_unique<TfTable>(tf, p->geometry.sample_distance() / unit);
+  const uint64_t cells = grid.size();
+  p->cell_class.assign(cells, internal::kSampleCell);
+  for (uint64_t i = 0; i < cells; ++i) {
+    const float lo = grid.min(i), hi = grid.max(i);
+    if (p->table->transparent(lo, hi)) p->cell_class[i] = internal::kTransparentCell;
+    else if (closed_form && lo == hi && std::isfinite(lo)) p->cell_class[i] = internal::kConstantCell;
+  }
+  MarchContext& c = p->ctx;
+  c.voxels = volume.bytes().data();
+  c.gradients = gradients && !gradients->empty() ? gradients->data() : nullptr;
+  c.dims = volume.dims();
+  c.stride_y = c.dims.x;
+  c.stride_z = int64_t{c.dims.x} * c.dims.y;
+  c.cells = &grid;
+  c.cell_class = &p->cell_class;
+  c.table = p->table.get();
+  c.tf = &tf;
+  c.mode = settings.mode;
+  c.shade = tf.shading.enabled && settings.mode == RenderMode::kComposite;
+  c.gradient_opacity = !tf.gradient_opacity.empty() && settings.mode == RenderMode::kComposite;
+  if ((c.shade || c.gradient_opacity) && !c.gradients) return Status(ErrorCode::kInternal, "render: gradients were not prepared");
+  c.ambient = static_cast<float>(tf.shading.ambient);
+  c.diffuse = static_cast<float>(tf.shading.diffuse);
+  c.specular = static_cast<float>(tf.shading.specular);
+  const auto span = tf.value_span();
+  c.flat_epsilon = static_cast<float>(1e-6 * std::max(span[1] - span[0], 1e-30));
+  c.specular_table.resize(1025);
+  for (size_t i = 0; i < c.specular_table.size(); ++i) {
+    c.specular_table[i] = static_cast<float>(std::pow(double(i) / double(c.specular_table.size() - 1), tf.shading.shininess));
+  }
+  p->ert = static_cast<float>(settings.ert_threshold);
+  for (int i = 0; i < 3; ++i) p->background[i] = static_cast<float>(settings.background[i]);
+  const auto w = tf.mip_window();
+  p->window = {static_cast<float>(w[0]), static_cast<float>(w[1])};
+  return p;
+}
+
+// The displayed pixel of an accumulated ray (spec §5, §6).
+void finish_pixel(const Prepared& p, RenderMode mode, const Partial& acc, bool hit, float* out) {
+  if (mode == RenderMode::kMip) {
+    if (!hit) {
+      out[0] = p.background[0], out[1] = p.background[1], out[2] = p.background[2];
+    } else {
+      const float g = std::clamp((acc.r - p.window[0]) / (p.window[1] - p.window[0]), 0.0f, 1.0f);
+      out[0] = out[1] = out[2] = g;
+    }
+  } else {
+    const float t = 1.0f - acc.a;
+    out[0] = acc.r + t * p.background[0];
+    out[1] = acc.g + t * p.background[1];
+    out[2] = acc.b + t * p.background[2];
+  }
+  out[3] = 1.0f;
+}
+
+// Calls tile(x0, y0, x1, y1, index) for every 32×32 tile on the pool.
+template <class Tile>
+void for_each_tile(const Camera& camera, v4d::ThreadPool& pool, Tile&& tile) {
+  const uint32_t tx = (camera.width + kTile - 1) / kTile, ty = (camera.height + kTile - 1) / kTile;
+  pool.parallel_for(size_t{tx} * ty, [&](size_t i) {
+    const uint32_t x0 = static_cast<uint32_t>(i % tx) * kTile, y0 = static_cast<uint32_t>(i / tx) * kTile;
+    tile(x0, y0, std::min(x0 + kTile, camera.width), std::min(y0 + kTile, camera.height), i);
+  });
+}
+
+void add_counters(RenderStats& stats, const std::vector<MarchCounters>& per_tile) {
+  for (const auto& c : per_tile) {
+    stats.samples += c.samples;
+    stats.shaded_samples += c.shaded;
+    stats.closed_form_runs += c.closed_form_runs;
+  }
+}
+
+Status check_volume(const v4d::Volume& volume, const v4d::VolumeInfo& info) {
+  if (volume.dims() != info.dims || volume.type() != info.type) {
+    return Status(ErrorCode::kInvalidArgument, "render: the volume does not match its VolumeInfo (dims or voxel type)");
+  }
+  return Status();
+}
+
+bool same_settings(const RenderSettings& a, const RenderSettings& b) {
+  return a.camera == b.camera && a.tf == b.tf && a.mode == b.mode && a.ert_threshold == b.ert_threshold &&
+         a.background == b.background;
+}
+
+// The pixels (x0, y0, x1, y1 inclusive; clipped to the image, maybe empty) whose rays can cross the
+// index-space box [lo, hi]: the bounding rectangle of its projected corners, one pixel wider.
+// nullopt when a corner is behind a perspective eye (then any pixel can).
+std::optional<std::array<int64_t, 4>> footprint(const RayGeometry& g, const double lo[3], const double hi[3]) {
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  for (int c = 0; c < 8; ++c) {
+    const auto q = g.project({(c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1], (c & 4) ? hi[2] : lo[2]});
+    if (!q) return std::nullopt;
+    x0 = std::min(x0, (*q)[0]), x1 = std::max(x1, (*q)[0]), y0 = std::min(y0, (*q)[1]), y1 = std::max(y1, (*q)[1]);
+  }
+  const int64_t w = g.camera().width, h = g.camera().height;
+  return std::array<int64_t, 4>{std::max<int64_t>(0, static_cast<int64_t>(std::floor(x0)) - 1),
+                                std::max<int64_t>(0, static_cast<int64_t>(std::floor(y0)) - 1),
+                                std::min<int64_t>(w - 1, static_cast<int64_t>(std::ceil(x1)) + 1),
+                                std::min<int64_t>(h - 1, static_cast<int64_t>(std::ceil(y1)) + 1)};
+}
+
+// Every pixel's ray marched whole (no partials): the regular ray-caster, and the block-wise
+// renderer's fallback when too much changed for reuse to pay.
+void march_whole_image(const Prepared& p, v4d::VoxelType type, const RenderSettings& settings, v4d::ThreadPool& pool,
+                       v4d::ImageRgbaF& image, std::vector<MarchCounters>& counters) {
+  const Camera& camera = settings.camera;
+  counters.assign(size_t{(camera.width + kTile - 1) / kTile} * ((camera.height + kTile - 1) / kTile), {});
+  v4d::visit_voxel_type(type, [&](auto tag) {
+    using T = decltype(tag);
+    const Marcher<T> marcher(p.ctx);
+    for_each_tile(camera, pool, [&](uint32_t x0, uint32_t y0, uint32_t x1, uint32_t y1, size_t t) {
+      for (uint32_t y = y0; y < y1; ++y) {
+        for (uint32_t x = x0; x < x1; ++x) {
+          const RayGeometry::Ray ray = p.geometry.ray(x, y);
+          Partial acc = internal::empty_partial(settings.mode);
+          if (ray.first <= ray.last) {
+            if (settings.mode == RenderMode::kMip) marcher.maximum(ray, ray.first, ray.last, acc, counters[t]);
+            else marcher.composite(ray, ray.first, ray.last, acc, p.ert, counters[t]);
+          }
+          finish_pixel(p, settings.mode, acc, ray.first <= ray.last, image.at(x, y));
+        }
+      }
+    });
+  });
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// The block-wise renderer with partial-image reuse.
+
+struct RayCaster::State {
+  RayCasterOptions options;
+  RenderStats stats;
+  bool valid = false;           // grid and gradients belong to `settings`, dims, type, affine
+  bool partials_valid = false;  // and so do the kept partials
+  RenderSettings settings;
+  v4d::Dims dims{0, 0, 0};
+  v4d::VoxelType type = v4d::VoxelType::kU8;
+  v4d::Affine affine{};
+  CellGrid grid;
+  internal::GradientVolume gradients;
+  v4d::ImageRgbaF image;
+
+  struct Segment {
+    uint32_t ordinal;  // the run's position along its ray
+    Partial partial;
+  };
+  struct TileCache {
+    std::vector<uint32_t> begin;    // per pixel (+1): its segments
+    std::vector<uint32_t> reached;  // per pixel: runs walked (ERT may stop early)
+    std::vector<Segment> segments;  // runs that added something, by pixel then ordinal
+  };
+  std::vector<TileCache> tiles;
+
+  // Remembers what the grid and gradients now describe.
+  void keep(const RenderSettings& s, const BrickFrame& frame) {
+    settings = s;
+    settings.pool = nullptr;
+    dims = frame.volume->dims();
+    type = frame.volume->type();
+    affine = frame.info->voxel_to_world;
+    valid = true;
+  }
+};
+
+RayCaster::RayCaster(const RayCasterOptions& options) : state_(std::make_unique<State>()) { state_->options = options; }
+RayCaster::~RayCaster() = default;
+const RenderStats& RayCaster::last_stats() const { return state_->stats; }
+void RayCaster::reset() { state_->valid = false; }
+
+v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const RenderSettings& settings) {
+  State& s = *state_;
+  const uint32_t edge = s.options.block_edge;
+  if (edge < 8 || edge > 256 || edge % internal::kCellEdge != 0) {
+    return Status(ErrorCode::kInvalidArgument, "raycast: the render-block edge must be a multiple of 8 in 8..256");
+  }
+  if (!frame.info || !frame.volume) return Status(ErrorCode::kInvalidArgument, "raycast: the frame has no volume");
+  const v4d::Volume& volume = *frame.volume;
+  V4D_RETURN_IF_ERROR(check_volume(volume, *frame.info));
+  v4d::ThreadPool& pool = settings.pool ? *settings.pool : v4d::default_thread_pool();
+  const v4d::Dims dims = volume.dims();
+  const v4d::Dims blocks = {(dims.x + edge - 1) / edge, (dims.y + edge - 1) / edge, (dims.z + edge - 1) / edge};
+
+  // `same`: the kept min–max grid and gradients describe the previous frame of this playback, so
+  // the frame's changes update them and say which blocks are dirty.
+  const bool same = s.valid && !frame.all_changed && same_settings(s.settings, settings) && s.dims == dims &&
+                    s.type == volume.type() && s.affine == frame.info->voxel_to_world;
+  s.valid = false;
+  s.stats = RenderStats{};
+  s.stats.blocks_total = blocks.voxel_count();
+  std::vector<uint8_t> dirty_block(blocks.voxel_count(), same ? 0 : 1);
+  const bool gradients = needs_gradients(settings);
+  V4D_ASSIGN_OR_RETURN(const auto to_world, gradient_to_world(settings, *frame.info));
+  if (same) {
+    s.grid.update(volume, frame.changed, pool);
+    if (gradients) V4D_RETURN_IF_ERROR(s.gradients.update(volume, to_world, frame.changed, pool, gradient_limit()));
+    // A block's runs read voxels up to the stencil's reach beyond it.
+    constexpr uint32_t r = internal::kReach;
+    for (const VoxelBox& box : frame.changed) {
+      if (box.extent.x == 0 || box.extent.y == 0 || box.extent.z == 0) continue;
+      auto lo = [&](uint32_t o) { return (o > r ? o - r : 0) / edge; };
+      auto hi = [&](uint32_t o, uint32_t e, uint32_t n) { return std::min<uint64_t>((uint64_t{o} + e - 1 + r) / edge, n - 1); };
+      for (uint64_t z = lo(box.origin.z); z <= hi(box.origin.z, box.extent.z, blocks.z); ++z)
+        for (uint64_t y = lo(box.origin.y); y <= hi(box.origin.y, box.extent.y, blocks.y); ++y)
+          for (uint64_t x = lo(box.origin.x); x <= hi(box.origin.x, box.extent.x, blocks.x); ++x)
+            dirty_block[(z * blocks.y + y) * blocks.x + x] = 1;
+    }
+  } else {
+    s.grid.build(volume, pool);
+    if (gradients) V4D_RETURN_IF_ERROR(s.gradients.build(volume, to_world, pool, gradient_limit()));
+  }
+  for (uint8_t d : dirty_block) s.stats.blocks_dirty += d;
+
+  V4D_ASSIGN_OR_RETURN(auto prepared, prepare(volume, *frame.info, settings, s.grid, gradients ? &s.gradients : nullptr, s.options.closed_form));
+  const Prepared& p = *prepared;
+  const Camera& camera = settings.camera;
+  const uint32_t width = camera.width, height = camera.height;
+  const uint32_t tiles_x = (width + kTile - 1) / kTile;
+
+  // Pixels whose rays may cross a dirty block: the blocks' projected bounding rectangles.
+  std::vector<uint8_t> dirty_pixel(size_t{width} * height, same ? 0 : 1);
+  if (same && s.stats.blocks_dirty > 0) {
+    for (uint64_t b = 0; b < dirty_block.size(); ++b) {
+      if (!dirty_block[b]) continue;
+      const uint32_t bx = static_cast<uint32_t>(b % blocks.x), by = static_cast<uint32_t>((b / blocks.x) % blocks.y),
+                     bz = static_cast<uint32_t>(b / (uint64_t{blocks.x} * blocks.y));
+      const double lo[3] = {bx * double(edge) - 0.5, by * double(edge) - 0.5, bz * double(edge) - 0.5};
+      const double hi[3] = {std::min<double>((bx + 1.0) * edge, dims.x) - 0.5, std::min<double>((by + 1.0) * edge, dims.y) - 0.5,
+                            std::min<double>((bz + 1.0) * edge, dims.z) - 0.5};
+      const auto rect = footprint(p.geometry, lo, hi);
+      if (!rect) {
+        std::fill(dirty_pixel.begin(), dirty_pixel.end(), 1);
+        break;
+      }
+      const auto [px0, py0, px1, py1] = *rect;
+      for (int64_t y = py0; y <= py1; ++y) std::fill_n(dirty_pixel.begin() + y * width + px0, std::max<int64_t>(0, px1 - px0 + 1), 1);
+    }
+  }
+
+  uint64_t dirty_pixels = 0;
+  for (uint8_t d : dirty_pixel) dirty_pixels += d;
+  // Measured against the pixels the volume covers, not the whole image.
+  uint64_t volume_pixels = dirty_pixel.size();
+  {
+    const double lo[3] = {-0.5, -0.5, -0.5}, hi[3] = {dims.x - 0.5, dims.y - 0.5, dims.z - 0.5};
+    if (const auto rect = footprint(p.geometry, lo, hi)) {
+      volume_pixels = static_cast<uint64_t>(std::max<int64_t>(0, (*rect)[2] - (*rect)[0] + 1) * std::max<int64_t>(0, (*rect)[3] - (*rect)[1] + 1));
+    }
+  }
+  // Differential rendering loses once most rays must be cast again (each walks its whole run
+  // list): then march the rays whole, keep no partials, and start keeping them again once a frame
+  // changes little. The first frame of a playback keeps them.
+  const bool coherent = !same || dirty_pixels <= static_cast<uint64_t>(s.options.reuse_limit * double(volume_pixels));
+  const bool use_partials = s.options.reuse && coherent;
+  const bool incremental = use_partials && same && s.partials_valid;
+  s.partials_valid = false;
+  if (!use_partials) {
+    if (s.image.width != width || s.image.height != height) s.image = v4d::ImageRgbaF(width, height);
+    std::vector<MarchCounters> counters;
+    march_whole_image(p, volume.type(), settings, pool, s.image, counters);
+    add_counters(s.stats, counters);
+    s.stats.pixels_rendered = dirty_pixel.size();
+    s.stats.whole_rays = true;
+    s.keep(settings, frame);
+    return s.image;
+  }
+  if (!incremental) {
+    std::fill(dirty_block.begin(), dirty_block.end(), 1);
+    std::fill(dirty_pixel.begin(), dirty_pixel.end(), 1);
+    s.stats.blocks_dirty = dirty_block.size();
+    s.image = v4d::ImageRgbaF(width, height);
+    s.tiles.assign(size_t{tiles_x} * ((height + kTile - 1) / kTile), {});
+  }
+  std::vector<MarchCounters> counters(s.tiles.size());
+  std::vector<uint64_t> rendered(s.tiles.size(), 0);
+  const RenderMode mode = settings.mode;
+
+  v4d::visit_voxel_type(volume.type(), [&](auto tag) {
+    using T = decltype(tag);
+    const Marcher<T> marcher(p.ctx);
+    for_each_tile(camera, pool, [&](uint32_t x0, uint32_t y0, uint32_t x1, uint32_t y1, size_t t) {
+      bool any = false;
+      for (uint32_t y = y0; y < y1 && !any; ++y)
+        for (uint32_t x = x0; x < x1 && !any; ++x) any = dirty_pixel[size_t{y} * width + x] != 0;
+      if (!any) return;
+      State::TileCache& old = s.tiles[t];
+      State::TileCache fresh;
+      const uint32_t pixels = (x1 - x0) * (y1 - y0);
+      fresh.begin.reserve(pixels + 1);
+      fresh.reached.reserve(pixels);
+      fresh.segments.reserve(old.segments.size());
+      fresh.begin.push_back(0);
+      const bool have_old = !old.begin.empty();
+      uint32_t local = 0;
+      for (uint32_t y = y0; y < y1; ++y) {
+        for (uint32_t x = x0; x < x1; ++x, ++local) {
+          if (!dirty_pixel[size_t{y} * width + x]) {
+            fresh.segments.insert(fresh.segments.end(), old.segments.begin() + old.begin[local],
+                                  old.segments.begin() + old.begin[local + 1]);
+            fresh.reached.push_back(old.reached[local]);
+            fresh.begin.push_back(static_cast<uint32_t>(fresh.segments.size()));
+            continue;
+          }
+          ++rendered[t];
+          const RayGeometry::Ray ray = p.geometry.ray(x, y);
+          Partial acc = internal::empty_partial(mode);
+          uint32_t old_at = have_old ? old.begin[local] : 0;
+          const uint32_t old_end = have_old ? old.begin[local + 1] : 0;
+          const uint32_t old_reached = have_old ? old.reached[local] : 0;
+          uint32_t ordinal = 0;
+          for (int32_t n = ray.first; n <= ray.last; ++ordinal) {
+            const auto q = RayGeometry::sample_point(ray, n);
+            int32_t lo[3], hi[3];
+            const uint32_t d[3] = {dims.x, dims.y, dims.z};
+            uint32_t bi[3];
+            for (int a = 0; a < 3; ++a) {
+              const int32_t o = std::clamp(internal::owner(q[a]), 0, int32_t(d[a]) - 1);
+              bi[a] = static_cast<uint32_t>(o) / edge;
+              lo[a] = int32_t(bi[a] * edge);
+              hi[a] = lo[a] + int32_t(edge) - 1;
+            }
+            const int32_t end = internal::run_end(ray, n, lo, hi, ray.last);
+            const uint64_t block = (uint64_t{bi[2]} * blocks.y + bi[1]) * blocks.x + bi[0];
+            while (old_at < old_end && old.segments[old_at].ordinal < ordinal) ++old_at;
+            Partial part = internal::empty_partial(mode);
+            if (!dirty_block[block] && ordinal < old_reached) {
+              if (old_at < old_end && old.segments[old_at].ordinal == ordinal) part = old.segments[old_at].partial;
+            } else if (mode == RenderMode::kMip) {
+              marcher.maximum(ray, n, end - 1, part, counters[t]);
+            } else {
+              marcher.composite(ray, n, end - 1, part, p.ert, counters[t]);
+            }
+            const bool adds = mode == RenderMode::kMip ? part.r > -std::numeric_limits<float>::infinity() : part.a > 0;
+            if (adds) fresh.segments.push_back({ordinal, part});
+            n = end;
+            if (mode == RenderMode::kMip) {
+              acc.r = std::max(acc.r, part.r);
+            } else {
+              const float w = 1.0f - acc.a;
+              acc.r += w * part.r, acc.g += w * part.g, acc.b += w * part.b, acc.a += w * part.a;
+              if (acc.a >= p.ert) {
+                ++ordinal;
+                break;
+              }
+            }
+          }
+          fresh.reached.push_back(ordinal);
+          fresh.begin.push_back(static_cast<uint32_t>(fresh.segments.size()));
+          finish_pixel(p, mode, acc, ray.first <= ray.last, s.image.at(x, y));
+        }
+      }
+      old = std::move(fresh);
+    });
+  });
+  add_counters(s.stats, counters);
+  for (uint64_t r : rendered) s.stats.pixels_rendered += r;
+  s.stats.reused = incremental;
+  s.keep(settings, frame);
+  s.partials_valid = true;
+  return s.image;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The regular baseline.
+
+v4d::Result<v4d::ImageRgbaF> render_regular(const v4d::Volume& volume, const v4d::VolumeInfo& info,
+                                            const RenderSettings& settings, RenderStats* stats) {
+  V4D_RETURN_IF_ERROR(check_volume(volume, info));
+  v4d::ThreadPool& pool = settings.pool ? *settings.pool : v4d::default_thread_pool();
+  CellGrid grid;
+  grid.build(volume, pool);
+  internal::GradientVolume gradients;
+  if (needs_gradients(settings)) {
+    V4D_ASSIGN_OR_RETURN(const auto to_world, gradient_to_world(settings, info));
+    V4D_RETURN_IF_ERROR(gradients.build(volume, to_world, pool, gradient_limit()));
+  }
+  V4D_ASSIGN_OR_RETURN(auto prepared, prepare(volume, info, settings, grid, &gradients, /*closed_form=*/false));
+  const Camera& camera = settings.camera;
+  v4d::ImageRgbaF image(camera.width, camera.height);
+  std::vector<MarchCounters> counters;
+  march_whole_image(*prepared, volume.type(), settings, pool, image, counters);
+  if (stats) {
+    *stats = RenderStats{};
+    add_counters(*stats, counters);
+    stats->pixels_rendered = uint64_t{camera.width} * camera.height;
+  }
+  return image;
+}
+
+}  // namespace render

@@ -1,0 +1,145 @@
+#include "render/brick_source.h"
+
+#include <gtest/gtest.h>
+
+#include "dllo/encoder.h"
+#include "mvd/encoder.h"
+#include "render/ray_caster.h"
+#include "v4d/byte_source.h"
+#include "v4d/phantom.h"
+
+namespace render {
+namespace {
+
+std::unique_ptr<v4d::VolumeSequence> vessels(uint32_t steps) {
+  v4d::PhantomOptions o;
+  o.dims = {48, 40, 24};
+  o.steps = steps;
+  o.noise = 0;  // coherent: most of the volume stays the same
+  auto seq = v4d::make_phantom(o);
+  EXPECT_TRUE(seq.ok());
+  return std::move(*seq);
+}
+
+// Every voxel outside the frame's changed regions equals the previous frame's; the bricks cover
+// every voxel that is not background.
+void expect_frames_consistent(BrickSource& source) {
+  v4d::Volume previous;
+  for (uint32_t t = 0; t < source.step_count(); ++t) {
+    auto frame = source.next();
+    ASSERT_TRUE(frame.ok()) << frame.status().to_string();
+    const BrickFrame& f = **frame;
+    EXPECT_EQ(f.step, t);
+    const v4d::Volume& v = *f.volume;
+    std::vector<uint8_t> covered(v.voxel_count(), 0), changed(v.voxel_count(), 0);
+    auto paint = [&](const VoxelBox& b, std::vector<uint8_t>& mask) {
+      for (uint32_t z = b.origin.z; z < b.origin.z + b.extent.z; ++z)
+        for (uint32_t y = b.origin.y; y < b.origin.y + b.extent.y; ++y)
+          for (uint32_t x = b.origin.x; x < b.origin.x + b.extent.x; ++x) mask[v.index(x, y, z)] = 1;
+    };
+    for (const Brick& b : f.bricks) paint(b.box, covered);
+    for (const VoxelBox& b : f.changed) paint(b, changed);
+    for (uint64_t i = 0; i < v.voxel_count(); ++i) {
+      if (!covered[i]) {
+        ASSERT_EQ(v.value_at(i), f.background) << "step " << t << " voxel " << i;
+      }
+      if (t > 0 && !changed[i]) {
+        ASSERT_EQ(v.value_at(i), previous.value_at(i)) << "step " << t << " voxel " << i;
+      }
+    }
+    EXPECT_EQ(f.all_changed, t == 0);
+    previous = v;
+  }
+  EXPECT_EQ(source.next().status().code(), v4d::ErrorCode::kNotFound);
+}
+
+TEST(BrickSource, MvdFramesTrackChangesAcrossGovs) {
+  auto input = vessels(6);
+  mvd::EncoderOptions o;
+  o.gov_length = 4;
+  o.mode = mvd::ErrorMode::kMaxAbs;
+  o.error_bound = 40;
+  auto bytes = mvd::encode_to_memory(*input, o);
+  ASSERT_TRUE(bytes.ok());
+  auto reader = mvd::Reader::open(v4d::make_memory_source(std::move(*bytes)));
+  ASSERT_TRUE(reader.ok());
+  auto source = mvd_brick_source(std::move(*reader));
+  EXPECT_EQ(source->format(), "mvd");
+  expect_frames_consistent(*source);
+}
+
+TEST(BrickSource, DlloFramesTrackChangesAcrossKeyFrames) {
+  auto input = vessels(6);
+  dllo::EncoderOptions o;
+  o.gov_length = 4;
+  o.min_leaf_level = 3;
+  auto bytes = dllo::encode_to_memory(*input, o);
+  ASSERT_TRUE(bytes.ok());
+  auto reader = dllo::Reader::open(v4d::make_memory_source(std::move(*bytes)));
+  ASSERT_TRUE(reader.ok());
+  auto source = dllo_brick_source(std::move(*reader));
+  EXPECT_EQ(source->format(), "dllo");
+  expect_frames_consistent(*source);
+}
+
+TEST(BrickSource, DenseFramesFindChangesByComparison) {
+  auto source = dense_brick_source(vessels(4));
+  expect_frames_consistent(*source);
+}
+
+TEST(BrickSource, SeekRestartsTracking) {
+  auto source = dense_brick_source(vessels(4));
+  ASSERT_TRUE(source->next().ok());
+  ASSERT_TRUE(source->seek(2).ok());
+  auto frame = source->next();
+  ASSERT_TRUE(frame.ok());
+  EXPECT_EQ((*frame)->step, 2u);
+  EXPECT_TRUE((*frame)->all_changed);
+  EXPECT_FALSE(source->seek(9).ok());
+}
+
+// Playback from a DLLO file with reuse gives the images of rendering each decoded step afresh.
+TEST(BrickSource, DlloPlaybackWithReuseEqualsFreshRenders) {
+  auto input = vessels(5);
+  dllo::EncoderOptions o;
+  o.min_leaf_level = 3;
+  o.gov_length = 3;
+  auto bytes = dllo::encode_to_memory(*input, o);
+  ASSERT_TRUE(bytes.ok());
+  auto reader = dllo::Reader::open(v4d::make_memory_source(std::move(*bytes)));
+  ASSERT_TRUE(reader.ok());
+  auto source = dllo_brick_source(std::move(*reader));
+  RenderSettings s;
+  s.camera.width = 56;
+  s.camera.height = 48;
+  s.tf = *preset_transfer_function("vessels", 0, 4095);
+  RayCaster playing({32, true, true, 1.0});  // always reuse: this checks reuse, not when to
+  uint64_t rendered = 0;
+  for (uint32_t t = 0; t < 5; ++t) {
+    auto frame = source->next();
+    ASSERT_TRUE(frame.ok());
+    auto image = playing.render(**frame, s);
+    ASSERT_TRUE(image.ok());
+    if (t > 0) rendered += playing.last_stats().pixels_rendered;
+    RayCaster fresh;
+    ASSERT_EQ(*image, *fresh.render(dense_frame(*(*frame)->volume, source->info()), s)) << "step " << t;
+  }
+  EXPECT_LT(rendered, 4u * 56 * 48) << "a coherent series re-casts fewer pixels than full frames";
+}
+
+TEST(BrickSource, ApronClampsToTheVolume) {
+  v4d::VolumeInfo info;
+  info.dims = {4, 3, 2};
+  v4d::Volume volume(info.dims, v4d::VoxelType::kU8);
+  for (uint64_t i = 0; i < volume.voxel_count(); ++i) volume.voxels<uint8_t>()[i] = static_cast<uint8_t>(i);
+  BrickFrame frame = dense_frame(volume, info);
+  auto v = brick_voxels_with_apron(frame, {{0, 0, 0}, {1, 1, 1}}, 1);
+  ASSERT_EQ(v.size(), 27u);
+  EXPECT_EQ(v[0], 0);             // (−1, −1, −1) clamps to (0, 0, 0)
+  EXPECT_EQ(v[13], 0);            // the voxel itself
+  EXPECT_EQ(v[14], 1);            // (1, 0, 0)
+  EXPECT_EQ(v[26], volume.index(1, 1, 1));
+}
+
+}  // namespace
+}  // namespace render

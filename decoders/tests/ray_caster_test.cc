@@ -1,0 +1,277 @@
+#include "render/ray_caster.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "render/brick_source.h"
+#include "v4d/phantom.h"
+
+namespace render {
+namespace {
+
+std::unique_ptr<v4d::VolumeSequence> phantom(v4d::PhantomKind kind, v4d::Dims dims, uint32_t steps) {
+  v4d::PhantomOptions o;
+  o.kind = kind;
+  o.dims = dims;
+  o.steps = steps;
+  auto seq = v4d::make_phantom(o);
+  EXPECT_TRUE(seq.ok());
+  return std::move(*seq);
+}
+
+RenderSettings settings_for(const char* preset, double lo, double hi, uint32_t size = 48) {
+  RenderSettings s;
+  s.camera.width = size;
+  s.camera.height = size - 8;  // not square: catches swapped axes
+  s.tf = *preset_transfer_function(preset, lo, hi);
+  return s;
+}
+
+float max_channel_difference(const v4d::ImageRgbaF& a, const v4d::ImageRgbaF& b) {
+  EXPECT_EQ(a.width, b.width);
+  EXPECT_EQ(a.height, b.height);
+  float worst = 0;
+  for (size_t i = 0; i < a.pixels.size(); ++i) worst = std::max(worst, std::abs(a.pixels[i] - b.pixels[i]));
+  return worst;
+}
+
+double mean_alpha_weighted_brightness(const v4d::ImageRgbaF& image) {
+  double sum = 0;
+  for (size_t i = 0; i < image.pixels.size(); i += 4) sum += image.pixels[i] + image.pixels[i + 1] + image.pixels[i + 2];
+  return sum / (image.pixels.size() / 4);
+}
+
+struct Case {
+  v4d::PhantomKind kind;
+  Projection projection;
+  RenderMode mode;
+  bool shading;
+};
+
+class BlockWiseEqualsMonolithic : public ::testing::TestWithParam<Case> {};
+
+// spec/rendering.md §5: with ERT off, block-wise rendering (runs per render block, closed form in
+// constant regions, partials composited) equals the monolithic regular ray-caster within rounding.
+TEST_P(BlockWiseEqualsMonolithic, WithinRounding) {
+  const Case c = GetParam();
+  auto seq = phantom(c.kind, {40, 36, 24}, 1);
+  v4d::Volume volume;
+  ASSERT_TRUE(seq->read_step(0, volume).ok());
+  RenderSettings s = settings_for("mri-soft", 0, 4095);
+  s.camera.projection = c.projection;
+  s.mode = c.mode;
+  s.tf.shading.enabled = c.shading;
+  s.ert_threshold = 1.0;
+  RenderStats regular_stats;
+  auto regular = render_regular(volume, seq->info(), s, &regular_stats);
+  ASSERT_TRUE(regular.ok()) << regular.status().to_string();
+  for (uint32_t edge : {8u, 16u, 32u}) {
+    RayCaster caster({edge, true, true});
+    auto blockwise = caster.render(dense_frame(volume, seq->info()), s);
+    ASSERT_TRUE(blockwise.ok()) << blockwise.status().to_string();
+    EXPECT_LE(max_channel_difference(*regular, *blockwise), 1e-5f) << "block edge " << edge;
+  }
+  EXPECT_GT(mean_alpha_weighted_brightness(*regular), 0.01) << "the image shows something";
+  EXPECT_GT(regular_stats.samples, 0u);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, BlockWiseEqualsMonolithic,
+    ::testing::Values(Case{v4d::PhantomKind::kVessels, Projection::kOrthographic, RenderMode::kComposite, true},
+                      Case{v4d::PhantomKind::kHeart, Projection::kOrthographic, RenderMode::kComposite, true},
+                      Case{v4d::PhantomKind::kHeart, Projection::kPerspective, RenderMode::kComposite, false},
+                      Case{v4d::PhantomKind::kAbdomen, Projection::kPerspective, RenderMode::kComposite, true},
+                      Case{v4d::PhantomKind::kVessels, Projection::kOrthographic, RenderMode::kMip, false},
+                      Case{v4d::PhantomKind::kAbdomen, Projection::kPerspective, RenderMode::kMip, false}));
+
+// A cube of one value with constant opacity: the centre ray's alpha is 1 − (1 − α)^n in closed
+// form (thesis eq. 3.6), and the closed form matches sample-by-sample compositing.
+TEST(RayCaster, HomogeneousCubeCompositesInClosedForm) {
+  v4d::VolumeInfo info;
+  info.dims = {32, 32, 32};
+  v4d::Volume volume(info.dims, v4d::VoxelType::kU16);
+  for (auto& v : volume.voxels<uint16_t>()) v = 1000;
+  RenderSettings s;
+  s.camera.width = s.camera.height = 16;
+  s.camera.azimuth = s.camera.elevation = 0;
+  s.ert_threshold = 1.0;
+  s.tf.colour = {{0, 1, 1, 1}};
+  s.tf.opacity = {{0, 0.05}};
+  s.tf.shading.enabled = false;
+  RayCaster caster;
+  auto image = caster.render(dense_frame(volume, info), s);
+  ASSERT_TRUE(image.ok());
+  EXPECT_GT(caster.last_stats().closed_form_runs, 0u);
+  // The centre ray crosses y ∈ [−½, 31.5) at samples every ½: 64 samples; unit distance 1 voxel.
+  const double alpha = 1 - std::pow(1 - 0.05, 0.5);
+  const double expected = 1 - std::pow(1 - alpha, 64);
+  EXPECT_NEAR(image->at(8, 8)[0], expected, 1e-5);
+  auto regular = render_regular(volume, info, s);
+  ASSERT_TRUE(regular.ok());
+  EXPECT_LE(max_channel_difference(*image, *regular), 1e-5f);
+}
+
+TEST(RayCaster, TransparentVolumeShowsTheBackground) {
+  v4d::VolumeInfo info;
+  info.dims = {16, 16, 16};
+  info.type = v4d::VoxelType::kU8;
+  v4d::Volume volume(info.dims, v4d::VoxelType::kU8);
+  RenderSettings s = settings_for("vessels", 0, 255, 16);
+  s.background = {0.25, 0.5, 0.75};
+  RayCaster caster;
+  auto image = caster.render(dense_frame(volume, info), s);
+  ASSERT_TRUE(image.ok());
+  EXPECT_EQ(caster.last_stats().samples, 0u) << "every cell is transparent: nothing sampled";
+  for (uint32_t y = 0; y < image->height; ++y) {
+    for (uint32_t x = 0; x < image->width; ++x) {
+      EXPECT_FLOAT_EQ(image->at(x, y)[0], 0.25f);
+      EXPECT_FLOAT_EQ(image->at(x, y)[2], 0.75f);
+    }
+  }
+}
+
+TEST(RayCaster, SameImageForAnyThreadCount) {
+  auto seq = phantom(v4d::PhantomKind::kAbdomen, {48, 40, 20}, 1);
+  v4d::Volume volume;
+  ASSERT_TRUE(seq->read_step(0, volume).ok());
+  RenderSettings s = settings_for("mri-soft", 0, 4095, 70);
+  v4d::ThreadPool one(1), two(2), three(3);
+  std::vector<v4d::ImageRgbaF> images;
+  for (v4d::ThreadPool* pool : {&one, &two, &three}) {
+    s.pool = pool;
+    RayCaster caster;
+    auto image = caster.render(dense_frame(volume, seq->info()), s);
+    ASSERT_TRUE(image.ok());
+    images.push_back(*image);
+    auto regular = render_regular(volume, seq->info(), s);
+    ASSERT_TRUE(regular.ok());
+    images.push_back(*regular);
+  }
+  EXPECT_EQ(images[0], images[2]);
+  EXPECT_EQ(images[0], images[4]);
+  EXPECT_EQ(images[1], images[3]);
+  EXPECT_EQ(images[1], images[5]);
+}
+
+// With ERT on, block-wise rendering may finish the brick it is in: at most 1 − threshold apart.
+TEST(RayCaster, EarlyRayTerminationStaysWithinItsBound) {
+  auto seq = phantom(v4d::PhantomKind::kHeart, {40, 40, 24}, 1);
+  v4d::Volume volume;
+  ASSERT_TRUE(seq->read_step(0, volume).ok());
+  RenderSettings s = settings_for("ct-bone", 0, 2000);
+  s.ert_threshold = 0.9;
+  RayCaster caster;
+  auto blockwise = caster.render(dense_frame(volume, seq->info()), s);
+  auto regular = render_regular(volume, seq->info(), s);
+  ASSERT_TRUE(blockwise.ok() && regular.ok());
+  EXPECT_LE(max_channel_difference(*regular, *blockwise), 0.1f + 1e-5f);
+}
+
+// 4D playback: reusing the partials of unchanged blocks gives the very same image as rendering
+// each frame afresh, and renders fewer pixels on a coherent series. Where too much changed the
+// renderer marches whole rays instead, equal within rounding.
+struct PlaybackCount {
+  uint64_t reused_frames = 0, whole_ray_frames = 0, pixels = 0, fresh_pixels = 0;
+};
+
+PlaybackCount expect_reuse_equals_fresh(BrickSource& source, const RenderSettings& s, double reuse_limit = 1.0) {
+  RayCaster playing({32, true, true, reuse_limit});
+  PlaybackCount count;
+  for (uint32_t t = 0; t < source.step_count(); ++t) {
+    auto frame = source.next();
+    EXPECT_TRUE(frame.ok()) << frame.status().to_string();
+    if (!frame.ok()) return count;
+    auto played = playing.render(**frame, s);
+    EXPECT_TRUE(played.ok()) << played.status().to_string();
+    const RenderStats stats = playing.last_stats();
+    if (t > 0) {
+      EXPECT_TRUE(stats.reused || stats.whole_rays) << "step " << t;
+    }
+    count.reused_frames += stats.reused;
+    count.whole_ray_frames += stats.whole_rays;
+    count.pixels += stats.pixels_rendered;
+    RayCaster fresh;
+    auto expected = fresh.render(dense_frame(*(*frame)->volume, source.info()), s);
+    EXPECT_TRUE(expected.ok());
+    count.fresh_pixels += fresh.last_stats().pixels_rendered;
+    if (stats.whole_rays) {
+      EXPECT_LE(max_channel_difference(*played, *expected), 1e-5f) << "step " << t;
+    } else {
+      EXPECT_EQ(*played, *expected) << "step " << t;
+    }
+  }
+  return count;
+}
+
+std::unique_ptr<v4d::VolumeSequence> quiet_phantom(v4d::PhantomKind kind, v4d::Dims dims, uint32_t steps) {
+  v4d::PhantomOptions o;
+  o.kind = kind;
+  o.dims = dims;
+  o.steps = steps;
+  o.noise = 0;
+  auto seq = v4d::make_phantom(o);
+  EXPECT_TRUE(seq.ok());
+  return std::move(*seq);
+}
+
+TEST(RayCaster, ReuseEqualsFreshRenderOnCoherentVessels) {
+  auto source = dense_brick_source(quiet_phantom(v4d::PhantomKind::kVessels, {48, 48, 32}, 5));
+  RenderSettings s = settings_for("vessels", 0, 4095, 64);
+  const PlaybackCount count = expect_reuse_equals_fresh(*source, s);
+  EXPECT_EQ(count.reused_frames, 4u);
+  EXPECT_LT(count.pixels, count.fresh_pixels * 3 / 4);
+}
+
+TEST(RayCaster, ReuseEqualsFreshRenderForMip) {
+  auto source = dense_brick_source(quiet_phantom(v4d::PhantomKind::kHeart, {40, 40, 24}, 4));
+  RenderSettings s = settings_for("grey", 0, 4095, 40);
+  s.mode = RenderMode::kMip;
+  const PlaybackCount count = expect_reuse_equals_fresh(*source, s);
+  EXPECT_EQ(count.reused_frames + count.whole_ray_frames, 3u);
+}
+
+// Noise everywhere changes every ray: reuse would lose, so the renderer marches whole rays.
+TEST(RayCaster, LowCoherenceFallsBackToWholeRays) {
+  auto source = dense_brick_source(phantom(v4d::PhantomKind::kAbdomen, {40, 40, 20}, 4));
+  RenderSettings s = settings_for("mri-soft", 0, 4095, 48);
+  const PlaybackCount count = expect_reuse_equals_fresh(*source, s, RayCasterOptions{}.reuse_limit);
+  EXPECT_EQ(count.whole_ray_frames, 3u);
+  EXPECT_EQ(count.reused_frames, 0u);
+}
+
+TEST(RayCaster, ChangedSettingsInvalidateTheKeptPartials) {
+  auto seq = phantom(v4d::PhantomKind::kHeart, {32, 32, 16}, 2);
+  v4d::Volume a, b;
+  ASSERT_TRUE(seq->read_step(0, a).ok());
+  RenderSettings s = settings_for("ct-bone", 0, 2000, 32);
+  RayCaster caster;
+  BrickFrame frame = dense_frame(a, seq->info());
+  ASSERT_TRUE(caster.render(frame, s).ok());
+  frame.all_changed = false;
+  frame.changed.clear();
+  ASSERT_TRUE(caster.render(frame, s).ok());
+  EXPECT_TRUE(caster.last_stats().reused);
+  EXPECT_EQ(caster.last_stats().pixels_rendered, 0u) << "nothing changed: nothing re-cast";
+  s.camera.azimuth += 5;
+  ASSERT_TRUE(caster.render(frame, s).ok());
+  EXPECT_FALSE(caster.last_stats().reused);
+  s.tf.opacity.back()[1] = 0.5;
+  ASSERT_TRUE(caster.render(frame, s).ok());
+  EXPECT_FALSE(caster.last_stats().reused);
+}
+
+TEST(RayCaster, RejectsAFrameThatDoesNotMatchItsInfo) {
+  v4d::VolumeInfo info;
+  info.dims = {8, 8, 8};
+  v4d::Volume volume({8, 8, 4}, v4d::VoxelType::kU16);
+  RayCaster caster;
+  auto image = caster.render(dense_frame(volume, info), settings_for("grey", 0, 1));
+  EXPECT_FALSE(image.ok());
+  RayCaster bad_edge({12, true, true});
+  v4d::Volume ok_volume(info.dims, v4d::VoxelType::kU16);
+  EXPECT_FALSE(bad_edge.render(dense_frame(ok_volume, info), settings_for("grey", 0, 1)).ok());
+}
+
+}  // namespace
+}  // namespace render

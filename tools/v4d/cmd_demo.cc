@@ -1,0 +1,201 @@
+// v4d demo: the whole job in one command. Builds a phantom series, encodes it to MVD and DLLO
+// (lossless and within 1 % of full scale), decodes it back, renders every step with the reference
+// ray-caster (regular ray casting of the original beside playback of the 1 % MVD file with
+// partial-image reuse), prints a small table of sizes, ratios, errors and timings, and writes a
+// contact sheet a person can look at.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "args.h"
+#include "commands.h"
+#include "dllo/encoder.h"
+#include "dllo/reader.h"
+#include "mvd/encoder.h"
+#include "mvd/reader.h"
+#include "render/brick_source.h"
+#include "render/playback.h"
+#include "render/ray_caster.h"
+#include "v4d/atomic_file.h"
+#include "v4d/byte_source.h"
+#include "v4d/image_io.h"
+#include "v4d/metrics.h"
+#include "v4d/phantom.h"
+
+namespace v4d::cli {
+namespace {
+
+constexpr const char* kName = "demo";
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+struct Row {
+  std::string file, mode;
+  uint64_t bytes = 0;
+  double max_abs = 0, psnr = 0, encode_ms = 0, decode_ms = 0;
+};
+
+// Decodes every step of an encoded file, timing it, and measures it against the original.
+template <class Reader>
+Status decode_and_measure(std::vector<uint8_t> bytes, InMemorySequence& original, Row& row) {
+  const auto start = Clock::now();
+  V4D_ASSIGN_OR_RETURN(auto reader, Reader::open(make_memory_source(std::move(bytes))));
+  ErrorAccumulator error;
+  Volume volume;
+  std::vector<Volume> decoded;
+  for (uint32_t t = 0; t < original.step_count(); ++t) {
+    V4D_ASSIGN_OR_RETURN(auto frame, reader->next());
+    (void)frame;
+    V4D_RETURN_IF_ERROR(reader->reconstruct(volume));
+    decoded.push_back(volume);
+  }
+  row.decode_ms = ms_since(start);
+  for (uint32_t t = 0; t < original.step_count(); ++t) V4D_RETURN_IF_ERROR(error.add(original.step(t), decoded[t]));
+  const ErrorStats stats = error.stats(phantom_full_scale(original.info().type));
+  row.max_abs = stats.max_abs_error;
+  row.psnr = stats.psnr_db;
+  return Status();
+}
+
+}  // namespace
+
+int run_demo(int argc, char** argv) {
+  auto args = Args::parse(argc, argv, {"--out", "--size", "--phantom", "--image"}, {});
+  if (!args.ok()) return usage_error(kName, args.status().message());
+  if (args->wants_help()) return print_usage(kName);
+  if (!args->positional().empty()) return usage_error(kName, "takes no positional arguments");
+  const std::filesystem::path out = args->value("--out").value_or("v4d-demo");
+  PhantomOptions phantom;
+  phantom.dims = {128, 128, 64};
+  phantom.steps = 8;
+  if (auto name = args->value("--phantom")) {
+    auto kind = parse_phantom_kind(*name);
+    if (!kind.ok()) return usage_error(kName, kind.status().message());
+    phantom.kind = *kind;
+  }
+  if (auto size = args->value("--size")) {
+    auto list = parse_uint_list(*size, "--size");
+    if (!list.ok() || list->size() != 4) return usage_error(kName, "--size takes X,Y,Z,T");
+    phantom.dims = {(*list)[0], (*list)[1], (*list)[2]};
+    phantom.steps = (*list)[3];
+  }
+  uint32_t image_size = 256;
+  if (auto s = args->value("--image")) {
+    auto v = parse_uint(*s, "--image");
+    if (!v.ok() || *v < 16 || *v > 4096) return usage_error(kName, "--image takes 16..4096 (pixels per side)");
+    image_size = static_cast<uint32_t>(*v);
+  }
+
+  auto generated = make_phantom(phantom);
+  if (!generated.ok()) return fail(kName, generated.status());
+  auto all = read_all(**generated);
+  if (!all.ok()) return fail(kName, all.status());
+  InMemorySequence& original = **all;
+  const VolumeInfo& info = original.info();
+  const uint64_t raw = info.volume_bytes() * original.step_count();
+  const double bound = std::floor(0.01 * phantom_full_scale(info.type));
+  std::printf("v4d demo: %s phantom, %s x %u steps, %s, %.1f MB raw; lossy bound: max-abs %.0f (1 %% of full scale)\n\n",
+              phantom_kind_name(phantom.kind), to_string(info.dims).c_str(), original.step_count(), voxel_type_name(info.type),
+              raw / 1e6, bound);
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (ec) return fail(kName, Status(ErrorCode::kIoError, "cannot create " + out.string() + ": " + ec.message()));
+
+  std::vector<Row> rows;
+  std::vector<uint8_t> mvd_lossy;
+  for (const bool lossy : {false, true}) {
+    for (const char* format : {"mvd", "dllo"}) {
+      Row row;
+      row.mode = lossy ? "max-abs 1 %" : "lossless";
+      row.file = std::string(phantom_kind_name(phantom.kind)) + (lossy ? "-1pct." : "-lossless.") + format;
+      const auto start = Clock::now();
+      Result<std::vector<uint8_t>> bytes = Status(ErrorCode::kInternal, "unset");
+      if (std::string(format) == "mvd") {
+        mvd::EncoderOptions o;
+        o.mode = lossy ? mvd::ErrorMode::kMaxAbs : mvd::ErrorMode::kLossless;
+        o.error_bound = lossy ? bound : 0;
+        bytes = mvd::encode_to_memory(original, o);
+      } else {
+        dllo::EncoderOptions o;
+        o.mode = lossy ? dllo::ErrorMode::kMaxAbs : dllo::ErrorMode::kLossless;
+        o.error_bound = lossy ? bound : 0;
+        bytes = dllo::encode_to_memory(original, o);
+      }
+      row.encode_ms = ms_since(start);
+      if (!bytes.ok()) return fail(kName, bytes.status());
+      row.bytes = bytes->size();
+      auto written = write_file_atomically(out / row.file, *bytes);
+      if (!written.ok()) return fail(kName, written);
+      if (lossy && std::string(format) == "mvd") mvd_lossy = *bytes;
+      const Status measured = std::string(format) == "mvd" ? decode_and_measure<mvd::Reader>(*bytes, original, row)
+                                                           : decode_and_measure<dllo::Reader>(*bytes, original, row);
+      if (!measured.ok()) return fail(kName, measured);
+      rows.push_back(row);
+    }
+  }
+  std::printf("| file | mode | bytes | ratio | max abs error | PSNR dB | encode MB/s | decode MB/s |\n");
+  std::printf("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+  for (const Row& r : rows) {
+    std::printf("| %s | %s | %llu | %.2f | %.0f | %s | %.0f | %.0f |\n", r.file.c_str(), r.mode.c_str(),
+                static_cast<unsigned long long>(r.bytes), double(raw) / r.bytes, r.max_abs,
+                std::isinf(r.psnr) ? "inf" : std::to_string(static_cast<int>(std::round(r.psnr))).c_str(),
+                raw / 1e3 / r.encode_ms, raw / 1e3 / r.decode_ms);
+  }
+
+  // Rendering: the original with the regular ray-caster, the 1 % MVD file played back with reuse.
+  render::RenderSettings settings;
+  settings.camera.width = settings.camera.height = image_size;
+  settings.camera.zoom = 1.5;  // the phantoms' bodies fill about two thirds of their bounding sphere
+  auto tf = render::preset_transfer_function("vessels", 0, phantom_full_scale(info.type));
+  if (!tf.ok()) return fail(kName, tf.status());
+  settings.tf = *tf;
+  std::vector<ImageRgba8> regular;
+  double regular_ms = 0;
+  for (uint32_t t = 0; t < original.step_count(); ++t) {
+    const auto start = Clock::now();
+    auto image = render::render_regular(original.step(t), info, settings);
+    regular_ms += ms_since(start);
+    if (!image.ok()) return fail(kName, image.status());
+    regular.push_back(to_rgba8(*image));
+  }
+  auto reader = mvd::Reader::open(make_memory_source(mvd_lossy));
+  if (!reader.ok()) return fail(kName, reader.status());
+  auto source = render::mvd_brick_source(std::move(*reader));
+  render::RayCaster caster;
+  std::vector<ImageRgba8> played;
+  double played_ms = 0, first_ms = 0, worst_e_a = 0, inter_e_a = 0;
+  auto status = render::play(*source, caster, settings, 0, original.step_count(),
+                             [&](const render::BrickFrame& frame, const ImageRgbaF& image, const render::PlaybackTiming& timing) {
+                               played_ms += timing.render_ms + timing.decode_ms;
+                               if (frame.step == 0) first_ms = timing.render_ms + timing.decode_ms;
+                               played.push_back(to_rgba8(image));
+                               auto e = image_error(regular[frame.step], played.back());
+                               if (e.ok()) worst_e_a = std::max(worst_e_a, e->e_a);
+                               if (frame.step > 0) {
+                                 auto step = image_error(regular[frame.step - 1], regular[frame.step]);
+                                 if (step.ok()) inter_e_a += step->e_a / (original.step_count() - 1);
+                               }
+                               return Status();
+                             });
+  if (!status.ok()) return fail(kName, status);
+  const uint32_t n = original.step_count();
+  std::printf("\nrendering %ux%u, 'vessels' TF, orthographic, shaded:\n", image_size, image_size);
+  std::printf("  regular ray-caster on the original: %.0f ms/step\n", regular_ms / n);
+  std::printf("  MVD 1 %% played back with partial-image reuse: %.0f ms/step (first %.0f ms, later %.0f ms)\n", played_ms / n,
+              first_ms, n > 1 ? (played_ms - first_ms) / (n - 1) : 0.0);
+  std::printf("  image error E_A against the regular images: at most %.1f (steps differ from each other by %.1f)\n", worst_e_a,
+              inter_e_a);
+  std::vector<ImageRgba8> sheet = regular;
+  sheet.insert(sheet.end(), played.begin(), played.end());
+  const auto sheet_path = out / "contact_sheet.png";
+  if (auto s = write_png(contact_sheet(sheet, n), sheet_path); !s.ok()) return fail(kName, s);
+  std::printf("\nwrote %s (top row: the original, regular ray-caster; bottom row: MVD 1 %% with reuse) and the\n"
+              "encoded files in %s/\n", sheet_path.c_str(), out.c_str());
+  return kExitOk;
+}
+
+}  // namespace v4d::cli

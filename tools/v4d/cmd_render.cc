@@ -1,0 +1,284 @@
+// v4d render: images of a 4D file's steps with the reference ray-caster (spec/rendering.md).
+// MVD and DLLO files play back as brick frames, re-rendering only what changed between steps;
+// any other input (NIfTI, raw + JSON, a phantom) plays back as dense volumes; --regular renders
+// every step with the regular ray-caster baseline instead.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "args.h"
+#include "commands.h"
+#include "progress_bar.h"
+#include "render/brick_source.h"
+#include "render/playback.h"
+#include "render/ray_caster.h"
+#include "sequence_input.h"
+#include "v4d/image_io.h"
+#include "xray_renderer.h"
+
+namespace v4d::cli {
+namespace {
+
+constexpr const char* kName = "render";
+
+// The smallest and largest voxel value of a volume (NaN ignored).
+std::array<double, 2> value_range(const Volume& volume) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  visit_voxel_type(volume.type(), [&](auto tag) {
+    using T = decltype(tag);
+    for (T v : volume.voxels<T>()) {
+      const double d = static_cast<double>(v);
+      if (d == d) lo = std::min(lo, d), hi = std::max(hi, d);
+    }
+  });
+  if (!(hi > lo)) hi = lo + 1;
+  return {lo, hi};
+}
+
+Result<std::unique_ptr<render::BrickSource>> open_source(const std::string& input, const std::optional<std::string>& size) {
+  if (is_mvd_path(input) || is_dllo_path(input)) return render::open_brick_source(input);
+  V4D_ASSIGN_OR_RETURN(auto sequence, open_input(input, size));
+  return render::dense_brick_source(std::move(sequence));
+}
+
+struct Range {
+  uint32_t first = 0, count = 1;
+};
+
+Result<Range> parse_range(const Args& args, uint32_t steps) {
+  Range r;
+  if (auto t = args.value("--time")) {
+    V4D_ASSIGN_OR_RETURN(uint64_t v, parse_uint(*t, "--time"));
+    if (v >= steps) return Status(ErrorCode::kInvalidArgument, "--time " + *t + ": the file has " + std::to_string(steps) + " steps");
+    r.first = static_cast<uint32_t>(v);
+  } else if (auto range = args.value("--range")) {
+    const auto colon = range->find(':');
+    if (colon == std::string::npos) return Status(ErrorCode::kInvalidArgument, "--range takes A:B");
+    uint64_t a = 0, b = steps;
+    if (colon > 0) {
+      V4D_ASSIGN_OR_RETURN(a, parse_uint(range->substr(0, colon), "--range"));
+    }
+    if (colon + 1 < range->size()) {
+      V4D_ASSIGN_OR_RETURN(b, parse_uint(range->substr(colon + 1), "--range"));
+    }
+    if (!(a < b && b <= steps)) {
+      return Status(ErrorCode::kInvalidArgument, "--range " + *range + ": need A < B ≤ " + std::to_string(steps));
+    }
+    r.first = static_cast<uint32_t>(a);
+    r.count = static_cast<uint32_t>(b - a);
+  } else {
+    r.count = steps;  // every step
+  }
+  return r;
+}
+
+Status parse_camera(const Args& args, render::Camera& camera) {
+  if (auto size = args.value("--size")) {
+    const auto x = size->find('x');
+    if (x == std::string::npos) return Status(ErrorCode::kInvalidArgument, "--size takes WxH");
+    V4D_ASSIGN_OR_RETURN(uint64_t w, parse_uint(size->substr(0, x), "--size"));
+    V4D_ASSIGN_OR_RETURN(uint64_t h, parse_uint(size->substr(x + 1), "--size"));
+    if (w < 1 || h < 1 || w > 16384 || h > 16384) return Status(ErrorCode::kInvalidArgument, "--size: 1..16384 per side");
+    camera.width = static_cast<uint32_t>(w);
+    camera.height = static_cast<uint32_t>(h);
+  }
+  if (auto v = args.value("--azimuth")) {
+    V4D_ASSIGN_OR_RETURN(camera.azimuth, parse_double(*v, "--azimuth"));
+  }
+  if (auto v = args.value("--elevation")) {
+    V4D_ASSIGN_OR_RETURN(camera.elevation, parse_double(*v, "--elevation"));
+  }
+  if (auto v = args.value("--zoom")) {
+    V4D_ASSIGN_OR_RETURN(camera.zoom, parse_double(*v, "--zoom"));
+  }
+  if (auto v = args.value("--sample-distance")) {
+    V4D_ASSIGN_OR_RETURN(camera.sample_distance, parse_double(*v, "--sample-distance"));
+  }
+  if (auto v = args.value("--perspective")) {
+    camera.projection = render::Projection::kPerspective;
+    V4D_ASSIGN_OR_RETURN(camera.fov_degrees, parse_double(*v, "--perspective"));
+  }
+  return camera.validate();
+}
+
+// Where step t's image goes: OUT itself for one step; OUT/step_0007.png when OUT is a folder.
+Result<std::filesystem::path> frame_path(const std::string& out, uint32_t step, uint32_t count) {
+  const bool folder = !out.empty() && (out.back() == '/' || std::filesystem::is_directory(out));
+  if (!folder) {
+    if (count > 1) return Status(ErrorCode::kInvalidArgument, "--out: several steps need a folder (end it with '/')");
+    return std::filesystem::path(out);
+  }
+  char name[32];
+  std::snprintf(name, sizeof(name), "step_%04u.png", step);
+  return std::filesystem::path(out) / name;
+}
+
+Status write_image(const ImageRgbaF& image, const std::filesystem::path& path) {
+  if (path.extension() == ".exr") return write_exr(image, path, ExrPixelType::kFloat);
+  if (path.extension() == ".png") return write_png(to_rgba8(image), path);
+  return Status(ErrorCode::kInvalidArgument, path.string() + ": images are .png or .exr");
+}
+
+}  // namespace
+
+int run_render(int argc, char** argv) {
+  auto args = Args::parse(argc, argv,
+                          {"--time", "--range", "--size", "--azimuth", "--elevation", "--zoom", "--perspective", "--tf",
+                           "--mode", "--out", "--contact-sheet", "--threads", "--sample-distance", "--ert", "--renderer",
+                           "--phantom-size", "--block"},
+                          {"--regular", "--no-reuse", "--print-tf", "--quiet"});
+  if (!args.ok()) return usage_error(kName, args.status().message());
+  if (args->wants_help()) return print_usage(kName);
+  if (args->positional().size() != 1) return usage_error(kName, "expected one input");
+  const std::string input = args->positional()[0];
+
+  render::RenderSettings settings;
+  if (auto status = parse_camera(*args, settings.camera); !status.ok()) return usage_error(kName, status.message());
+  if (auto mode = args->value("--mode")) {
+    if (*mode == "mip") settings.mode = render::RenderMode::kMip;
+    else if (*mode != "composite") return usage_error(kName, "--mode is composite or mip");
+  }
+  if (auto ert = args->value("--ert")) {
+    auto v = parse_double(*ert, "--ert");
+    if (!v.ok() || !(*v > 0 && *v <= 1)) return usage_error(kName, "--ert takes a threshold in (0, 1]");
+    settings.ert_threshold = *v;
+  }
+  std::unique_ptr<ThreadPool> pool;
+  if (auto n = args->value("--threads")) {
+    auto v = parse_uint(*n, "--threads");
+    if (!v.ok() || *v < 1 || *v > 256) return usage_error(kName, "--threads takes 1..256");
+    pool = std::make_unique<ThreadPool>(static_cast<unsigned>(*v));
+    settings.pool = pool.get();
+  }
+  render::RayCasterOptions caster_options;
+  if (auto b = args->value("--block")) {
+    auto v = parse_uint(*b, "--block");
+    if (!v.ok() || *v < 8 || *v > 256 || *v % 8 != 0) return usage_error(kName, "--block takes a multiple of 8 in 8..256");
+    caster_options.block_edge = static_cast<uint32_t>(*v);
+  }
+  caster_options.reuse = !args->has("--no-reuse");
+  const bool regular = args->has("--regular");
+  const bool quiet = args->has("--quiet");
+
+  auto source = open_source(input, args->value("--phantom-size"));
+  if (!source.ok()) return fail(kName, source.status());
+  const VolumeInfo& info = (*source)->info();
+  auto range = parse_range(*args, (*source)->step_count());
+  if (!range.ok()) return usage_error(kName, range.status().message());
+
+  // The TF: a file, or a preset over the value range of the first step rendered.
+  const std::string tf_name = args->value("--tf").value_or("vessels");
+  if (std::filesystem::exists(tf_name) || tf_name.ends_with(".json")) {
+    auto tf = render::read_transfer_function(tf_name);
+    if (!tf.ok()) return fail(kName, tf.status());
+    settings.tf = *tf;
+  } else {
+    if (auto s = (*source)->seek(range->first); !s.ok()) return fail(kName, s);
+    auto frame = (*source)->next();
+    if (!frame.ok()) return fail(kName, frame.status());
+    const auto r = value_range(*(*frame)->volume);
+    auto tf = render::preset_transfer_function(tf_name, r[0], r[1]);
+    if (!tf.ok()) return usage_error(kName, tf.status().message() + " (presets: grey, ct-bone, mri-soft, vessels, or a .json file)");
+    settings.tf = *tf;
+  }
+  if (args->has("--print-tf")) std::printf("%s", render::to_json(settings.tf).c_str());
+
+  xray::register_xray_renderer();
+  std::unique_ptr<render::Renderer> renderer;
+  if (auto name = args->value("--renderer"); name && *name != "raycast") {
+    auto r = render::make_renderer(*name);
+    if (!r.ok()) return fail(kName, r.status());
+    renderer = std::move(*r);
+  } else {
+    renderer = std::make_unique<render::RayCaster>(caster_options);
+  }
+
+  const auto out = args->value("--out");
+  const auto sheet_path = args->value("--contact-sheet");
+  std::vector<ImageRgba8> sheet;
+  ProgressBar bar("render");
+  double total_render_ms = 0, first_render_ms = 0, total_decode_ms = 0;
+  uint64_t pixels_cast = 0, samples = 0, shaded = 0;
+  render::RenderStats regular_stats;
+  uint32_t done = 0;
+  // Cycle times: from the start of playback (or the previous step's end) to each step's image,
+  // decoding and reading included: the thesis's cycle time.
+  auto cycle_start = std::chrono::steady_clock::now();
+  double first_cycle_ms = 0, total_cycle_ms = 0;
+  auto sink = [&](const render::BrickFrame& frame, const ImageRgbaF& image, const render::PlaybackTiming& timing) -> Status {
+    const auto now = std::chrono::steady_clock::now();
+    const double cycle_ms = std::chrono::duration<double, std::milli>(now - cycle_start).count();
+    total_cycle_ms += cycle_ms;
+    if (done == 0) first_cycle_ms = cycle_ms;
+    if (done == 0) first_render_ms = timing.render_ms;
+    total_render_ms += timing.render_ms;
+    total_decode_ms += timing.decode_ms;
+    if (regular) {
+      samples += regular_stats.samples;
+      shaded += regular_stats.shaded_samples;
+    } else if (auto* caster = dynamic_cast<render::RayCaster*>(renderer.get())) {
+      pixels_cast += caster->last_stats().pixels_rendered;
+      samples += caster->last_stats().samples;
+      shaded += caster->last_stats().shaded_samples;
+    }
+    if (out) {
+      V4D_ASSIGN_OR_RETURN(auto path, frame_path(*out, frame.step, range->count));
+      if (done == 0 && path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
+      V4D_RETURN_IF_ERROR(write_image(image, path));
+    }
+    if (sheet_path) sheet.push_back(to_rgba8(image));
+    ++done;
+    if (!quiet) bar.update(done, range->count);
+    cycle_start = std::chrono::steady_clock::now();  // writing the image is not part of a cycle
+    return Status();
+  };
+
+  Status status;
+  cycle_start = std::chrono::steady_clock::now();
+  if (regular) {
+    // The baseline: every step decoded to a dense volume and ray cast whole.
+    status = (*source)->seek(range->first);
+    for (uint32_t i = 0; status.ok() && i < range->count; ++i) {
+      auto start = std::chrono::steady_clock::now();
+      auto frame = (*source)->next();
+      if (!frame.ok()) {
+        status = frame.status();
+        break;
+      }
+      render::PlaybackTiming timing;
+      timing.decode_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      start = std::chrono::steady_clock::now();
+      auto image = render::render_regular(*(*frame)->volume, info, settings, &regular_stats);
+      timing.render_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      status = image.ok() ? sink(**frame, *image, timing) : image.status();
+    }
+  } else {
+    status = render::play(**source, *renderer, settings, range->first, range->count, sink);
+  }
+  if (!status.ok()) return fail(kName, status);
+  if (sheet_path) {
+    const uint32_t columns = static_cast<uint32_t>(std::ceil(std::sqrt(double(sheet.size()))));
+    if (auto s = write_png(contact_sheet(sheet, columns), *sheet_path); !s.ok()) return fail(kName, s);
+  }
+  if (!quiet) {
+    const double pixels = double(settings.camera.width) * settings.camera.height * done;
+    std::fprintf(stderr, "%s: %u step(s) %ux%u, %s, render %.1f ms/step (first %.1f ms, later %.1f ms), decode wait %.1f ms/step",
+                 kName, done, settings.camera.width, settings.camera.height,
+                 regular ? "regular ray-caster" : std::string(renderer->name()).c_str(), total_render_ms / done, first_render_ms,
+                 done > 1 ? (total_render_ms - first_render_ms) / (done - 1) : 0.0, total_decode_ms / done);
+    std::fprintf(stderr, ", cycle %.1f ms/step (first %.1f ms, later %.1f ms)", total_cycle_ms / done, first_cycle_ms,
+                 done > 1 ? (total_cycle_ms - first_cycle_ms) / (done - 1) : 0.0);
+    if (!regular && pixels_cast > 0) std::fprintf(stderr, ", %.0f%% of pixels re-cast", 100.0 * pixels_cast / pixels);
+    if (samples > 0) std::fprintf(stderr, ", %.2f M samples/step (%.2f M shaded)", samples / 1e6 / done, shaded / 1e6 / done);
+    std::fprintf(stderr, "\n");
+  }
+  return kExitOk;
+}
+
+}  // namespace v4d::cli
