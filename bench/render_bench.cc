@@ -74,7 +74,7 @@ void BM_RenderBlockwise(benchmark::State& state) {
   auto& v = one_volume();
   const auto s = settings();
   const auto frame = render::dense_frame(v.volume, v.seq->info());
-  render::RayCaster caster({static_cast<uint32_t>(state.range(0)), false, true});
+  render::RayCaster caster({static_cast<uint32_t>(state.range(0)), true, false, true});
   for (auto _ : state) {
     auto image = caster.render(frame, s);
     benchmark::DoNotOptimize(image);
@@ -98,7 +98,7 @@ void BM_PlaybackMvd(benchmark::State& state) {
     auto reader = mvd::Reader::open(v4d::make_memory_source(bytes));
     if (!reader.ok()) std::abort();
     auto source = render::mvd_brick_source(std::move(*reader));
-    render::RayCaster caster({16, state.range(0) != 0, true});
+    render::RayCaster caster({16, true, state.range(0) != 0, true});
     for (uint32_t t = 0; t < source->step_count(); ++t) {
       auto frame = source->next();
       auto image = caster.render(**frame, s);

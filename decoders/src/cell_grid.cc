@@ -7,19 +7,32 @@
 namespace render::internal {
 namespace {
 
-uint32_t cells_along(uint32_t voxels) { return (voxels + kCellEdge - 1) >> kCellShift; }
+constexpr uint32_t kSubShift = kCellShift - 1;  // sub-cells of 4³ voxels
+constexpr uint32_t kSubEdge = 1u << kSubShift;
+static_assert(kReach <= kSubEdge, "a cell's reach must fit in one ring of sub-cells");
+
+uint32_t count_along(uint32_t voxels, uint32_t shift) { return (voxels + (1u << shift) - 1) >> shift; }
 
 }  // namespace
 
+// The grid is built in two levels so that the volume is read once: the raw min and max of every
+// 4³ sub-cell, then each cell's from the 4×4×4 sub-cells around it (its own 2×2×2 and one ring:
+// voxels 8c − 4 .. 8c + 11 per axis, which holds the 8c − kReach .. 8c + 7 + kReach a cell's
+// samples read). Build and update compute the same values, so a grid updated step by step equals
+// one built afresh.
 void CellGrid::build(const v4d::Volume& volume, v4d::ThreadPool& pool) {
   dims_ = volume.dims();
-  cells_ = {cells_along(dims_.x), cells_along(dims_.y), cells_along(dims_.z)};
-  const uint64_t n = cells_.voxel_count();
-  min_.assign(n, 0);
-  max_.assign(n, 0);
-  // One task per z-row of cells: each writes only its own cells.
+  cells_ = {count_along(dims_.x, kCellShift), count_along(dims_.y, kCellShift), count_along(dims_.z, kCellShift)};
+  subs_ = {count_along(dims_.x, kSubShift), count_along(dims_.y, kSubShift), count_along(dims_.z, kSubShift)};
+  sub_min_.assign(subs_.voxel_count(), 0);
+  sub_max_.assign(subs_.voxel_count(), 0);
+  min_.assign(cells_.voxel_count(), 0);
+  max_.assign(cells_.voxel_count(), 0);
+  pool.parallel_for(uint64_t{subs_.y} * subs_.z, [&](size_t row) {
+    for (uint32_t sx = 0; sx < subs_.x; ++sx) compute_sub(volume, uint64_t{row} * subs_.x + sx);
+  });
   pool.parallel_for(uint64_t{cells_.y} * cells_.z, [&](size_t row) {
-    for (uint32_t cx = 0; cx < cells_.x; ++cx) compute_cell(volume, uint64_t{row} * cells_.x + cx);
+    for (uint32_t cx = 0; cx < cells_.x; ++cx) compute_cell(uint64_t{row} * cells_.x + cx);
   });
 }
 
@@ -34,56 +47,51 @@ void CellGrid::update(const v4d::Volume& volume, const std::vector<VoxelBox>& ch
     build(volume, pool);
     return;
   }
-  std::vector<uint8_t> mark(size(), 0);
+  std::vector<uint8_t> sub_mark(sub_min_.size(), 0), cell_mark(min_.size(), 0);
   for (const VoxelBox& box : changed) {
     if (box.extent.x == 0 || box.extent.y == 0 || box.extent.z == 0) continue;
-    // A cell's samples read voxels up to kReach beyond it: grow the box by as much.
-    auto lo = [](uint32_t o) { return (o > kReach ? o - kReach : 0) >> kCellShift; };
-    auto hi = [](uint32_t o, uint32_t e, uint32_t cells) {
-      return std::min<uint64_t>((uint64_t{o} + e - 1 + kReach) >> kCellShift, cells - 1);
-    };
-    for (uint64_t z = lo(box.origin.z); z <= hi(box.origin.z, box.extent.z, cells_.z); ++z)
-      for (uint64_t y = lo(box.origin.y); y <= hi(box.origin.y, box.extent.y, cells_.y); ++y)
-        for (uint64_t x = lo(box.origin.x); x <= hi(box.origin.x, box.extent.x, cells_.x); ++x)
-          mark[index(uint32_t(x), uint32_t(y), uint32_t(z))] = 1;
+    const uint32_t s0[3] = {box.origin.x >> kSubShift, box.origin.y >> kSubShift, box.origin.z >> kSubShift};
+    const uint32_t s1[3] = {(box.origin.x + box.extent.x - 1) >> kSubShift, (box.origin.y + box.extent.y - 1) >> kSubShift,
+                            (box.origin.z + box.extent.z - 1) >> kSubShift};
+    for (uint32_t z = s0[2]; z <= s1[2]; ++z)
+      for (uint32_t y = s0[1]; y <= s1[1]; ++y)
+        for (uint32_t x = s0[0]; x <= s1[0]; ++x) sub_mark[(uint64_t{z} * subs_.y + y) * subs_.x + x] = 1;
+    // Cell c reads sub-cells 2c − 1 .. 2c + 2.
+    auto c_lo = [](uint32_t s) { return s >= 2 ? (s - 2 + 1) / 2 : 0; };
+    auto c_hi = [](uint32_t s, uint32_t n) { return std::min<uint32_t>((s + 1) / 2, n - 1); };
+    for (uint32_t z = c_lo(s0[2]); z <= c_hi(s1[2], cells_.z); ++z)
+      for (uint32_t y = c_lo(s0[1]); y <= c_hi(s1[1], cells_.y); ++y)
+        for (uint32_t x = c_lo(s0[0]); x <= c_hi(s1[0], cells_.x); ++x) cell_mark[index(x, y, z)] = 1;
   }
-  std::vector<uint64_t> cells;
-  for (uint64_t i = 0; i < mark.size(); ++i) if (mark[i]) cells.push_back(i);
-  compute_cells(volume, cells, pool);
-}
-
-void CellGrid::compute_cells(const v4d::Volume& volume, const std::vector<uint64_t>& cells, v4d::ThreadPool& pool) {
+  std::vector<uint64_t> subs, cells;
+  for (uint64_t i = 0; i < sub_mark.size(); ++i) if (sub_mark[i]) subs.push_back(i);
+  for (uint64_t i = 0; i < cell_mark.size(); ++i) if (cell_mark[i]) cells.push_back(i);
   constexpr size_t kPerTask = 64;
+  pool.parallel_for((subs.size() + kPerTask - 1) / kPerTask, [&](size_t task) {
+    for (size_t i = task * kPerTask; i < std::min(subs.size(), (task + 1) * kPerTask); ++i) compute_sub(volume, subs[i]);
+  });
   pool.parallel_for((cells.size() + kPerTask - 1) / kPerTask, [&](size_t task) {
-    const size_t end = std::min(cells.size(), (task + 1) * kPerTask);
-    for (size_t i = task * kPerTask; i < end; ++i) compute_cell(volume, cells[i]);
+    for (size_t i = task * kPerTask; i < std::min(cells.size(), (task + 1) * kPerTask); ++i) compute_cell(cells[i]);
   });
 }
 
-void CellGrid::compute_cell(const v4d::Volume& volume, uint64_t cell) {
-  const uint32_t cx = static_cast<uint32_t>(cell % cells_.x);
-  const uint32_t cy = static_cast<uint32_t>((cell / cells_.x) % cells_.y);
-  const uint32_t cz = static_cast<uint32_t>(cell / (uint64_t{cells_.x} * cells_.y));
-  auto range = [](uint32_t c, uint32_t dim, uint32_t& lo, uint32_t& hi) {
-    const int64_t first = int64_t{c} * kCellEdge - kReach;
-    const int64_t last = int64_t{c} * kCellEdge + kCellEdge - 1 + kReach;
-    lo = static_cast<uint32_t>(std::max<int64_t>(first, 0));
-    hi = static_cast<uint32_t>(std::min<int64_t>(last, int64_t{dim} - 1));
-  };
-  uint32_t x0, x1, y0, y1, z0, z1;
-  range(cx, dims_.x, x0, x1);
-  range(cy, dims_.y, y0, y1);
-  range(cz, dims_.z, z0, z1);
+void CellGrid::compute_sub(const v4d::Volume& volume, uint64_t sub) {
+  const uint32_t sx = static_cast<uint32_t>(sub % subs_.x);
+  const uint32_t sy = static_cast<uint32_t>((sub / subs_.x) % subs_.y);
+  const uint32_t sz = static_cast<uint32_t>(sub / (uint64_t{subs_.x} * subs_.y));
+  const uint32_t x0 = sx * kSubEdge, x1 = std::min(x0 + kSubEdge, dims_.x);
+  const uint32_t y0 = sy * kSubEdge, y1 = std::min(y0 + kSubEdge, dims_.y);
+  const uint32_t z0 = sz * kSubEdge, z1 = std::min(z0 + kSubEdge, dims_.z);
   v4d::visit_voxel_type(volume.type(), [&](auto tag) {
     using T = decltype(tag);
     const T* v = volume.voxels<T>().data();
     float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
     bool nan = false;
-    for (uint32_t z = z0; z <= z1; ++z) {
-      for (uint32_t y = y0; y <= y1; ++y) {
+    for (uint32_t z = z0; z < z1; ++z) {
+      for (uint32_t y = y0; y < y1; ++y) {
         const T* row = v + volume.index(0, y, z);
         T rlo = row[x0], rhi = row[x0];
-        for (uint32_t x = x0; x <= x1; ++x) {
+        for (uint32_t x = x0; x < x1; ++x) {
           if constexpr (std::is_floating_point_v<T>) {
             if (row[x] != row[x]) nan = true;
           }
@@ -98,9 +106,30 @@ void CellGrid::compute_cell(const v4d::Volume& volume, uint64_t cell) {
       lo = -std::numeric_limits<float>::infinity();
       hi = std::numeric_limits<float>::infinity();
     }
-    min_[cell] = lo;
-    max_[cell] = hi;
+    sub_min_[sub] = lo;
+    sub_max_[sub] = hi;
   });
+}
+
+void CellGrid::compute_cell(uint64_t cell) {
+  const uint32_t c[3] = {static_cast<uint32_t>(cell % cells_.x), static_cast<uint32_t>((cell / cells_.x) % cells_.y),
+                         static_cast<uint32_t>(cell / (uint64_t{cells_.x} * cells_.y))};
+  const uint32_t n[3] = {subs_.x, subs_.y, subs_.z};
+  uint32_t lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = 2 * c[a] >= 1 ? 2 * c[a] - 1 : 0;
+    hi[a] = std::min(2 * c[a] + 2, n[a] - 1);
+  }
+  float mn = std::numeric_limits<float>::infinity(), mx = -std::numeric_limits<float>::infinity();
+  for (uint32_t z = lo[2]; z <= hi[2]; ++z)
+    for (uint32_t y = lo[1]; y <= hi[1]; ++y)
+      for (uint32_t x = lo[0]; x <= hi[0]; ++x) {
+        const uint64_t s = (uint64_t{z} * subs_.y + y) * subs_.x + x;
+        mn = std::min(mn, sub_min_[s]);
+        mx = std::max(mx, sub_max_[s]);
+      }
+  min_[cell] = mn;
+  max_[cell] = mx;
 }
 
 }  // namespace render::internal

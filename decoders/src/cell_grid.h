@@ -40,10 +40,11 @@ class CellGrid {
   uint64_t size() const { return min_.size(); }
 
  private:
-  void compute_cells(const v4d::Volume& volume, const std::vector<uint64_t>& cells, v4d::ThreadPool& pool);
-  void compute_cell(const v4d::Volume& volume, uint64_t cell);
+  void compute_sub(const v4d::Volume& volume, uint64_t sub);
+  void compute_cell(uint64_t cell);
 
-  v4d::Dims dims_{0, 0, 0}, cells_{0, 0, 0};
+  v4d::Dims dims_{0, 0, 0}, cells_{0, 0, 0}, subs_{0, 0, 0};
+  std::vector<float> sub_min_, sub_max_;  // raw, per 4³ sub-cell
   std::vector<float> min_, max_;
 };
 

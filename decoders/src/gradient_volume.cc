@@ -13,14 +13,18 @@ v4d::Status GradientVolume::build(const v4d::Volume& volume, const std::array<fl
                                                            " MiB of gradients, above the renderer's limit");
   }
   dims_ = volume.dims();
-  data_.resize(voxels);
+  if (size_ != voxels) {
+    data_.reset();
+    data_.reset(new Float4[voxels]);  // default-initialized: left unwritten here
+    size_ = voxels;
+  }
   pool.parallel_for(dims_.z, [&](size_t z) { compute_rows(volume, static_cast<uint32_t>(z), 0, dims_.y, 0, dims_.x); });
   return v4d::Status();
 }
 
 v4d::Status GradientVolume::update(const v4d::Volume& volume, const std::array<float, 9>& to_world,
                                    const std::vector<VoxelBox>& changed, v4d::ThreadPool& pool, uint64_t max_bytes) {
-  if (volume.dims() != dims_ || data_.empty() || to_world != to_world_) return build(volume, to_world, pool, max_bytes);
+  if (volume.dims() != dims_ || size_ == 0 || to_world != to_world_) return build(volume, to_world, pool, max_bytes);
   // Where much changed, one pass over everything beats many small boxes.
   uint64_t changed_voxels = 0;
   for (const VoxelBox& box : changed) changed_voxels += box.extent.voxel_count();
@@ -65,7 +69,7 @@ void GradientVolume::compute_rows(const v4d::Volume& volume, uint32_t z, uint32_
       const T* row_yp = v + z * sz + yp * sy;
       const T* row_zm = v + zm * sz + y * sy;
       const T* row_zp = v + zp * sz + y * sy;
-      Float4* out = data_.data() + z * sz + y * sy;
+      Float4* out = data_.get() + z * sz + y * sy;
       for (uint32_t x = x0; x < x1; ++x) {
         const uint32_t xm = x > 0 ? x - 1 : 0, xp = std::min(x + 1, d.x - 1);
         const float gx = 0.5f * (float(row[xp]) - float(row[xm]));

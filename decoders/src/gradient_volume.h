@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "float4.h"
@@ -27,14 +28,17 @@ class GradientVolume {
   // Recomputes the voxels whose value or neighbours lie in `changed`.
   v4d::Status update(const v4d::Volume& volume, const std::array<float, 9>& to_world, const std::vector<VoxelBox>& changed,
                      v4d::ThreadPool& pool, uint64_t max_bytes);
-  const Float4* data() const { return data_.data(); }
-  bool empty() const { return data_.empty(); }
+  const Float4* data() const { return data_.get(); }
+  bool empty() const { return size_ == 0; }
 
  private:
   void compute_rows(const v4d::Volume& volume, uint32_t z, uint32_t y0, uint32_t y1, uint32_t x0, uint32_t x1);
   v4d::Dims dims_{0, 0, 0};
   std::array<float, 9> to_world_{};
-  std::vector<Float4> data_;
+  // Not a std::vector: every voxel is written by build(), so no zeroing pass first; the
+  // allocation is kept while the volume size stays.
+  std::unique_ptr<Float4[]> data_;
+  uint64_t size_ = 0;
 };
 
 }  // namespace render::internal

@@ -199,6 +199,7 @@ struct RayCaster::State {
   RenderStats stats;
   bool valid = false;           // grid and gradients belong to `settings`, dims, type, affine
   bool partials_valid = false;  // and so do the kept partials
+  bool gradients_valid = false;
   RenderSettings settings;
   v4d::Dims dims{0, 0, 0};
   v4d::VoxelType type = v4d::VoxelType::kU8;
@@ -247,19 +248,32 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
   const v4d::Dims dims = volume.dims();
   const v4d::Dims blocks = {(dims.x + edge - 1) / edge, (dims.y + edge - 1) / edge, (dims.z + edge - 1) / edge};
 
-  // `same`: the kept min–max grid and gradients describe the previous frame of this playback, so
-  // the frame's changes update them and say which blocks are dirty.
-  const bool same = s.valid && !frame.all_changed && same_settings(s.settings, settings) && s.dims == dims &&
-                    s.type == volume.type() && s.affine == frame.info->voxel_to_world;
+  // `same_volume`: the kept min–max grid and gradients describe the previous frame, so this
+  // frame's changes update them (they depend on the voxels and the affine, not on the view).
+  // `same`: the settings are the same too, so the changes also say which blocks are dirty.
+  const bool gradients = needs_gradients(settings);
+  const bool same_volume = s.valid && !frame.all_changed && s.dims == dims && s.type == volume.type() &&
+                           s.affine == frame.info->voxel_to_world;
+  const bool same = same_volume && same_settings(s.settings, settings);
   s.valid = false;
   s.stats = RenderStats{};
   s.stats.blocks_total = blocks.voxel_count();
   std::vector<uint8_t> dirty_block(blocks.voxel_count(), same ? 0 : 1);
-  const bool gradients = needs_gradients(settings);
   V4D_ASSIGN_OR_RETURN(const auto to_world, gradient_to_world(settings, *frame.info));
-  if (same) {
+  if (same_volume) {
     s.grid.update(volume, frame.changed, pool);
-    if (gradients) V4D_RETURN_IF_ERROR(s.gradients.update(volume, to_world, frame.changed, pool, gradient_limit()));
+  } else {
+    s.grid.build(volume, pool);
+  }
+  if (gradients) {
+    if (same_volume && s.gradients_valid) {
+      V4D_RETURN_IF_ERROR(s.gradients.update(volume, to_world, frame.changed, pool, gradient_limit()));
+    } else {
+      V4D_RETURN_IF_ERROR(s.gradients.build(volume, to_world, pool, gradient_limit()));
+    }
+  }
+  s.gradients_valid = gradients;
+  if (same) {
     // A block's runs read voxels up to the stencil's reach beyond it.
     constexpr uint32_t r = internal::kReach;
     for (const VoxelBox& box : frame.changed) {
@@ -271,9 +285,6 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
           for (uint64_t x = lo(box.origin.x); x <= hi(box.origin.x, box.extent.x, blocks.x); ++x)
             dirty_block[(z * blocks.y + y) * blocks.x + x] = 1;
     }
-  } else {
-    s.grid.build(volume, pool);
-    if (gradients) V4D_RETURN_IF_ERROR(s.gradients.build(volume, to_world, pool, gradient_limit()));
   }
   for (uint8_t d : dirty_block) s.stats.blocks_dirty += d;
 
@@ -317,8 +328,8 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
   // list): then march the rays whole, keep no partials, and start keeping them again once a frame
   // changes little. The first frame of a playback keeps them.
   const bool coherent = !same || dirty_pixels <= static_cast<uint64_t>(s.options.reuse_limit * double(volume_pixels));
-  const bool use_partials = s.options.reuse && coherent;
-  const bool incremental = use_partials && same && s.partials_valid;
+  const bool use_partials = s.options.partials && (coherent || !s.options.reuse);
+  const bool incremental = use_partials && s.options.reuse && same && s.partials_valid;
   s.partials_valid = false;
   if (!use_partials) {
     if (s.image.width != width || s.image.height != height) s.image = v4d::ImageRgbaF(width, height);
@@ -326,7 +337,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
     march_whole_image(p, volume.type(), settings, pool, s.image, counters);
     add_counters(s.stats, counters);
     s.stats.pixels_rendered = dirty_pixel.size();
-    s.stats.whole_rays = true;
+    s.stats.whole_rays = s.options.partials;
     s.keep(settings, frame);
     return s.image;
   }
@@ -431,26 +442,18 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
 
 v4d::Result<v4d::ImageRgbaF> render_regular(const v4d::Volume& volume, const v4d::VolumeInfo& info,
                                             const RenderSettings& settings, RenderStats* stats) {
-  V4D_RETURN_IF_ERROR(check_volume(volume, info));
-  v4d::ThreadPool& pool = settings.pool ? *settings.pool : v4d::default_thread_pool();
-  CellGrid grid;
-  grid.build(volume, pool);
-  internal::GradientVolume gradients;
-  if (needs_gradients(settings)) {
-    V4D_ASSIGN_OR_RETURN(const auto to_world, gradient_to_world(settings, info));
-    V4D_RETURN_IF_ERROR(gradients.build(volume, to_world, pool, gradient_limit()));
-  }
-  V4D_ASSIGN_OR_RETURN(auto prepared, prepare(volume, info, settings, grid, &gradients, /*closed_form=*/false));
-  const Camera& camera = settings.camera;
-  v4d::ImageRgbaF image(camera.width, camera.height);
-  std::vector<MarchCounters> counters;
-  march_whole_image(*prepared, volume.type(), settings, pool, image, counters);
-  if (stats) {
-    *stats = RenderStats{};
-    add_counters(*stats, counters);
-    stats->pixels_rendered = uint64_t{camera.width} * camera.height;
-  }
+  RayCaster regular(regular_ray_caster_options());
+  auto image = regular.render(dense_frame(volume, info), settings);
+  if (stats) *stats = regular.last_stats();
   return image;
+}
+
+RayCasterOptions regular_ray_caster_options() {
+  RayCasterOptions o;
+  o.partials = false;
+  o.reuse = false;
+  o.closed_form = false;
+  return o;
 }
 
 }  // namespace render

@@ -108,9 +108,14 @@ class Marcher {
         n = end;
         continue;
       }
+      // The next sample's corners are found (and fetched) while this one is composited.
+      Corner here = corner_of(RayGeometry::sample_point(ray, n));
       for (; n < end; ++n) {
         ++count.samples;
-        if (sample(ray, RayGeometry::sample_point(ray, n), acc, count) && acc.a >= ert) return true;
+        const Corner next = corner_of(RayGeometry::sample_point(ray, n + 1));
+        if (c_.gradients) prefetch(next.at);
+        if (sample(ray, here, acc, count) && acc.a >= ert) return true;
+        here = next;
       }
     }
     return false;
@@ -133,15 +138,23 @@ class Marcher {
       }
       count.samples += end - n;
       for (; n < end; ++n) {
-        float f[3];
-        const int64_t corner = cell_corner(RayGeometry::sample_point(ray, n), f);
-        const float value = trilinear(corner, f);
+        const Corner c = corner_of(RayGeometry::sample_point(ray, n));
+        const float value = trilinear(c.at, c.f);
         if (value > acc.r) acc.r = value;
       }
     }
   }
 
  private:
+  // A sample's cost is mostly waiting for its corners: fetch them a sample ahead.
+  void prefetch(int64_t at) const {
+    const Float4* g = c_.gradients + at;
+    __builtin_prefetch(g);
+    __builtin_prefetch(g + sy_);
+    __builtin_prefetch(g + sz_);
+    __builtin_prefetch(g + sy_ + sz_);
+  }
+
   // The min–max cell of sample n, and its owning voxel in o.
   uint64_t cell_of(const RayGeometry::Ray& ray, int32_t n, int32_t o[3]) const {
     owners(RayGeometry::sample_point(ray, n), o);
@@ -162,19 +175,26 @@ class Marcher {
     return run_end(ray, n, lo, hi, n1);
   }
 
-  // The cell of point p, clamped to [0, d − 1] per axis (spec §3): the linear index of its low
-  // corner and the fractions. Steps to the other corners are corner_step_ (0 along an axis of
-  // one voxel).
-  [[gnu::always_inline]] int64_t cell_corner(const std::array<float, 3>& p, float f[3]) const {
-    int64_t at = 0;
-    for (int a = 0; a < 3; ++a) {
-      const float q = std::min(std::max(p[a], 0.0f), top_[a]);  // also maps NaN to 0
-      int32_t i = static_cast<int32_t>(q);                        // q ≥ 0: truncation is floor
-      i = std::min(i, last_cell_[a]);
-      f[a] = q - static_cast<float>(i);
-      at += int64_t{i} * stride_[a];
-    }
-    return at;
+  // The interpolation cell of a point: the linear index of its low corner and the fractions.
+  struct Corner {
+    int64_t at;
+    float f[3];
+  };
+  // Point p clamped to [0, d − 1] per axis (spec §3). Steps to the other corners are sx_, sy_,
+  // sz_ (0 along an axis of one voxel).
+  [[gnu::always_inline]] Corner corner_of(const std::array<float, 3>& p) const {
+    Corner c;
+    const float qx = std::min(std::max(p[0], 0.0f), top_[0]);  // also maps NaN to 0
+    const float qy = std::min(std::max(p[1], 0.0f), top_[1]);
+    const float qz = std::min(std::max(p[2], 0.0f), top_[2]);
+    const int32_t ix = std::min(static_cast<int32_t>(qx), last_cell_[0]);  // q ≥ 0: truncation is floor
+    const int32_t iy = std::min(static_cast<int32_t>(qy), last_cell_[1]);
+    const int32_t iz = std::min(static_cast<int32_t>(qz), last_cell_[2]);
+    c.f[0] = qx - static_cast<float>(ix);
+    c.f[1] = qy - static_cast<float>(iy);
+    c.f[2] = qz - static_cast<float>(iz);
+    c.at = ix + int64_t{iy} * stride_[1] + int64_t{iz} * stride_[2];
+    return c;
   }
 
   static float lerp(float a, float b, float w) { return a + w * (b - a); }
@@ -195,10 +215,10 @@ class Marcher {
                       float(v[sz_ + sy_]), float(v[sz_ + sy_ + sx_]), f);
   }
 
-  // Takes the sample at p; returns whether it added anything.
-  bool sample(const RayGeometry::Ray& ray, const std::array<float, 3>& p, Partial& acc, MarchCounters& count) const {
-    float f[3];
-    const int64_t o = cell_corner(p, f);
+  // Takes the sample whose cell is c; returns whether it added anything.
+  bool sample(const RayGeometry::Ray& ray, const Corner& c, Partial& acc, MarchCounters& count) const {
+    const float* f = c.f;
+    const int64_t o = c.at;
     float value, gx = 0, gy = 0, gz = 0;
     const bool gradient = c_.shade || c_.gradient_opacity;
     if (gradient) {

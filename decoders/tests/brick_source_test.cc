@@ -113,7 +113,7 @@ TEST(BrickSource, DlloPlaybackWithReuseEqualsFreshRenders) {
   s.camera.width = 56;
   s.camera.height = 48;
   s.tf = *preset_transfer_function("vessels", 0, 4095);
-  RayCaster playing({32, true, true, 1.0});  // always reuse: this checks reuse, not when to
+  RayCaster playing({32, true, true, true, 1.0});  // always reuse: this checks reuse, not when to
   uint64_t rendered = 0;
   for (uint32_t t = 0; t < 5; ++t) {
     auto frame = source->next();

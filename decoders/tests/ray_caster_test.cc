@@ -176,7 +176,7 @@ struct PlaybackCount {
 };
 
 PlaybackCount expect_reuse_equals_fresh(BrickSource& source, const RenderSettings& s, double reuse_limit = 1.0) {
-  RayCaster playing({32, true, true, reuse_limit});
+  RayCaster playing({32, true, true, true, reuse_limit});
   PlaybackCount count;
   for (uint32_t t = 0; t < source.step_count(); ++t) {
     auto frame = source.next();
@@ -268,7 +268,7 @@ TEST(RayCaster, RejectsAFrameThatDoesNotMatchItsInfo) {
   RayCaster caster;
   auto image = caster.render(dense_frame(volume, info), settings_for("grey", 0, 1));
   EXPECT_FALSE(image.ok());
-  RayCaster bad_edge({12, true, true});
+  RayCaster bad_edge({12, true, true, true});
   v4d::Volume ok_volume(info.dims, v4d::VoxelType::kU16);
   EXPECT_FALSE(bad_edge.render(dense_frame(ok_volume, info), settings_for("grey", 0, 1)).ok());
 }

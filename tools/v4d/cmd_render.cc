@@ -131,7 +131,7 @@ int run_render(int argc, char** argv) {
   auto args = Args::parse(argc, argv,
                           {"--time", "--range", "--size", "--azimuth", "--elevation", "--zoom", "--perspective", "--tf",
                            "--mode", "--out", "--contact-sheet", "--threads", "--sample-distance", "--ert", "--renderer",
-                           "--phantom-size", "--block"},
+                           "--phantom-size", "--block", "--repeat"},
                           {"--regular", "--no-reuse", "--print-tf", "--quiet"});
   if (!args.ok()) return usage_error(kName, args.status().message());
   if (args->wants_help()) return print_usage(kName);
@@ -238,6 +238,46 @@ int run_render(int argc, char** argv) {
     cycle_start = std::chrono::steady_clock::now();  // writing the image is not part of a cycle
     return Status();
   };
+
+  uint64_t repeat = 1;
+  if (auto r = args->value("--repeat")) {
+    auto v = parse_uint(*r, "--repeat");
+    if (!v.ok() || *v < 1 || *v > 10000) return usage_error(kName, "--repeat takes 1..10000");
+    repeat = *v;
+  }
+  if (repeat > 1) {
+    // Frame-rate timing, as VTK's benchmarks do: one step rendered again and again with the
+    // camera nudged by ±0.01° so nothing image-space is reused; the volume's min–max grid and
+    // gradients are built by the first frame and kept.
+    if (range->count != 1) return usage_error(kName, "--repeat needs one step (--time T)");
+    if (auto s = (*source)->seek(range->first); !s.ok()) return fail(kName, s);
+    auto frame = (*source)->next();
+    if (!frame.ok()) return fail(kName, frame.status());
+    render::RayCaster caster(regular ? render::regular_ray_caster_options() : caster_options);
+    const double azimuth = settings.camera.azimuth;
+    std::vector<double> times;
+    ImageRgbaF last;
+    for (uint64_t i = 0; i < repeat; ++i) {
+      settings.camera.azimuth = azimuth + (i % 2 ? 0.01 : -0.01);
+      const auto start = std::chrono::steady_clock::now();
+      auto image = caster.render(**frame, settings);
+      times.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+      if (!image.ok()) return fail(kName, image.status());
+      last = std::move(*image);
+    }
+    if (out) {
+      auto path = frame_path(*out, (*frame)->step, 1);
+      if (!path.ok()) return usage_error(kName, path.status().message());
+      if (auto s = write_image(last, *path); !s.ok()) return fail(kName, s);
+    }
+    std::vector<double> later(times.begin() + 1, times.end());
+    std::sort(later.begin(), later.end());
+    std::fprintf(stderr, "%s: step %u %ux%u, %s, %llu frames: first %.1f ms, then median %.1f ms, min %.1f ms, %.2f M samples/frame\n",
+                 kName, (*frame)->step, settings.camera.width, settings.camera.height, regular ? "regular ray-caster" : "raycast",
+                 static_cast<unsigned long long>(repeat), times[0], later[later.size() / 2], later[0],
+                 caster.last_stats().samples / 1e6);
+    return kExitOk;
+  }
 
   Status status;
   cycle_start = std::chrono::steady_clock::now();

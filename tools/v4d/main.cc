@@ -103,7 +103,7 @@ constexpr Command kCommands[] = {
      "                  [--zoom Z] [--perspective FOV] [--tf FILE.json|PRESET] [--mode composite|mip]\n"
      "                  [--out FRAME.png|FRAME.exr|DIR/] [--contact-sheet SHEET.png] [--threads N]\n"
      "                  [--sample-distance D] [--ert T] [--regular] [--no-reuse] [--block EDGE]\n"
-     "                  [--renderer NAME] [--print-tf] [--quiet]\n"
+     "                  [--renderer NAME] [--repeat N] [--print-tf] [--quiet]\n"
      "  IN                 .mvd or .dllo (brick frames: only what changed is re-rendered), or any\n"
      "                     dense input: .nii, .nii.gz, .json, a phantom name (--phantom-size X,Y,Z,T)\n"
      "  --time, --range    one step, or steps A..B-1 (default: every step)\n"
@@ -122,6 +122,8 @@ constexpr Command kCommands[] = {
      "  --no-reuse         render every step afresh (no partial images kept between steps)\n"
      "  --block EDGE       render-block edge for reuse, a multiple of 8 (default 32)\n"
      "  --renderer NAME    a registered renderer other than the ray-caster (e.g. xray)\n"
+     "  --repeat N         time N frames of one step, the camera nudged by ±0.01° each (the volume's\n"
+     "                     grid and gradients built once): first, median and fastest frame\n"
      "  --print-tf         print the resolved transfer function as JSON\n",
      run_render},
     {"demo", "the whole job on a phantom: encode to MVD and DLLO, decode, render; a table and a contact sheet",

@@ -30,6 +30,11 @@ namespace render {
 
 struct RayCasterOptions {
   uint32_t block_edge = 32;  // render-block edge in voxels: a multiple of 8, 8..256
+  // false: march every ray whole, no partial images (the regular ray-caster; with closed_form
+  // off, render_regular). The min–max grid and gradients are kept between frames either way and
+  // updated from the frame's changes, so frames of one volume under a moving camera pay for them
+  // once.
+  bool partials = true;
   bool reuse = true;         // keep partial images between frames
   bool closed_form = true;   // composite runs through constant regions in closed form
   // Reuse only while at most this share of the pixels the volume covers must be cast again
@@ -62,9 +67,12 @@ class RayCaster final : public Renderer {
   std::unique_ptr<State> state_;
 };
 
-// The regular ray-caster baseline on a dense volume (builds its min–max grid each call).
+// The regular ray-caster baseline on a dense volume, from scratch (its min–max grid and gradients
+// built in the call): what each step of a 4D series costs it.
 v4d::Result<v4d::ImageRgbaF> render_regular(const v4d::Volume& volume, const v4d::VolumeInfo& info,
                                             const RenderSettings& settings, RenderStats* stats = nullptr);
+// The options that make a RayCaster the regular ray-caster (for frames of one volume).
+RayCasterOptions regular_ray_caster_options();
 
 }  // namespace render
 
