@@ -26,8 +26,12 @@ void CellGrid::build(const v4d::Volume& volume, v4d::ThreadPool& pool) {
   subs_ = {count_along(dims_.x, kSubShift), count_along(dims_.y, kSubShift), count_along(dims_.z, kSubShift)};
   sub_min_.assign(subs_.voxel_count(), 0);
   sub_max_.assign(subs_.voxel_count(), 0);
+  sub_sum_.assign(subs_.voxel_count(), 0);
+  sub_sum_sq_.assign(subs_.voxel_count(), 0);
   min_.assign(cells_.voxel_count(), 0);
   max_.assign(cells_.voxel_count(), 0);
+  mean_.assign(cells_.voxel_count(), 0);
+  variance_.assign(cells_.voxel_count(), 0);
   pool.parallel_for(uint64_t{subs_.y} * subs_.z, [&](size_t row) {
     for (uint32_t sx = 0; sx < subs_.x; ++sx) compute_sub(volume, uint64_t{row} * subs_.x + sx);
   });
@@ -86,6 +90,7 @@ void CellGrid::compute_sub(const v4d::Volume& volume, uint64_t sub) {
     using T = decltype(tag);
     const T* v = volume.voxels<T>().data();
     float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
+    double sum = 0, sum_sq = 0;
     bool nan = false;
     for (uint32_t z = z0; z < z1; ++z) {
       for (uint32_t y = y0; y < y1; ++y) {
@@ -97,11 +102,16 @@ void CellGrid::compute_sub(const v4d::Volume& volume, uint64_t sub) {
           }
           rlo = row[x] < rlo ? row[x] : rlo;
           rhi = row[x] > rhi ? row[x] : rhi;
+          const double d = static_cast<double>(row[x]);
+          sum += d;
+          sum_sq += d * d;
         }
         lo = std::min(lo, static_cast<float>(rlo));
         hi = std::max(hi, static_cast<float>(rhi));
       }
     }
+    sub_sum_[sub] = sum;
+    sub_sum_sq_[sub] = sum_sq;
     if (nan) {  // never skipped, never constant
       lo = -std::numeric_limits<float>::infinity();
       hi = std::numeric_limits<float>::infinity();
@@ -130,6 +140,25 @@ void CellGrid::compute_cell(uint64_t cell) {
       }
   min_[cell] = mn;
   max_[cell] = mx;
+  // Mean and variance over the cell's own voxels: its 2×2×2 sub-cells.
+  double sum = 0, sum_sq = 0;
+  uint64_t count = 0;
+  uint32_t own_hi[3], vox[3] = {dims_.x, dims_.y, dims_.z};
+  for (int a = 0; a < 3; ++a) own_hi[a] = std::min(2 * c[a] + 1, n[a] - 1);
+  for (uint32_t z = 2 * c[2]; z <= own_hi[2]; ++z)
+    for (uint32_t y = 2 * c[1]; y <= own_hi[1]; ++y)
+      for (uint32_t x = 2 * c[0]; x <= own_hi[0]; ++x) {
+        const uint64_t s = (uint64_t{z} * subs_.y + y) * subs_.x + x;
+        sum += sub_sum_[s];
+        sum_sq += sub_sum_sq_[s];
+      }
+  for (int a = 0; a < 3; ++a) {
+    const uint32_t first = c[a] * kCellEdge, last = std::min(first + kCellEdge, vox[a]);
+    count = (a == 0 ? 1 : count) * (last - first);
+  }
+  const double m = sum / double(count);
+  mean_[cell] = static_cast<float>(m);
+  variance_[cell] = static_cast<float>(std::max(0.0, sum_sq / double(count) - m * m));
 }
 
 }  // namespace render::internal

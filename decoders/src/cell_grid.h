@@ -37,6 +37,9 @@ class CellGrid {
   uint64_t index(uint32_t cx, uint32_t cy, uint32_t cz) const { return (uint64_t{cz} * cells_.y + cy) * cells_.x + cx; }
   float min(uint64_t i) const { return min_[i]; }
   float max(uint64_t i) const { return max_[i]; }
+  // Mean and variance of the cell's own voxels (no stencil margin), for adaptive rendering.
+  float mean(uint64_t i) const { return mean_[i]; }
+  float variance(uint64_t i) const { return variance_[i]; }
   uint64_t size() const { return min_.size(); }
 
  private:
@@ -45,7 +48,8 @@ class CellGrid {
 
   v4d::Dims dims_{0, 0, 0}, cells_{0, 0, 0}, subs_{0, 0, 0};
   std::vector<float> sub_min_, sub_max_;  // raw, per 4³ sub-cell
-  std::vector<float> min_, max_;
+  std::vector<double> sub_sum_, sub_sum_sq_;
+  std::vector<float> min_, max_, mean_, variance_;
 };
 
 }  // namespace render::internal

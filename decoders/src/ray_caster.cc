@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "cell_grid.h"
+#include "fused_march.h"
 #include "gradient_volume.h"
 #include "ray_march.h"
 #include "tf_table.h"
@@ -29,6 +30,7 @@ struct Prepared {
   RayGeometry geometry;
   std::unique_ptr<TfTable> table;
   std::vector<uint8_t> cell_class;
+  std::vector<float> cell_value;  // of constant cells
   MarchContext ctx;
   float ert = 0.99f;
   std::array<float, 3> background{};
@@ -57,6 +59,7 @@ v4d::Result<std::unique_ptr<Prepared>> prepare(const v4d::Volume& volume, const 
   if (!(settings.ert_threshold > 0 && settings.ert_threshold <= 1)) {
     return Status(ErrorCode::kInvalidArgument, "render: the ERT threshold must be in (0, 1]");
   }
+  if (!(std::isfinite(settings.tau) && settings.tau >= 0)) return Status(ErrorCode::kInvalidArgument, "render: tau must be ≥ 0");
   auto p = std::make_unique<Prepared>();
   V4D_ASSIGN_OR_RETURN(p->geometry, RayGeometry::make(settings.camera, info));
   const TransferFunction& tf = settings.tf;
@@ -64,10 +67,19 @@ v4d::Result<std::unique_ptr<Prepared>> prepare(const v4d::Volume& volume, const 
   p->table = std::make_unique<TfTable>(tf, p->geometry.sample_distance() / unit);
   const uint64_t cells = grid.size();
   p->cell_class.assign(cells, internal::kSampleCell);
+  p->cell_value.assign(cells, 0);
+  const double tau = closed_form ? settings.tau : 0;
   for (uint64_t i = 0; i < cells; ++i) {
     const float lo = grid.min(i), hi = grid.max(i);
-    if (p->table->transparent(lo, hi)) p->cell_class[i] = internal::kTransparentCell;
-    else if (closed_form && lo == hi && std::isfinite(lo)) p->cell_class[i] = internal::kConstantCell;
+    if (p->table->transparent(lo, hi)) {
+      p->cell_class[i] = internal::kTransparentCell;
+    } else if (closed_form && lo == hi && std::isfinite(lo)) {
+      p->cell_class[i] = internal::kConstantCell;  // exact: every sample has this value
+      p->cell_value[i] = lo;
+    } else if (tau > 0 && std::isfinite(lo) && std::isfinite(hi) && grid.variance(i) <= tau) {
+      p->cell_class[i] = internal::kConstantCell;  // adaptive: the mean stands for the cell
+      p->cell_value[i] = grid.mean(i);
+    }
   }
   MarchContext& c = p->ctx;
   c.voxels = volume.bytes().data();
@@ -77,6 +89,7 @@ v4d::Result<std::unique_ptr<Prepared>> prepare(const v4d::Volume& volume, const 
   c.stride_z = int64_t{c.dims.x} * c.dims.y;
   c.cells = &grid;
   c.cell_class = &p->cell_class;
+  c.cell_value = &p->cell_value;
   c.table = p->table.get();
   c.tf = &tf;
   c.mode = settings.mode;
@@ -144,7 +157,7 @@ Status check_volume(const v4d::Volume& volume, const v4d::VolumeInfo& info) {
 
 bool same_settings(const RenderSettings& a, const RenderSettings& b) {
   return a.camera == b.camera && a.tf == b.tf && a.mode == b.mode && a.ert_threshold == b.ert_threshold &&
-         a.background == b.background;
+         a.background == b.background && a.tau == b.tau;
 }
 
 // The pixels (x0, y0, x1, y1 inclusive; clipped to the image, maybe empty) whose rays can cross the
@@ -445,6 +458,61 @@ v4d::Result<v4d::ImageRgbaF> render_regular(const v4d::Volume& volume, const v4d
   RayCaster regular(regular_ray_caster_options());
   auto image = regular.render(dense_frame(volume, info), settings);
   if (stats) *stats = regular.last_stats();
+  return image;
+}
+
+v4d::Result<v4d::ImageRgbaF> render_fused(const v4d::Volume& first, const v4d::Volume& second, const v4d::VolumeInfo& info,
+                                          const RenderSettings& settings, const Fusion& fusion, RenderStats* stats) {
+  V4D_RETURN_IF_ERROR(check_volume(first, info));
+  if (second.dims() != first.dims()) {
+    return Status(ErrorCode::kInvalidArgument, "fusion: the volumes differ in size (" + v4d::to_string(first.dims()) + " vs " +
+                                                   v4d::to_string(second.dims()) + "): they must be registered on one grid");
+  }
+  if (settings.mode != RenderMode::kComposite) return Status(ErrorCode::kInvalidArgument, "fusion: composite mode only");
+  TransferFunction weight_tf[2];
+  for (int i = 0; i < 2; ++i) {
+    const auto& w = i == 0 ? fusion.first_weight : fusion.second_weight;
+    weight_tf[i].opacity = w.empty() ? std::vector<std::array<double, 2>>{{0, 0.5}} : w;
+    weight_tf[i].colour = {{weight_tf[i].opacity.front()[0], 0, 0, 0}};
+    auto valid = weight_tf[i].validate();
+    if (!valid.ok()) return Status(ErrorCode::kInvalidArgument, "fusion: integration factors: " + valid.message());
+  }
+  v4d::ThreadPool& pool = settings.pool ? *settings.pool : v4d::default_thread_pool();
+  V4D_ASSIGN_OR_RETURN(const auto to_world, gradient_to_world(settings, info));
+  CellGrid grids[2];
+  internal::GradientVolume gradients[2];
+  const v4d::Volume* volumes[2] = {&first, &second};
+  std::unique_ptr<Prepared> prepared[2];
+  RenderSettings each = settings;
+  for (int i = 0; i < 2; ++i) {
+    v4d::VolumeInfo one = info;
+    one.type = volumes[i]->type();
+    grids[i].build(*volumes[i], pool);
+    V4D_RETURN_IF_ERROR(gradients[i].build(*volumes[i], to_world, pool, gradient_limit()));
+    if (i == 1) each.tf = fusion.second_tf;
+    V4D_ASSIGN_OR_RETURN(prepared[i], prepare(*volumes[i], one, each, grids[i], &gradients[i], /*closed_form=*/false));
+  }
+  const internal::TfTable weight_first(weight_tf[0], 1.0), weight_second(weight_tf[1], 1.0);
+  const internal::FusedMarcher marcher(prepared[0]->ctx, prepared[1]->ctx, weight_first, weight_second);
+  const Prepared& p = *prepared[0];
+  const Camera& camera = settings.camera;
+  v4d::ImageRgbaF image(camera.width, camera.height);
+  std::vector<MarchCounters> counters(size_t{(camera.width + kTile - 1) / kTile} * ((camera.height + kTile - 1) / kTile));
+  for_each_tile(camera, pool, [&](uint32_t x0, uint32_t y0, uint32_t x1, uint32_t y1, size_t t) {
+    for (uint32_t y = y0; y < y1; ++y) {
+      for (uint32_t x = x0; x < x1; ++x) {
+        const RayGeometry::Ray ray = p.geometry.ray(x, y);
+        Partial acc;
+        if (ray.first <= ray.last) marcher.composite(ray, ray.first, ray.last, acc, p.ert, counters[t]);
+        finish_pixel(p, RenderMode::kComposite, acc, ray.first <= ray.last, image.at(x, y));
+      }
+    }
+  });
+  if (stats) {
+    *stats = RenderStats{};
+    add_counters(*stats, counters);
+    stats->pixels_rendered = uint64_t{camera.width} * camera.height;
+  }
   return image;
 }
 

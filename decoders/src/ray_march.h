@@ -30,6 +30,7 @@ struct MarchContext {
   int64_t stride_y = 0, stride_z = 0;
   const CellGrid* cells = nullptr;
   const std::vector<uint8_t>* cell_class = nullptr;  // composite mode, per cell
+  const std::vector<float>* cell_value = nullptr;    // the value of each constant cell
   const TfTable* table = nullptr;
   const TransferFunction* tf = nullptr;
   RenderMode mode = RenderMode::kComposite;
@@ -89,7 +90,6 @@ class Marcher {
   // Composites samples n0..n1 of `ray` into `acc`; stops once acc.a ≥ ert. Returns whether it
   // stopped early.
   bool composite(const RayGeometry::Ray& ray, int32_t n0, int32_t n1, Partial& acc, float ert, MarchCounters& count) const {
-    const auto& grid = *c_.cells;
     const auto& cls = *c_.cell_class;
     int32_t n = n0;
     while (n <= n1) {
@@ -102,7 +102,7 @@ class Marcher {
         continue;
       }
       if (k == kConstantCell) {
-        closed_form(ray, grid.min(cell), end - n, acc);
+        closed_form(ray, (*c_.cell_value)[cell], end - n, acc);
         ++count.closed_form_runs;
         if (acc.a >= ert) return true;
         n = end;
@@ -145,7 +145,8 @@ class Marcher {
     }
   }
 
- private:
+ public:  // the pieces a fused marcher (fused_march.h) shares
+  const MarchContext& context() const { return c_; }
   // A sample's cost is mostly waiting for its corners: fetch them a sample ahead.
   void prefetch(int64_t at) const {
     const Float4* g = c_.gradients + at;
@@ -217,11 +218,24 @@ class Marcher {
 
   // Takes the sample whose cell is c; returns whether it added anything.
   bool sample(const RayGeometry::Ray& ray, const Corner& c, Partial& acc, MarchCounters& count) const {
+    float rgb[3], alpha, value;
+    if (!evaluate(ray, c, rgb, alpha, value, count)) return false;
+    const float w = (1.0f - acc.a) * alpha;
+    acc.r += w * rgb[0];
+    acc.g += w * rgb[1];
+    acc.b += w * rgb[2];
+    acc.a += w;
+    return true;
+  }
+
+  // Classifies and shades the sample whose cell is c (spec §5): its value, colour S and corrected
+  // opacity α; false when α = 0. Values and gradients come from the gradient volume when the
+  // context has one, otherwise values from the voxels.
+  bool evaluate(const RayGeometry::Ray& ray, const Corner& c, float rgb[3], float& alpha, float& value, MarchCounters& count) const {
     const float* f = c.f;
     const int64_t o = c.at;
-    float value, gx = 0, gy = 0, gz = 0;
-    const bool gradient = c_.shade || c_.gradient_opacity;
-    if (gradient) {
+    float gx = 0, gy = 0, gz = 0;
+    if (c_.gradients) {
       // Value and gradient together from the cell's corners (gradient_volume.h).
       const Float4* g = c_.gradients;
       const Float4 c00 = lerp4(g[o], g[o + sx_], f[0]);
@@ -235,24 +249,18 @@ class Marcher {
     }
     const TfTable::Entry e = c_.table->at(value);
     if (!(e.raw > 0.0f)) return false;
-    float alpha = e.rgba[3];
-    float sr = e.rgba[0], sg = e.rgba[1], sb = e.rgba[2];
-    if (gradient) {
+    alpha = e.rgba[3];
+    rgb[0] = e.rgba[0], rgb[1] = e.rgba[1], rgb[2] = e.rgba[2];
+    if (c_.shade || c_.gradient_opacity) {
       ++count.shaded;
-      const float wx = gx, wy = gy, wz = gz;  // the gradient volume holds world-space gradients
-      const float magnitude = std::sqrt(wx * wx + wy * wy + wz * wz);
+      const float magnitude = std::sqrt(gx * gx + gy * gy + gz * gz);  // world space (gradient_volume.h)
       if (c_.gradient_opacity) {
         const float raw = e.raw * static_cast<float>(c_.tf->gradient_factor_at(magnitude));
         if (!(raw > 0.0f)) return false;
         alpha = c_.table->correct(raw);
       }
-      if (c_.shade) shade(ray, wx, wy, wz, magnitude, sr, sg, sb);
+      if (c_.shade) shade(ray, gx, gy, gz, magnitude, rgb[0], rgb[1], rgb[2]);
     }
-    const float w = (1.0f - acc.a) * alpha;
-    acc.r += w * sr;
-    acc.g += w * sg;
-    acc.b += w * sb;
-    acc.a += w;
     return true;
   }
 

@@ -275,3 +275,82 @@ TEST(RayCaster, RejectsAFrameThatDoesNotMatchItsInfo) {
 
 }  // namespace
 }  // namespace render
+
+namespace render {
+namespace {
+
+// Adaptive rendering: τ = 0 is the exact image; a τ above the data's local variance composites
+// those regions at their mean in closed form — fewer samples, a bounded change of the image.
+TEST(RayCaster, AdaptiveToleranceTradesSamplesForExactness) {
+  auto seq = phantom(v4d::PhantomKind::kAbdomen, {48, 48, 24}, 1);
+  v4d::Volume volume;
+  ASSERT_TRUE(seq->read_step(0, volume).ok());
+  RenderSettings s = settings_for("mri-soft", 0, 4095, 48);
+  const BrickFrame frame = dense_frame(volume, seq->info());
+  RayCaster exact, zero, adaptive;
+  auto reference = exact.render(frame, s);
+  s.tau = 0;
+  auto same = zero.render(frame, s);
+  ASSERT_TRUE(reference.ok() && same.ok());
+  EXPECT_EQ(*reference, *same);
+  s.tau = 1e5;  // above the variance of the abdomen's noise (σ ≈ 0.03 · 4095 ≈ 120) and texture
+  auto approx = adaptive.render(frame, s);
+  ASSERT_TRUE(approx.ok());
+  EXPECT_LT(adaptive.last_stats().samples, exact.last_stats().samples);
+  EXPECT_GT(adaptive.last_stats().closed_form_runs, exact.last_stats().closed_form_runs);
+  EXPECT_GT(max_channel_difference(*reference, *approx), 0.0f)
+      << adaptive.last_stats().samples << " vs " << exact.last_stats().samples << " samples, runs "
+      << adaptive.last_stats().closed_form_runs << " vs " << exact.last_stats().closed_form_runs;
+  EXPECT_LT(max_channel_difference(*reference, *approx), 0.5f);
+  s.tau = -1;
+  EXPECT_FALSE(adaptive.render(frame, s).ok());
+}
+
+}  // namespace
+}  // namespace render
+
+namespace render {
+namespace {
+
+// Fusing a volume with itself, half and half, is the volume alone; fusing two volumes shows both.
+TEST(RayCaster, FusionMixesTwoRegisteredVolumes) {
+  auto heart = phantom(v4d::PhantomKind::kHeart, {40, 40, 24}, 1);
+  auto vessels = phantom(v4d::PhantomKind::kVessels, {40, 40, 24}, 1);
+  v4d::Volume a, b;
+  ASSERT_TRUE(heart->read_step(0, a).ok());
+  ASSERT_TRUE(vessels->read_step(0, b).ok());
+  RenderSettings s = settings_for("mri-soft", 0, 4095, 48);
+  s.ert_threshold = 1.0;
+  auto alone = render_regular(a, heart->info(), s);
+  Fusion self;
+  self.second_tf = s.tf;
+  auto fused_self = render_fused(a, a, heart->info(), s, self);
+  ASSERT_TRUE(alone.ok() && fused_self.ok()) << fused_self.status().to_string();
+  EXPECT_LE(max_channel_difference(*alone, *fused_self), 1e-5f);
+
+  // Heart in red, vessels in green: the fused image has both hues; weights (1, 0) give the heart.
+  Fusion two;
+  two.second_tf = s.tf;
+  for (auto& c : s.tf.colour) c = {c[0], 1, 0, 0};
+  for (auto& c : two.second_tf.colour) c = {c[0], 0, 1, 0};
+  auto red = render_regular(a, heart->info(), s);
+  auto mixed = render_fused(a, b, heart->info(), s, two);
+  ASSERT_TRUE(red.ok() && mixed.ok());
+  double r = 0, g = 0;
+  for (size_t i = 0; i < mixed->pixels.size(); i += 4) r += mixed->pixels[i], g += mixed->pixels[i + 1];
+  EXPECT_GT(r, 1.0);
+  EXPECT_GT(g, 1.0);
+  two.first_weight = {{0, 1}};
+  two.second_weight = {{0, 0}};
+  auto only_first = render_fused(a, b, heart->info(), s, two);
+  ASSERT_TRUE(only_first.ok());
+  EXPECT_LE(max_channel_difference(*red, *only_first), 1e-5f);
+
+  v4d::Volume small({8, 8, 8}, v4d::VoxelType::kU16);
+  EXPECT_FALSE(render_fused(a, small, heart->info(), s, two).ok());
+  two.first_weight = {{0, 2}};
+  EXPECT_FALSE(render_fused(a, b, heart->info(), s, two).ok());
+}
+
+}  // namespace
+}  // namespace render

@@ -196,6 +196,11 @@ PY
     expect_exit 2 "$v4d" render seq.mvd --tf nosuch
     expect_exit 1 "$v4d" render seq.mvd --range 0:2 --out single.png; expect_in 'need a folder' err
     expect_exit 1 "$v4d" render seq.mvd --renderer nosuch --time 0
+    # Fusion of two registered sequences; a size mismatch is refused.
+    expect_exit 0 "$v4d" phantom heart heart.nii.gz --size 40,40,24,2
+    expect_exit 0 "$v4d" render seq.mvd --range 0:2 --fuse heart.nii.gz --fuse-tf mri-soft --fuse-weights 0.6,0.4 --size 32x32 --out fused/ --quiet
+    [[ -s fused/step_0001.png ]] || fail "no fused frame"
+    expect_exit 1 "$v4d" render seq.mvd --time 0 --fuse heart --phantom-size 8,8,8,1; expect_in 'registered' err
     # The demo, small.
     expect_exit 0 "$v4d" demo --out demo --size 32,32,16,3 --image 32
     expect_in 'vessels-1pct.mvd | max-abs 1 %' out

@@ -131,7 +131,7 @@ int run_render(int argc, char** argv) {
   auto args = Args::parse(argc, argv,
                           {"--time", "--range", "--size", "--azimuth", "--elevation", "--zoom", "--perspective", "--tf",
                            "--mode", "--out", "--contact-sheet", "--threads", "--sample-distance", "--ert", "--renderer",
-                           "--phantom-size", "--block", "--repeat"},
+                           "--phantom-size", "--block", "--repeat", "--tau", "--fuse", "--fuse-tf", "--fuse-weights"},
                           {"--regular", "--no-reuse", "--print-tf", "--quiet"});
   if (!args.ok()) return usage_error(kName, args.status().message());
   if (args->wants_help()) return print_usage(kName);
@@ -148,6 +148,11 @@ int run_render(int argc, char** argv) {
     auto v = parse_double(*ert, "--ert");
     if (!v.ok() || !(*v > 0 && *v <= 1)) return usage_error(kName, "--ert takes a threshold in (0, 1]");
     settings.ert_threshold = *v;
+  }
+  if (auto tau = args->value("--tau")) {
+    auto v = parse_double(*tau, "--tau");
+    if (!v.ok() || !(*v >= 0)) return usage_error(kName, "--tau takes a variance ≥ 0 (stored units squared)");
+    settings.tau = *v;
   }
   std::unique_ptr<ThreadPool> pool;
   if (auto n = args->value("--threads")) {
@@ -281,7 +286,59 @@ int run_render(int argc, char** argv) {
 
   Status status;
   cycle_start = std::chrono::steady_clock::now();
-  if (regular) {
+  if (auto second_input = args->value("--fuse")) {
+    // Fusion: step t of IN with step t of the second sequence, whole rays.
+    auto second = open_source(*second_input, args->value("--phantom-size"));
+    if (!second.ok()) return fail(kName, second.status());
+    if ((*second)->info().dims != info.dims) {
+      return fail(kName, Status(ErrorCode::kInvalidArgument, "--fuse: " + *second_input + " is " + to_string((*second)->info().dims) +
+                                                                 ", not " + to_string(info.dims) + ": fusion needs registered volumes"));
+    }
+    render::Fusion fusion;
+    const std::string second_tf = args->value("--fuse-tf").value_or("grey");
+    if (std::filesystem::exists(second_tf) || second_tf.ends_with(".json")) {
+      auto tf = render::read_transfer_function(second_tf);
+      if (!tf.ok()) return fail(kName, tf.status());
+      fusion.second_tf = *tf;
+    } else {
+      if (auto s = (*second)->seek(range->first); !s.ok()) return fail(kName, s);
+      auto frame = (*second)->next();
+      if (!frame.ok()) return fail(kName, frame.status());
+      const auto r = value_range(*(*frame)->volume);
+      auto tf = render::preset_transfer_function(second_tf, r[0], r[1]);
+      if (!tf.ok()) return usage_error(kName, tf.status().message());
+      fusion.second_tf = *tf;
+    }
+    if (auto w = args->value("--fuse-weights")) {
+      const auto comma = w->find(',');
+      auto w1 = parse_double(w->substr(0, comma), "--fuse-weights");
+      auto w2 = comma == std::string::npos ? w1 : parse_double(w->substr(comma + 1), "--fuse-weights");
+      if (!w1.ok() || !w2.ok() || comma == std::string::npos) return usage_error(kName, "--fuse-weights takes W1,W2 in [0, 1]");
+      fusion.first_weight = {{0, *w1}};
+      fusion.second_weight = {{0, *w2}};
+    }
+    status = (*source)->seek(range->first);
+    if (status.ok()) status = (*second)->seek(range->first);
+    for (uint32_t i = 0; status.ok() && i < range->count; ++i) {
+      auto start = std::chrono::steady_clock::now();
+      auto a = (*source)->next();
+      if (!a.ok()) {
+        status = a.status();
+        break;
+      }
+      auto b = (*second)->next();
+      if (!b.ok()) {
+        status = b.status();
+        break;
+      }
+      render::PlaybackTiming timing;
+      timing.decode_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      start = std::chrono::steady_clock::now();
+      auto image = render::render_fused(*(*a)->volume, *(*b)->volume, info, settings, fusion);
+      timing.render_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      status = image.ok() ? sink(**a, *image, timing) : image.status();
+    }
+  } else if (regular) {
     // The baseline: every step decoded to a dense volume and ray cast whole.
     status = (*source)->seek(range->first);
     for (uint32_t i = 0; status.ok() && i < range->count; ++i) {

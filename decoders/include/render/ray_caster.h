@@ -16,13 +16,18 @@
 // would have to be cast again, reuse costs more than it saves: the frame is rendered by marching whole
 // rays (equal within rounding) and reuse resumes after a frame that changes less.
 //
+// With settings.tau > 0 (adaptive rendering, thesis 3.3.3) 8³ cells whose voxel variance is at most
+// tau are composited in closed form at their mean: faster, and no longer the reference image.
+//
 // render_regular is the baseline a user would otherwise run: the same kernel over the dense volume
 // in one pass per ray, min–max skipping and ERT, with no bricks, no closed form and no reuse.
 #ifndef RENDER_RAY_CASTER_H_
 #define RENDER_RAY_CASTER_H_
 
 #include <cstdint>
+#include <array>
 #include <memory>
+#include <vector>
 
 #include "render/renderer.h"
 
@@ -73,6 +78,19 @@ v4d::Result<v4d::ImageRgbaF> render_regular(const v4d::Volume& volume, const v4d
                                             const RenderSettings& settings, RenderStats* stats = nullptr);
 // The options that make a RayCaster the regular ray-caster (for frames of one volume).
 RayCasterOptions regular_ray_caster_options();
+
+// Multimodality fusion (thesis appendix B, spec/rendering.md §5): a second volume of the same
+// geometry, registered to the first, with its own transfer function; each sample mixes the two
+// with integration factors α(v1), β(v2) (scaled to α + β = 1 where they sum above 1).
+struct Fusion {
+  TransferFunction second_tf;
+  // (value, factor) control points, factors in [0, 1], piecewise linear; empty = 0.5 everywhere.
+  std::vector<std::array<double, 2>> first_weight, second_weight;
+};
+// Renders the fused pair with whole rays (no partials), shading each volume with its own TF's
+// coefficients; settings.tf is the first volume's.
+v4d::Result<v4d::ImageRgbaF> render_fused(const v4d::Volume& first, const v4d::Volume& second, const v4d::VolumeInfo& info,
+                                          const RenderSettings& settings, const Fusion& fusion, RenderStats* stats = nullptr);
 
 }  // namespace render
 

@@ -28,6 +28,9 @@ struct RenderSettings {
   TransferFunction tf;
   RenderMode mode = RenderMode::kComposite;
   double ert_threshold = 0.99;             // early ray termination; 1 = off
+  // Adaptive rendering (thesis 3.3.3), for renderers that support it: regions whose voxel
+  // variance is at most tau (stored units²) render as their mean, in closed form. 0 = exact.
+  double tau = 0;
   std::array<double, 3> background{0, 0, 0};
   v4d::ThreadPool* pool = nullptr;         // nullptr = v4d::default_thread_pool()
 };
