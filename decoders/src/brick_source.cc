@@ -21,16 +21,17 @@ bool box_differs(const v4d::Volume& a, const v4d::Volume& b, const VoxelBox& box
   return false;
 }
 
-// The 8³ pieces of `boxes` where a and b differ.
-std::vector<VoxelBox> refine_changes(const v4d::Volume& a, const v4d::Volume& b, const std::vector<VoxelBox>& boxes) {
-  constexpr uint32_t kPiece = 8;
+// The pieces (cubes of `edge` voxels on each box's own grid, clipped to it) of `boxes` where a
+// and b differ.
+std::vector<VoxelBox> refine_changes(const v4d::Volume& a, const v4d::Volume& b, const std::vector<VoxelBox>& boxes,
+                                     uint32_t edge = 8) {
   std::vector<VoxelBox> out;
   for (const VoxelBox& box : boxes) {
     const v4d::Dims o = box.origin, e = box.extent;
-    for (uint32_t z = o.z; z < o.z + e.z; z += kPiece)
-      for (uint32_t y = o.y; y < o.y + e.y; y += kPiece)
-        for (uint32_t x = o.x; x < o.x + e.x; x += kPiece) {
-          const VoxelBox piece{{x, y, z}, {std::min(kPiece, o.x + e.x - x), std::min(kPiece, o.y + e.y - y), std::min(kPiece, o.z + e.z - z)}};
+    for (uint32_t z = o.z; z < o.z + e.z; z += edge)
+      for (uint32_t y = o.y; y < o.y + e.y; y += edge)
+        for (uint32_t x = o.x; x < o.x + e.x; x += edge) {
+          const VoxelBox piece{{x, y, z}, {std::min(edge, o.x + e.x - x), std::min(edge, o.y + e.y - y), std::min(edge, o.z + e.z - z)}};
           if (box_differs(a, b, piece)) out.push_back(piece);
         }
   }
@@ -87,8 +88,6 @@ class SourceBase : public BrickSource {
   bool have_previous_ = false;
 };
 
-VoxelBox to_box(v4d::Dims origin, v4d::Dims extent) { return VoxelBox{origin, extent}; }
-
 class MvdSource final : public SourceBase {
  public:
   explicit MvdSource(std::unique_ptr<mvd::Reader> reader) : reader_(std::move(reader)) {}
@@ -110,7 +109,7 @@ class MvdSource final : public SourceBase {
     tracked = step->gov == last_gov_;
     last_gov_ = step->gov;
     for (uint64_t loc = 0; loc < step->table.size(); ++loc) {
-      const VoxelBox box = to_box(reader_->block_origin(loc), reader_->block_shape(loc));
+      const VoxelBox box = VoxelBox{reader_->block_origin(loc), reader_->block_shape(loc)};
       const bool changed = step->changed[loc] != 0;
       if (tracked && changed) frame.changed.push_back(box);
       const uint32_t index = step->table[loc];
@@ -144,23 +143,21 @@ class DlloSource final : public SourceBase {
     const dllo::Forest& forest = reader_->forest();
     // A key frame or dense step replaces the whole tree: compare voxels instead.
     tracked = step->kind == dllo::StepKind::kDelta;
+    // Leaves named in this delta changed; all others kept their voxels.
+    std::vector<uint64_t> changed_orders;
     if (tracked) {
       for (const dllo::OctantKey& key : step->changed) {
         if (!forest.contains(key)) continue;
         const dllo::Box b = forest.box(key);
-        frame.changed.push_back(to_box(b.origin, b.extent));
+        frame.changed.push_back(VoxelBox{b.origin, b.extent});
+        changed_orders.push_back(forest.order(key));
       }
-    }
-    // Leaves named in this delta changed; all others kept their voxels.
-    std::vector<uint64_t> changed_orders;
-    if (tracked) {
-      for (const dllo::OctantKey& key : step->changed) if (forest.contains(key)) changed_orders.push_back(forest.order(key));
       std::sort(changed_orders.begin(), changed_orders.end());
     }
     for (const auto& [order, leaf] : reader_->leaves()) {
       const dllo::Box b = forest.box(leaf.key);
       const bool changed = !tracked || std::binary_search(changed_orders.begin(), changed_orders.end(), order);
-      frame.bricks.push_back({to_box(b.origin, b.extent),
+      frame.bricks.push_back({VoxelBox{b.origin, b.extent},
                               leaf.kind == dllo::LeafKind::kHomogeneous ? BrickKind::kHomogeneous : BrickKind::kVoxels,
                               leaf.value, changed});
     }
@@ -227,18 +224,9 @@ v4d::Result<std::unique_ptr<BrickSource>> open_brick_source(const std::filesyste
 }
 
 std::vector<VoxelBox> changed_regions(const v4d::Volume& a, const v4d::Volume& b, uint32_t edge) {
-  const v4d::Dims d = b.dims();
-  if (a.dims() != d || a.type() != b.type()) return {VoxelBox{{0, 0, 0}, d}};
-  std::vector<VoxelBox> out;
-  for (uint32_t z0 = 0; z0 < d.z; z0 += edge) {
-    for (uint32_t y0 = 0; y0 < d.y; y0 += edge) {
-      for (uint32_t x0 = 0; x0 < d.x; x0 += edge) {
-        const VoxelBox box{{x0, y0, z0}, {std::min(edge, d.x - x0), std::min(edge, d.y - y0), std::min(edge, d.z - z0)}};
-        if (box_differs(a, b, box)) out.push_back(box);
-      }
-    }
-  }
-  return out;
+  const VoxelBox whole{{0, 0, 0}, b.dims()};
+  if (a.dims() != b.dims() || a.type() != b.type()) return {whole};
+  return refine_changes(a, b, {whole}, edge);
 }
 
 }  // namespace render

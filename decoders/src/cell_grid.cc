@@ -15,6 +15,24 @@ uint32_t count_along(uint32_t voxels, uint32_t shift) { return (voxels + (1u << 
 
 }  // namespace
 
+void mark_touched(const VoxelBox& box, uint32_t reach, uint32_t edge, v4d::Dims grid, std::vector<uint8_t>& mark) {
+  if (box.extent.x == 0 || box.extent.y == 0 || box.extent.z == 0) return;
+  auto lo = [&](uint32_t o) { return (o > reach ? o - reach : 0) / edge; };
+  auto hi = [&](uint32_t o, uint32_t e, uint32_t n) {
+    return static_cast<uint32_t>(std::min<uint64_t>((uint64_t{o} + e - 1 + reach) / edge, n - 1));
+  };
+  for (uint32_t z = lo(box.origin.z); z <= hi(box.origin.z, box.extent.z, grid.z); ++z)
+    for (uint32_t y = lo(box.origin.y); y <= hi(box.origin.y, box.extent.y, grid.y); ++y)
+      for (uint32_t x = lo(box.origin.x); x <= hi(box.origin.x, box.extent.x, grid.x); ++x)
+        mark[(uint64_t{z} * grid.y + y) * grid.x + x] = 1;
+}
+
+bool mostly_changed(const std::vector<VoxelBox>& changed, const v4d::Volume& volume) {
+  uint64_t voxels = 0;
+  for (const VoxelBox& box : changed) voxels += box.extent.voxel_count();
+  return voxels >= volume.voxel_count() / 4;
+}
+
 // The grid is built in two levels so that the volume is read once: the raw min and max of every
 // 4³ sub-cell, then each cell's from the 4×4×4 sub-cells around it (its own 2×2×2 and one ring:
 // voxels 8c − 4 .. 8c + 11 per axis, which holds the 8c − kReach .. 8c + 7 + kReach a cell's
@@ -41,31 +59,16 @@ void CellGrid::build(const v4d::Volume& volume, v4d::ThreadPool& pool) {
 }
 
 void CellGrid::update(const v4d::Volume& volume, const std::vector<VoxelBox>& changed, v4d::ThreadPool& pool) {
-  if (volume.dims() != dims_ || min_.empty()) {
+  if (volume.dims() != dims_ || min_.empty() || mostly_changed(changed, volume)) {
     build(volume, pool);
     return;
   }
-  uint64_t changed_voxels = 0;
-  for (const VoxelBox& box : changed) changed_voxels += box.extent.voxel_count();
-  if (changed_voxels >= volume.voxel_count() / 4) {
-    build(volume, pool);
-    return;
-  }
+  // A sub-cell holds raw values; a cell reads sub-cells 2c − 1 .. 2c + 2, i.e. voxels within one
+  // sub-cell edge of its own.
   std::vector<uint8_t> sub_mark(sub_min_.size(), 0), cell_mark(min_.size(), 0);
   for (const VoxelBox& box : changed) {
-    if (box.extent.x == 0 || box.extent.y == 0 || box.extent.z == 0) continue;
-    const uint32_t s0[3] = {box.origin.x >> kSubShift, box.origin.y >> kSubShift, box.origin.z >> kSubShift};
-    const uint32_t s1[3] = {(box.origin.x + box.extent.x - 1) >> kSubShift, (box.origin.y + box.extent.y - 1) >> kSubShift,
-                            (box.origin.z + box.extent.z - 1) >> kSubShift};
-    for (uint32_t z = s0[2]; z <= s1[2]; ++z)
-      for (uint32_t y = s0[1]; y <= s1[1]; ++y)
-        for (uint32_t x = s0[0]; x <= s1[0]; ++x) sub_mark[(uint64_t{z} * subs_.y + y) * subs_.x + x] = 1;
-    // Cell c reads sub-cells 2c − 1 .. 2c + 2.
-    auto c_lo = [](uint32_t s) { return s >= 2 ? (s - 2 + 1) / 2 : 0; };
-    auto c_hi = [](uint32_t s, uint32_t n) { return std::min<uint32_t>((s + 1) / 2, n - 1); };
-    for (uint32_t z = c_lo(s0[2]); z <= c_hi(s1[2], cells_.z); ++z)
-      for (uint32_t y = c_lo(s0[1]); y <= c_hi(s1[1], cells_.y); ++y)
-        for (uint32_t x = c_lo(s0[0]); x <= c_hi(s1[0], cells_.x); ++x) cell_mark[index(x, y, z)] = 1;
+    mark_touched(box, 0, kSubEdge, subs_, sub_mark);
+    mark_touched(box, kSubEdge, kCellEdge, cells_, cell_mark);
   }
   std::vector<uint64_t> subs, cells;
   for (uint64_t i = 0; i < sub_mark.size(); ++i) if (sub_mark[i]) subs.push_back(i);

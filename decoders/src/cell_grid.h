@@ -26,6 +26,13 @@ inline constexpr uint32_t kStencilReach = 2;  // a sample owned by voxel v reads
 inline constexpr uint32_t kAttributionSlack = 1;
 inline constexpr uint32_t kReach = kStencilReach + kAttributionSlack;
 
+// Marks, in `mark` (x fastest over a grid of `grid` cells of `edge` voxels), every cell that holds
+// a voxel of `box` grown by `reach` voxels on every side. Empty boxes mark nothing.
+void mark_touched(const VoxelBox& box, uint32_t reach, uint32_t edge, v4d::Dims grid, std::vector<uint8_t>& mark);
+// Whether `changed` covers at least a quarter of the volume's voxels: then one pass over
+// everything beats many small updates.
+bool mostly_changed(const std::vector<VoxelBox>& changed, const v4d::Volume& volume);
+
 class CellGrid {
  public:
   // Computes every cell of `volume`.

@@ -1,5 +1,7 @@
 #include "gradient_volume.h"
 
+#include "cell_grid.h"
+
 #include <algorithm>
 
 namespace render::internal {
@@ -25,24 +27,13 @@ v4d::Status GradientVolume::build(const v4d::Volume& volume, const std::array<fl
 v4d::Status GradientVolume::update(const v4d::Volume& volume, const std::array<float, 9>& to_world,
                                    const std::vector<VoxelBox>& changed, v4d::ThreadPool& pool, uint64_t max_bytes) {
   if (volume.dims() != dims_ || size_ == 0 || to_world != to_world_) return build(volume, to_world, pool, max_bytes);
-  // Where much changed, one pass over everything beats many small boxes.
-  uint64_t changed_voxels = 0;
-  for (const VoxelBox& box : changed) changed_voxels += box.extent.voxel_count();
-  if (changed_voxels >= volume.voxel_count() / 4) return build(volume, to_world, pool, max_bytes);
+  if (mostly_changed(changed, volume)) return build(volume, to_world, pool, max_bytes);
   // A voxel's central difference reads its neighbours: recompute the changed boxes grown by one
   // voxel, as the disjoint 8³ pieces they touch, one task per piece.
   constexpr uint32_t kPiece = 8;
   const v4d::Dims pieces{(dims_.x + kPiece - 1) / kPiece, (dims_.y + kPiece - 1) / kPiece, (dims_.z + kPiece - 1) / kPiece};
   std::vector<uint8_t> mark(pieces.voxel_count(), 0);
-  for (const VoxelBox& box : changed) {
-    if (box.extent.x == 0 || box.extent.y == 0 || box.extent.z == 0) continue;
-    auto lo = [](uint32_t o) { return (o > 0 ? o - 1 : 0) / kPiece; };
-    auto hi = [](uint32_t o, uint32_t e, uint32_t n) { return std::min<uint32_t>((o + e) / kPiece, n - 1); };
-    for (uint32_t z = lo(box.origin.z); z <= hi(box.origin.z, box.extent.z, pieces.z); ++z)
-      for (uint32_t y = lo(box.origin.y); y <= hi(box.origin.y, box.extent.y, pieces.y); ++y)
-        for (uint32_t x = lo(box.origin.x); x <= hi(box.origin.x, box.extent.x, pieces.x); ++x)
-          mark[(uint64_t{z} * pieces.y + y) * pieces.x + x] = 1;
-  }
+  for (const VoxelBox& box : changed) mark_touched(box, 1, kPiece, pieces, mark);
   std::vector<uint64_t> todo;
   for (uint64_t i = 0; i < mark.size(); ++i) if (mark[i]) todo.push_back(i);
   pool.parallel_for(todo.size(), [&](size_t i) {

@@ -92,7 +92,6 @@ v4d::Result<std::unique_ptr<Prepared>> prepare(const v4d::Volume& volume, const 
   c.cell_value = &p->cell_value;
   c.table = p->table.get();
   c.tf = &tf;
-  c.mode = settings.mode;
   c.shade = tf.shading.enabled && settings.mode == RenderMode::kComposite;
   c.gradient_opacity = !tf.gradient_opacity.empty() && settings.mode == RenderMode::kComposite;
   if ((c.shade || c.gradient_opacity) && !c.gradients) return Status(ErrorCode::kInternal, "render: gradients were not prepared");
@@ -288,16 +287,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
   s.gradients_valid = gradients;
   if (same) {
     // A block's runs read voxels up to the stencil's reach beyond it.
-    constexpr uint32_t r = internal::kReach;
-    for (const VoxelBox& box : frame.changed) {
-      if (box.extent.x == 0 || box.extent.y == 0 || box.extent.z == 0) continue;
-      auto lo = [&](uint32_t o) { return (o > r ? o - r : 0) / edge; };
-      auto hi = [&](uint32_t o, uint32_t e, uint32_t n) { return std::min<uint64_t>((uint64_t{o} + e - 1 + r) / edge, n - 1); };
-      for (uint64_t z = lo(box.origin.z); z <= hi(box.origin.z, box.extent.z, blocks.z); ++z)
-        for (uint64_t y = lo(box.origin.y); y <= hi(box.origin.y, box.extent.y, blocks.y); ++y)
-          for (uint64_t x = lo(box.origin.x); x <= hi(box.origin.x, box.extent.x, blocks.x); ++x)
-            dirty_block[(z * blocks.y + y) * blocks.x + x] = 1;
-    }
+    for (const VoxelBox& box : frame.changed) internal::mark_touched(box, internal::kReach, edge, blocks, dirty_block);
   }
   for (uint8_t d : dirty_block) s.stats.blocks_dirty += d;
 

@@ -33,7 +33,6 @@ struct MarchContext {
   const std::vector<float>* cell_value = nullptr;    // the value of each constant cell
   const TfTable* table = nullptr;
   const TransferFunction* tf = nullptr;
-  RenderMode mode = RenderMode::kComposite;
   bool shade = false, gradient_opacity = false;
   float ambient = 0, diffuse = 0, specular = 0;
   float flat_epsilon = 0;

@@ -42,19 +42,18 @@ struct Row {
 // Decodes every step of an encoded file, timing it, and measures it against the original.
 template <class Reader>
 Status decode_and_measure(std::vector<uint8_t> bytes, InMemorySequence& original, Row& row) {
-  const auto start = Clock::now();
+  auto start = Clock::now();
   V4D_ASSIGN_OR_RETURN(auto reader, Reader::open(make_memory_source(std::move(bytes))));
+  row.decode_ms = ms_since(start);
   ErrorAccumulator error;
   Volume volume;
-  std::vector<Volume> decoded;
   for (uint32_t t = 0; t < original.step_count(); ++t) {
-    V4D_ASSIGN_OR_RETURN(auto frame, reader->next());
-    (void)frame;
+    start = Clock::now();
+    V4D_RETURN_IF_ERROR(reader->next().status());
     V4D_RETURN_IF_ERROR(reader->reconstruct(volume));
-    decoded.push_back(volume);
+    row.decode_ms += ms_since(start);  // the comparison is not decoding
+    V4D_RETURN_IF_ERROR(error.add(original.step(t), volume));
   }
-  row.decode_ms = ms_since(start);
-  for (uint32_t t = 0; t < original.step_count(); ++t) V4D_RETURN_IF_ERROR(error.add(original.step(t), decoded[t]));
   const ErrorStats stats = error.stats(phantom_full_scale(original.info().type));
   row.max_abs = stats.max_abs_error;
   row.psnr = stats.psnr_db;
@@ -109,12 +108,13 @@ int run_demo(int argc, char** argv) {
   std::vector<uint8_t> mvd_lossy;
   for (const bool lossy : {false, true}) {
     for (const char* format : {"mvd", "dllo"}) {
+      const bool is_mvd = std::string(format) == "mvd";
       Row row;
       row.mode = lossy ? "max-abs 1 %" : "lossless";
       row.file = std::string(phantom_kind_name(phantom.kind)) + (lossy ? "-1pct." : "-lossless.") + format;
       const auto start = Clock::now();
       Result<std::vector<uint8_t>> bytes = Status(ErrorCode::kInternal, "unset");
-      if (std::string(format) == "mvd") {
+      if (is_mvd) {
         mvd::EncoderOptions o;
         o.mode = lossy ? mvd::ErrorMode::kMaxAbs : mvd::ErrorMode::kLossless;
         o.error_bound = lossy ? bound : 0;
@@ -130,8 +130,8 @@ int run_demo(int argc, char** argv) {
       row.bytes = bytes->size();
       auto written = write_file_atomically(out / row.file, *bytes);
       if (!written.ok()) return fail(kName, written);
-      if (lossy && std::string(format) == "mvd") mvd_lossy = *bytes;
-      const Status measured = std::string(format) == "mvd" ? decode_and_measure<mvd::Reader>(*bytes, original, row)
+      if (lossy && is_mvd) mvd_lossy = *bytes;
+      const Status measured = is_mvd ? decode_and_measure<mvd::Reader>(*bytes, original, row)
                                                            : decode_and_measure<dllo::Reader>(*bytes, original, row);
       if (!measured.ok()) return fail(kName, measured);
       rows.push_back(row);

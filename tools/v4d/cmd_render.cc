@@ -27,6 +27,10 @@ namespace {
 
 constexpr const char* kName = "render";
 
+double ms_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
 // The smallest and largest voxel value of a volume (NaN ignored).
 std::array<double, 2> value_range(const Volume& volume) {
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
@@ -119,6 +123,21 @@ Result<std::filesystem::path> frame_path(const std::string& out, uint32_t step, 
   return std::filesystem::path(out) / name;
 }
 
+// A transfer function named on the command line: a JSON file, or a preset over the value range of
+// step `step` of `source`. kNotFound for a name that is neither (a usage error).
+Result<render::TransferFunction> resolve_tf(const std::string& name, render::BrickSource& source, uint32_t step) {
+  if (std::filesystem::exists(name) || name.ends_with(".json")) return render::read_transfer_function(name);
+  const auto& presets = render::preset_names();
+  if (std::find(presets.begin(), presets.end(), name) == presets.end()) {
+    return Status(ErrorCode::kNotFound, "unknown transfer function preset '" + name +
+                                            "' (presets: grey, ct-bone, mri-soft, vessels, or a .json file)");
+  }
+  V4D_RETURN_IF_ERROR(source.seek(step));
+  V4D_ASSIGN_OR_RETURN(const render::BrickFrame* frame, source.next());
+  const auto r = value_range(*frame->volume);
+  return render::preset_transfer_function(name, r[0], r[1]);
+}
+
 Status write_image(const ImageRgbaF& image, const std::filesystem::path& path) {
   if (path.extension() == ".exr") return write_exr(image, path, ExrPixelType::kFloat);
   if (path.extension() == ".png") return write_png(to_rgba8(image), path);
@@ -178,19 +197,10 @@ int run_render(int argc, char** argv) {
   if (!range.ok()) return usage_error(kName, range.status().message());
 
   // The TF: a file, or a preset over the value range of the first step rendered.
-  const std::string tf_name = args->value("--tf").value_or("vessels");
-  if (std::filesystem::exists(tf_name) || tf_name.ends_with(".json")) {
-    auto tf = render::read_transfer_function(tf_name);
-    if (!tf.ok()) return fail(kName, tf.status());
+  if (auto tf = resolve_tf(args->value("--tf").value_or("vessels"), **source, range->first); tf.ok()) {
     settings.tf = *tf;
   } else {
-    if (auto s = (*source)->seek(range->first); !s.ok()) return fail(kName, s);
-    auto frame = (*source)->next();
-    if (!frame.ok()) return fail(kName, frame.status());
-    const auto r = value_range(*(*frame)->volume);
-    auto tf = render::preset_transfer_function(tf_name, r[0], r[1]);
-    if (!tf.ok()) return usage_error(kName, tf.status().message() + " (presets: grey, ct-bone, mri-soft, vessels, or a .json file)");
-    settings.tf = *tf;
+    return tf.status().code() == ErrorCode::kNotFound ? usage_error(kName, tf.status().message()) : fail(kName, tf.status());
   }
   if (args->has("--print-tf")) std::printf("%s", render::to_json(settings.tf).c_str());
 
@@ -217,8 +227,7 @@ int run_render(int argc, char** argv) {
   auto cycle_start = std::chrono::steady_clock::now();
   double first_cycle_ms = 0, total_cycle_ms = 0;
   auto sink = [&](const render::BrickFrame& frame, const ImageRgbaF& image, const render::PlaybackTiming& timing) -> Status {
-    const auto now = std::chrono::steady_clock::now();
-    const double cycle_ms = std::chrono::duration<double, std::milli>(now - cycle_start).count();
+    const double cycle_ms = ms_since(cycle_start);
     total_cycle_ms += cycle_ms;
     if (done == 0) first_cycle_ms = cycle_ms;
     if (done == 0) first_render_ms = timing.render_ms;
@@ -266,7 +275,7 @@ int run_render(int argc, char** argv) {
       settings.camera.azimuth = azimuth + (i % 2 ? 0.01 : -0.01);
       const auto start = std::chrono::steady_clock::now();
       auto image = caster.render(**frame, settings);
-      times.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+      times.push_back(ms_since(start));
       if (!image.ok()) return fail(kName, image.status());
       last = std::move(*image);
     }
@@ -295,19 +304,10 @@ int run_render(int argc, char** argv) {
                                                                  ", not " + to_string(info.dims) + ": fusion needs registered volumes"));
     }
     render::Fusion fusion;
-    const std::string second_tf = args->value("--fuse-tf").value_or("grey");
-    if (std::filesystem::exists(second_tf) || second_tf.ends_with(".json")) {
-      auto tf = render::read_transfer_function(second_tf);
-      if (!tf.ok()) return fail(kName, tf.status());
+    if (auto tf = resolve_tf(args->value("--fuse-tf").value_or("grey"), **second, range->first); tf.ok()) {
       fusion.second_tf = *tf;
     } else {
-      if (auto s = (*second)->seek(range->first); !s.ok()) return fail(kName, s);
-      auto frame = (*second)->next();
-      if (!frame.ok()) return fail(kName, frame.status());
-      const auto r = value_range(*(*frame)->volume);
-      auto tf = render::preset_transfer_function(second_tf, r[0], r[1]);
-      if (!tf.ok()) return usage_error(kName, tf.status().message());
-      fusion.second_tf = *tf;
+      return tf.status().code() == ErrorCode::kNotFound ? usage_error(kName, tf.status().message()) : fail(kName, tf.status());
     }
     if (auto w = args->value("--fuse-weights")) {
       const auto comma = w->find(',');
@@ -332,10 +332,10 @@ int run_render(int argc, char** argv) {
         break;
       }
       render::PlaybackTiming timing;
-      timing.decode_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      timing.decode_ms = ms_since(start);
       start = std::chrono::steady_clock::now();
       auto image = render::render_fused(*(*a)->volume, *(*b)->volume, info, settings, fusion);
-      timing.render_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      timing.render_ms = ms_since(start);
       status = image.ok() ? sink(**a, *image, timing) : image.status();
     }
   } else if (regular) {
@@ -349,10 +349,10 @@ int run_render(int argc, char** argv) {
         break;
       }
       render::PlaybackTiming timing;
-      timing.decode_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      timing.decode_ms = ms_since(start);
       start = std::chrono::steady_clock::now();
       auto image = render::render_regular(*(*frame)->volume, info, settings, &regular_stats);
-      timing.render_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      timing.render_ms = ms_since(start);
       status = image.ok() ? sink(**frame, *image, timing) : image.status();
     }
   } else {
