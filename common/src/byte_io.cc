@@ -83,6 +83,12 @@ bool ByteReader::check(bool condition, ErrorCode code, const char* field,
   return condition && ok();
 }
 
+bool ByteReader::check_at(bool condition, ErrorCode code, uint64_t at, const char* field,
+                          const std::string& message) {
+  if (!condition && status_.ok()) status_ = Status(code, message, static_cast<int64_t>(at), field);
+  return condition && ok();
+}
+
 bool ByteReader::reserved_zero(uint64_t value, const char* field) {
   return check(value == 0, ErrorCode::kCorrupt, field, "reserved, must be zero");
 }

@@ -60,11 +60,15 @@ Result<GovHeader> parse_gov_header(std::span<const uint8_t> bytes, uint64_t offs
   g.step_count = r.u32("step_count");
   g.gov_size = r.u64("gov_size");
   g.item_count = r.u32("item_count");
-  for (int i = 0; i < 4; ++i) r.reserved_zero(r.u32("reserved"), "reserved");
+  r.skip(16, "reserved");
   (void)r.u32("gov_header_crc32");
   if (!r.ok()) return r.status();
+  // The CRC first: damage is then reported as damage, not as whatever field it happened to hit.
   V4D_RETURN_ERROR_IF(!trailing_crc32_ok(bytes.first(kGovHeaderSize)), ErrorCode::kChecksumMismatch,
                       "GOV header CRC-32 does not match", static_cast<int64_t>(offset + 44), "gov_header_crc32");
+  ByteReader reserved(bytes.subspan(28, 16), offset + 28);
+  for (int i = 0; i < 4; ++i) reserved.reserved_zero(reserved.u32("reserved"), "reserved");
+  if (!reserved.ok()) return reserved.status();
   V4D_RETURN_ERROR_IF(g.step_count < 1, ErrorCode::kCorrupt, "a GOV must hold at least one step",
                       static_cast<int64_t>(offset + 12), "step_count");
   V4D_RETURN_ERROR_IF(g.gov_size < kGovHeaderSize + g.step_count * uint64_t{min_step_record}, ErrorCode::kCorrupt,

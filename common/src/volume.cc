@@ -1,6 +1,7 @@
 #include "v4d/volume.h"
 
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -73,6 +74,18 @@ Affine scaling_affine(const std::array<double, 3>& spacing) {
   for (int i = 0; i < 3; ++i) a[i][i] = spacing[i];
   a[3][3] = 1.0;
   return a;
+}
+
+bool is_voxel_value(double v, VoxelType type) {
+  switch (type) {
+    case VoxelType::kU8: return v >= 0 && v <= 255 && v == std::floor(v);
+    case VoxelType::kU16: return v >= 0 && v <= 65535 && v == std::floor(v);
+    case VoxelType::kI16: return v >= -32768 && v <= 32767 && v == std::floor(v);
+    case VoxelType::kF32:
+      return std::isfinite(v) && std::fabs(v) <= std::numeric_limits<float>::max() &&
+             static_cast<double>(static_cast<float>(v)) == v;
+  }
+  return false;
 }
 
 Status VolumeInfo::validate() const {

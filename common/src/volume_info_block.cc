@@ -1,5 +1,7 @@
 #include "v4d/volume_info_block.h"
 
+#include <cmath>
+
 #include <string>
 
 namespace v4d {
@@ -26,17 +28,28 @@ void write_volume_info_block(ByteWriter& w, const VolumeInfo& info) {
 }
 
 void read_volume_info_block(ByteReader& r, VolumeInfo& info) {
-  for (double& s : info.spacing) s = r.f64("spacing");
+  // Each number is checked where it was read, so that an error names its field and offset.
+  auto number = [&r](const char* field, bool (*valid)(double), const char* message) {
+    const uint64_t at = r.offset();
+    const double v = r.f64(field);
+    if (r.ok()) r.check_at(valid(v), ErrorCode::kCorrupt, at, field, message);
+    return v;
+  };
+  auto finite = [](double v) { return std::isfinite(v); };
+  for (double& s : info.spacing) {
+    s = number("spacing", [](double v) { return std::isfinite(v) && v > 0; }, "voxel spacing must be finite and positive");
+  }
   const uint8_t spatial_unit = r.u8("spatial_unit");
   const uint8_t time_unit = r.u8("time_unit");
   for (int i = 0; i < 6; ++i) r.reserved_zero(r.u8("reserved1"), "reserved1");
   for (auto& row : info.voxel_to_world) {
-    for (double& v : row) v = r.f64("voxel_to_world");
+    for (double& v : row) v = number("voxel_to_world", finite, "voxel-to-world affine has a non-finite entry");
   }
-  info.time_step = r.f64("time_step");
-  info.time_offset = r.f64("time_offset");
-  info.scale_slope = r.f64("scale_slope");
-  info.scale_intercept = r.f64("scale_intercept");
+  info.time_step = number("time_step", [](double v) { return std::isfinite(v) && v >= 0; },
+                          "time step must be finite and non-negative");
+  info.time_offset = number("time_offset", finite, "time offset must be finite");
+  info.scale_slope = number("scale_slope", finite, "value scaling must be finite");
+  info.scale_intercept = number("scale_intercept", finite, "value scaling must be finite");
   r.check(spatial_unit <= 3 && time_unit <= 6, ErrorCode::kCorrupt, "units", "unknown unit code");
   if (!r.ok()) return;
   info.spatial_unit = static_cast<SpatialUnit>(spatial_unit);

@@ -96,6 +96,8 @@ Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& o, EncodeSt
   V4D_RETURN_ERROR_IF(o.mode != ErrorMode::kLossless && (!std::isfinite(o.error_bound) || o.error_bound < 0),
                       ErrorCode::kInvalidArgument, "the error bound must be finite and ≥ 0");
   V4D_RETURN_ERROR_IF(o.gov_length < 1, ErrorCode::kInvalidArgument, "gov_length must be ≥ 1");
+  V4D_RETURN_ERROR_IF(!v4d::is_voxel_value(o.background, info.type), ErrorCode::kInvalidArgument,
+                      "the background must be a value of the voxel type");
   double bound = o.mode == ErrorMode::kMaxAbs ? o.error_bound : 0;
   if (info.type != v4d::VoxelType::kF32) bound = std::floor(bound);
   const double ned = o.mode == ErrorMode::kNed ? o.error_bound : 0;

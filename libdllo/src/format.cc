@@ -83,8 +83,8 @@ v4d::Result<FileHeader> parse_file_header(std::span<const uint8_t> bytes) {
                       "levels out of range (min_leaf_level ≤ root_level ≤ 10)", 34, "root_level");
   V4D_RETURN_ERROR_IF(h.step_count < 1, ErrorCode::kCorrupt, "step_count must be ≥ 1", 28, "step_count");
   V4D_RETURN_ERROR_IF(h.gov_length < 1, ErrorCode::kCorrupt, "gov_length must be ≥ 1", 36, "gov_length");
-  V4D_RETURN_ERROR_IF(!std::isfinite(h.background), ErrorCode::kCorrupt, "background must be finite", 40,
-                      "background");
+  V4D_RETURN_ERROR_IF(!v4d::is_voxel_value(h.background, h.info.type), ErrorCode::kCorrupt,
+                      "background must be a value of the voxel type", 40, "background");
   V4D_RETURN_ERROR_IF(!std::isfinite(h.error_bound) || h.error_bound < 0, ErrorCode::kCorrupt,
                       "error_bound must be finite and ≥ 0", 48, "error_bound");
   V4D_RETURN_ERROR_IF(std::isnan(h.variance_threshold) || h.variance_threshold < 0, ErrorCode::kCorrupt,
@@ -238,7 +238,9 @@ Status read_octant_record(ByteReader& r, const Forest& forest, v4d::VoxelType ty
   const uint8_t coding = r.u8("coding");
   const uint64_t size = r.varint("payload_size");
   if (!r.ok()) return r.status();
-  V4D_RETURN_ERROR_IF(!v4d::is_valid_block_coding(coding), ErrorCode::kCorrupt, "unknown block coding",
+  // An unknown coding id may come from a later minor version: unsupported, not corrupt.
+  V4D_RETURN_ERROR_IF(!v4d::is_valid_block_coding(coding), ErrorCode::kUnsupported,
+                      "unknown block coding " + std::to_string(coding) + " (from a later minor version?)",
                       static_cast<int64_t>(coding_at), "coding");
   V4D_RETURN_ERROR_IF(size > r.remaining(), ErrorCode::kTruncated, "payload runs past the step record",
                       static_cast<int64_t>(coding_at + 1), "payload_size");

@@ -31,19 +31,6 @@ struct LiveKeyBlock {
   bool live = false;
 };
 
-// Is `v` a value of the voxel type (what a homogeneous KeyBlock must hold)?
-bool representable(double v, v4d::VoxelType type) {
-  switch (type) {
-    case v4d::VoxelType::kU8: return v >= 0 && v <= 255 && v == std::floor(v);
-    case v4d::VoxelType::kU16: return v >= 0 && v <= 65535 && v == std::floor(v);
-    case v4d::VoxelType::kI16: return v >= -32768 && v <= 32767 && v == std::floor(v);
-    case v4d::VoxelType::kF32:
-      return std::isfinite(v) && std::fabs(v) <= std::numeric_limits<float>::max() &&
-             static_cast<double>(static_cast<float>(v)) == v;
-  }
-  return false;
-}
-
 }  // namespace
 
 struct Reader::State {
@@ -150,9 +137,11 @@ Status Reader::State::read_step_record(uint32_t live_from) {
                           std::to_string(next_step) + " belongs",
                       static_cast<int64_t>(at), "step");
   const uint64_t body = at + format::kStepRecordHeaderSize;
-  V4D_RETURN_ERROR_IF(s.table_size > gov_end - body || s.keyblocks_size > gov_end - body - s.table_size,
-                      ErrorCode::kCorrupt, "step record sizes run past the end of its GOV",
+  V4D_RETURN_ERROR_IF(s.table_size > gov_end - body, ErrorCode::kCorrupt, "the step's table runs past the end of its GOV",
                       static_cast<int64_t>(at + 12), "table_size");
+  V4D_RETURN_ERROR_IF(s.keyblocks_size > gov_end - body - s.table_size, ErrorCode::kCorrupt,
+                      "the step's KeyBlock records run past the end of its GOV", static_cast<int64_t>(at + 16),
+                      "keyblocks_size");
   V4D_RETURN_ERROR_IF(s.step + 1 == g.first_step + g.step_count && body + s.table_size + s.keyblocks_size != gov_end,
                       ErrorCode::kCorrupt, "the last step record does not end its GOV",
                       static_cast<int64_t>(at + 16), "keyblocks_size");
@@ -259,7 +248,7 @@ Status Reader::State::read_step_record(uint32_t live_from) {
     kb.last_volume_number = h.last_volume_number;
     kb.live = true;
     if (h.kind == format::KeyBlockKind::kHomogeneous) {
-      V4D_RETURN_ERROR_IF(!representable(h.value, info.volume.type), ErrorCode::kCorrupt,
+      V4D_RETURN_ERROR_IF(!v4d::is_voxel_value(h.value, info.volume.type), ErrorCode::kCorrupt,
                           "homogeneous value is not a voxel value", static_cast<int64_t>(record_at + 16),
                           "keyblock_value");
       kb.value = h.value;

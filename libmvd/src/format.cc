@@ -89,17 +89,22 @@ v4d::Result<FileHeader> parse_file_header(std::span<const uint8_t> bytes) {
   h.error_bound = r.f64("error_bound");
   v4d::read_volume_info_block(r, h.info);
   if (!r.ok()) return r.status();
-  r.check(h.info.dims.x >= 1 && h.info.dims.y >= 1 && h.info.dims.z >= 1, ErrorCode::kCorrupt,
-          "dims", "every dim must be at least 1");
-  r.check(h.step_count >= 1, ErrorCode::kCorrupt, "step_count", "step_count must be at least 1");
-  r.check(v4d::is_valid_voxel_type(type), ErrorCode::kCorrupt, "voxel_type", "unknown voxel type");
-  r.check(mode <= 2, ErrorCode::kCorrupt, "error_mode", "unknown error mode");
-  r.check(h.block.x >= 1 && h.block.y >= 1 && h.block.z >= 1 && h.block.x <= kMaxBlockEdge &&
-              h.block.y <= kMaxBlockEdge && h.block.z <= kMaxBlockEdge,
-          ErrorCode::kCorrupt, "block", "block edges must be 1..1024");
-  r.check(h.gov_length >= 1, ErrorCode::kCorrupt, "gov_length", "gov_length must be at least 1");
-  r.check(std::isfinite(h.error_bound) && h.error_bound >= 0 && (mode != 0 || h.error_bound == 0),
-          ErrorCode::kCorrupt, "error_bound", "error bound must be finite, ≥ 0, and 0 when lossless");
+  // Checked after the whole header is read, each at its own offset (spec/mvd.md §FileHeader).
+  r.check_at(h.info.dims.x >= 1 && h.info.dims.y >= 1 && h.info.dims.z >= 1, ErrorCode::kCorrupt, 16, "dims",
+             "every dim must be at least 1");
+  r.check_at(h.step_count >= 1, ErrorCode::kCorrupt, 28, "step_count", "step_count must be at least 1");
+  r.check_at(v4d::is_valid_voxel_type(type), ErrorCode::kCorrupt, 32, "voxel_type", "unknown voxel type");
+  r.check_at(mode <= 2, ErrorCode::kCorrupt, 33, "error_mode", "unknown error mode");
+  const uint16_t edges[3] = {static_cast<uint16_t>(h.block.x), static_cast<uint16_t>(h.block.y),
+                             static_cast<uint16_t>(h.block.z)};
+  const char* edge_fields[3] = {"block_x", "block_y", "block_z"};
+  for (int a = 0; a < 3; ++a) {
+    r.check_at(edges[a] >= 1 && edges[a] <= kMaxBlockEdge, ErrorCode::kCorrupt, 34 + 2 * a, edge_fields[a],
+               "block edges must be 1..1024");
+  }
+  r.check_at(h.gov_length >= 1, ErrorCode::kCorrupt, 40, "gov_length", "gov_length must be at least 1");
+  r.check_at(std::isfinite(h.error_bound) && h.error_bound >= 0 && (mode != 0 || h.error_bound == 0),
+             ErrorCode::kCorrupt, 48, "error_bound", "error bound must be finite, ≥ 0, and 0 when lossless");
   if (!r.ok()) return r.status();
   h.info.type = static_cast<v4d::VoxelType>(type);
   h.error_mode = static_cast<ErrorMode>(mode);
@@ -166,8 +171,10 @@ KeyBlockRecordHeader read_keyblock_record_header(ByteReader& r, v4d::Dims block)
   const uint64_t tail = r.u64("keyblock_value");
   if (!r.ok()) return k;
   r.check(kind == 1 || kind == 2, ErrorCode::kCorrupt, "keyblock_kind", "unknown KeyBlock kind");
-  r.check(kind == 2 ? v4d::is_valid_block_coding(coding) : coding == 0, ErrorCode::kCorrupt,
-          "keyblock_coding", "unknown KeyBlock coding");
+  // An unknown coding id may come from a later minor version: unsupported, not corrupt.
+  r.check(kind != 2 || v4d::is_valid_block_coding(coding), ErrorCode::kUnsupported, "keyblock_coding",
+          "unknown block coding " + std::to_string(coding) + " (from a later minor version?)");
+  r.check(kind != 1 || coding == 0, ErrorCode::kCorrupt, "keyblock_coding", "a homogeneous KeyBlock has coding 0");
   r.check(k.shape.x >= 1 && k.shape.y >= 1 && k.shape.z >= 1 && k.shape.x <= block.x &&
               k.shape.y <= block.y && k.shape.z <= block.z,
           ErrorCode::kCorrupt, "shape", "KeyBlock shape outside 1..block size");

@@ -13,6 +13,7 @@
 #include "dllo/reader.h"
 #include "mvd/encoder.h"
 #include "mvd/reader.h"
+#include "v4d/atomic_file.h"
 #include "v4d/read_ahead.h"
 #include "sequence_input.h"
 #include "v4d/metrics.h"
@@ -193,19 +194,42 @@ int run_encode(int argc, char** argv) {
   return is_mvd_path(out) ? encode_mvd(*args, **input, out, common, bar) : encode_dllo(*args, **input, out, common, bar);
 }
 
+namespace {
+
+// An MVD or DLLO file as a sequence; strict: a damaged footer or GOV index is an error.
+Result<std::unique_ptr<VolumeSequence>> open_coded(const std::string& path, bool strict) {
+  if (!strict) return open_input(path);
+  if (is_mvd_path(path)) {
+    mvd::ReaderOptions options;
+    options.strict = true;
+    return mvd::open_sequence(path, options);
+  }
+  dllo::ReaderOptions options;
+  options.strict = true;
+  return dllo::open_sequence(path, options);
+}
+
+}  // namespace
+
 int run_decode(int argc, char** argv) {
   constexpr const char* kName = "decode";
-  auto args = Args::parse(argc, argv, {"--time", "--range"}, {"--sync"});
+  auto args = Args::parse(argc, argv, {"--time", "--range", "--raw"}, {"--sync", "--strict"});
   if (!args.ok()) return usage_error(kName, args.status().message());
   if (args->wants_help()) return print_usage(kName);
   apply_sync_flag(*args);
-  if (args->positional().size() != 2) return usage_error(kName, "expected IN (.mvd or .dllo) and OUT");
+  const auto raw = args->value("--raw");
+  if (raw && (args->positional().size() != 1 || !args->has("--time"))) {
+    return usage_error(kName, "--raw OUT takes IN and --time T, no other OUT");
+  }
+  if (!raw && args->positional().size() != 2) return usage_error(kName, "expected IN (.mvd or .dllo) and OUT");
   if (args->has("--time") && args->has("--range")) return usage_error(kName, "choose --time or --range");
-  const std::string& out = args->positional()[1];
-  if (auto f = sequence_file_format(out); !f.ok()) return usage_error(kName, f.status().message());
+  const std::string out = raw ? *raw : args->positional()[1];
+  if (!raw) {
+    if (auto f = sequence_file_format(out); !f.ok()) return usage_error(kName, f.status().message());
+  }
   const std::string& in = args->positional()[0];
   if (!is_mvd_path(in) && !is_dllo_path(in)) return usage_error(kName, "the input must end in .mvd or .dllo");
-  auto input = open_input(in);
+  auto input = open_coded(in, args->has("--strict"));
   if (!input.ok()) return fail(kName, input.status());
   uint32_t first = 0, count = (*input)->step_count();
   if (auto t = args->value("--time")) {
@@ -224,6 +248,12 @@ int run_decode(int argc, char** argv) {
     if (*b > count) return fail(kName, Status(ErrorCode::kNotFound, "the file has steps 0.." + std::to_string(count - 1)));
     first = static_cast<uint32_t>(*a);
     count = static_cast<uint32_t>(*b - *a);
+  }
+  if (raw) {  // the conformance protocol: one step's voxels, nothing else
+    Volume volume;
+    if (Status s = (*input)->read_step(first, volume); !s.ok()) return fail(kName, s);
+    if (Status s = write_file_atomically(out, volume.bytes()); !s.ok()) return fail(kName, s);
+    return kExitOk;
   }
   StepRange range(**input, first, count);
   ReadAheadSequence ahead(range);  // decode step t + 1 while step t is written

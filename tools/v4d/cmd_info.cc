@@ -49,12 +49,17 @@ nlohmann::json container_json(const std::string& path, const char* format, const
   j["steps"] = fi.step_count;
   j["voxel_type"] = voxel_type_name(v.type);
   j["spacing"] = v.spacing;
+  j["spatial_unit"] = spatial_unit_name(v.spatial_unit);
   j["voxel_to_world"] = v.voxel_to_world;
   j["time_step"] = v.time_step;
   j["time_unit"] = time_unit_name(v.time_unit);
+  j["time_offset"] = v.time_offset;
+  j["scale_slope"] = v.scale_slope;
+  j["scale_intercept"] = v.scale_intercept;
   j["error_mode"] = error_mode_name(fi.error_mode);
   j["error_bound"] = fi.error_bound;
   j["gov_length"] = fi.gov_length;
+  j["gov_count"] = fi.govs.size();
   j["index_rebuilt"] = fi.index_rebuilt;
   j["metadata"] = v.metadata;
   return j;

@@ -62,12 +62,15 @@ constexpr Command kCommands[] = {
      "                     (default 0)\n",
      run_encode},
     {"decode", "decode an MVD or DLLO file (all steps, one, or a range) to NIfTI or raw + JSON",
-     "usage: v4d decode IN OUT [--time T | --range A:B] [--sync]\n"
+     "usage: v4d decode IN OUT [--time T | --range A:B] [--sync] [--strict]\n"
+     "       v4d decode IN --time T --raw OUT [--strict]\n"
      "  IN         .mvd or .dllo\n"
      "  OUT        .nii, .nii.gz or .json\n"
      "  --time T   only step T\n"
      "  --range    steps A..B-1\n"
-     "  --sync     fsync OUT before renaming it into place (safer if the system crashes; slower)\n",
+     "  --raw OUT  step T's voxels alone (x fastest, little-endian), as the conformance protocol asks\n"
+     "  --sync     fsync OUT before renaming it into place (safer if the system crashes; slower)\n"
+     "  --strict   a damaged footer or GOV index is an error (default: GOVs are found by scanning)\n",
      run_decode},
     {"info", "print the geometry, timing and metadata of a 4D file (MVD: GOVs, KeyBlocks; DLLO: octrees)",
      "usage: v4d info FILE [--json]\n"

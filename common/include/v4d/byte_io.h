@@ -71,6 +71,8 @@ class ByteReader {
 
   // Fails with `code` at the current position unless `condition` holds. Returns condition && ok().
   bool check(bool condition, ErrorCode code, const char* field, const std::string& message);
+  // The same, for a field read earlier at absolute offset `at`.
+  bool check_at(bool condition, ErrorCode code, uint64_t at, const char* field, const std::string& message);
   // Fails with kCorrupt unless a Reserved field is zero ("reserved, must be zero").
   bool reserved_zero(uint64_t value, const char* field);
 

@@ -26,6 +26,8 @@ size_t voxel_size(VoxelType type);           // bytes per voxel
 const char* voxel_type_name(VoxelType type);  // "u8", "u16", "i16", "f32"
 Result<VoxelType> parse_voxel_type(std::string_view name);
 bool is_valid_voxel_type(uint8_t raw);
+// Is `v` a value of the type: an integer in range, or for f32 a finite binary32 value exactly?
+bool is_voxel_value(double v, VoxelType type);
 
 template <VoxelType kType> struct VoxelTraits;
 template <> struct VoxelTraits<VoxelType::kU8> { using type = uint8_t; };

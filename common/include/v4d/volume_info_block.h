@@ -13,9 +13,9 @@ namespace v4d {
 void write_volume_info_block(ByteWriter& w, const VolumeInfo& info);
 
 // Reads the same into `info` (dims, type and anything before the block are the caller's). A
-// failure is left in `r` with the field named: a unit code out of range, a metadata count the
-// remaining bytes cannot hold, a duplicate key. Value ranges of the numbers are checked by
-// VolumeInfo::validate, which the caller runs once dims and type are set.
+// failure is left in `r` with the field and its offset named: a spacing, affine, time or scaling
+// number out of its range, a unit code out of range, a metadata count the remaining bytes cannot
+// hold, a duplicate key. The caller still runs VolumeInfo::validate once dims and type are set.
 void read_volume_info_block(ByteReader& r, VolumeInfo& info);
 
 }  // namespace v4d
