@@ -1,17 +1,24 @@
-// Side-by-side compression table: MVD against what users would pick instead — zlib -6 (the
+// Side-by-side compression table: MVD and DLLO against what users would pick instead — zlib -6 (the
 // content of a .nii.gz), zstd -3 and -19, ZFP (reversible, and fixed-accuracy at the same max-abs
 // bound as MVD; per 3D volume and as one 4D array) — on the built-in phantoms and, when given,
 // real NIfTI files. Every codec runs on the same voxels in the same process; times are wall
 // clock on this machine, so read the ratios between rows, not the absolute figures. Each time is
-// the fastest of repeated runs (at least 3, and until 0.3 s were spent): a single run of a small
-// file takes a millisecond or two, where scheduling noise and first-touch page faults would
-// decide the ratio.
+// the fastest of repeated runs (at least 3, and until 0.3 s were spent; once for a run of a second
+// or more): a single run of a small file takes a millisecond or two, where scheduling noise and
+// first-touch page faults would decide the ratio.
 //
-// usage: v4d_codec_compare [--size X,Y,Z,T] [--no-phantoms] [FILE.nii[.gz] ...]
+// Lossy rows at max-abs 0.5 %, 1 % and 2 % of the value range (ZFP tuned to each bound, MVD, DLLO)
+// and at NED 0.1; containers also report the time to open, seek to the middle step and decode it.
+//
+// usage: v4d_codec_compare [--size X,Y,Z,T | --dataset KIND:X,Y,Z,T ...] [--no-phantoms] [--json FILE]
+//                          [FILE.nii[.gz] ...]
+//   --size     the three phantoms at one size (default 160,160,48,8)
+//   --dataset  one phantom (vessels, heart, abdomen) at its own size, instead; repeatable
 #include <zfp.h>
 #include <zstd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -20,8 +27,13 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
+#include "dllo/encoder.h"
+#include "dllo/reader.h"
 #include "mvd/encoder.h"
 #include "mvd/reader.h"
+#include "v4d/atomic_file.h"
 #include "v4d/byte_source.h"
 #include "v4d/deflate.h"
 #include "v4d/metrics.h"
@@ -34,10 +46,11 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-// Fastest wall time of `body` over at least 3 runs and until 0.3 s were spent (at most 200 runs).
+// Fastest wall time of `body` over at least 3 runs and until 0.3 s were spent (at most 200 runs);
+// a run of a second or more is timed once (the thesis-sized datasets: zstd -19 of 356 MB).
 double best_seconds(const std::function<void()>& body) {
   double best = INFINITY, spent = 0;
-  for (int run = 0; run < 200 && (run < 3 || spent < 0.3); ++run) {
+  for (int run = 0; run < 200 && (spent < 0.3 || (run < 3 && best < 1.0)); ++run) {
     const auto t0 = Clock::now();
     body();
     const double s = seconds_since(t0);
@@ -51,6 +64,7 @@ struct Row {
   std::string codec;
   size_t bytes = 0;
   double max_abs = 0, psnr = INFINITY, encode_s = 0, decode_s = 0;
+  double seek_s = NAN;  // containers: open, seek to the middle step, decode it
 };
 
 struct Dataset {
@@ -183,22 +197,29 @@ Row byte_codec_row(const Dataset& d, const std::string& name,
   return row;
 }
 
-Row mvd_row(const Dataset& d, mvd::ErrorMode mode, double bound) {
+// An MVD or DLLO row: `encode` makes the file in memory; Reader decodes it step by step, and once
+// more after a seek to the middle step (what a viewer jumping into a series pays).
+template <class Reader, class Encode>
+Row container_row(const Dataset& d, std::string name, Encode encode) {
   Row row;
-  row.codec = mode == mvd::ErrorMode::kLossless ? "MVD lossless" : "MVD max-abs";
-  mvd::EncoderOptions o;
-  o.mode = mode;
-  o.error_bound = bound;
+  row.codec = std::move(name);
   std::vector<uint8_t> file;
-  row.encode_s = best_seconds([&] { file = std::move(mvd::encode_to_memory(*d.seq, o)).value(); });
+  row.encode_s = best_seconds([&] { file = std::move(encode(*d.seq)).value(); });
   row.bytes = file.size();
   std::vector<v4d::Volume> decoded(d.seq->step_count());
   row.decode_s = best_seconds([&] {
-    auto reader = mvd::Reader::open(v4d::make_memory_source(file));
+    auto reader = Reader::open(v4d::make_memory_source(file));
     for (auto& v : decoded) {
       (void)(*reader)->next();
       (void)(*reader)->reconstruct(v);
     }
+  });
+  v4d::Volume middle;
+  row.seek_s = best_seconds([&] {
+    auto reader = Reader::open(v4d::make_memory_source(file));
+    (void)(*reader)->seek(d.seq->step_count() / 2);
+    (void)(*reader)->next();
+    (void)(*reader)->reconstruct(middle);
   });
   const auto e = error_of(d, decoded);
   row.max_abs = e.max_abs_error;
@@ -206,21 +227,69 @@ Row mvd_row(const Dataset& d, mvd::ErrorMode mode, double bound) {
   return row;
 }
 
+std::string bound_label(v4d::ErrorMode mode, double bound, const char* share) {
+  char label[64];
+  if (mode == v4d::ErrorMode::kLossless) return "lossless";
+  if (mode == v4d::ErrorMode::kNed) std::snprintf(label, sizeof label, "NED %.3g", bound);
+  else std::snprintf(label, sizeof label, "max-abs %.0f (%s)", bound, share);
+  return label;
+}
+
+Row mvd_row(const Dataset& d, v4d::ErrorMode mode, double bound, const char* share = "") {
+  mvd::EncoderOptions o;
+  o.mode = mode;
+  o.error_bound = bound;
+  return container_row<mvd::Reader>(d, "MVD " + bound_label(mode, bound, share),
+                                    [&](v4d::VolumeSequence& s) { return mvd::encode_to_memory(s, o); });
+}
+
+Row dllo_row(const Dataset& d, v4d::ErrorMode mode, double bound, const char* share = "") {
+  dllo::EncoderOptions o;
+  o.mode = mode;
+  o.error_bound = bound;
+  return container_row<dllo::Reader>(d, "DLLO " + bound_label(mode, bound, share),
+                                     [&](v4d::VolumeSequence& s) { return dllo::encode_to_memory(s, o); });
+}
+
+std::string number(double v, const char* format) {
+  if (std::isnan(v)) return "";
+  if (std::isinf(v)) return "∞";
+  char text[32];
+  std::snprintf(text, sizeof text, format, v);
+  return text;
+}
+
 void print_rows(const Dataset& d, const std::vector<Row>& rows) {
   const double raw = static_cast<double>(d.raw.size());
   std::printf("\n### %s (%s, %u steps, %s, %.1f MB raw)\n\n", d.name.c_str(), v4d::to_string(d.seq->info().dims).c_str(),
               d.seq->step_count(), v4d::voxel_type_name(d.seq->info().type), raw / 1e6);
-  std::printf("| codec | ratio | R %% | max abs error | PSNR dB | encode MB/s | decode MB/s |\n");
-  std::printf("| --- | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+  std::printf("| codec | ratio | R %% | max abs error | PSNR dB | encode MB/s | decode MB/s | seek ms |\n");
+  std::printf("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
   for (const Row& r : rows) {
-    std::printf("| %s | %.2f | %.1f | %.4g | %s | %.1f | %.1f |\n", r.codec.c_str(), raw / r.bytes,
-                (1 - r.bytes / raw) * 100, r.max_abs,
-                std::isinf(r.psnr) ? "∞" : std::to_string(r.psnr).substr(0, 6).c_str(), raw / 1e6 / r.encode_s,
-                raw / 1e6 / r.decode_s);
+    std::printf("| %s | %.2f | %.1f | %.4g | %s | %.1f | %.1f | %s |\n", r.codec.c_str(), raw / r.bytes,
+                (1 - r.bytes / raw) * 100, r.max_abs, number(r.psnr, "%.2f").c_str(), raw / 1e6 / r.encode_s,
+                raw / 1e6 / r.decode_s, number(r.seek_s * 1e3, "%.2f").c_str());
   }
 }
 
-void run(Dataset& d) {
+// The same rows as JSON (for bench/results/*.json), non-finite numbers as null.
+nlohmann::json rows_json(const Dataset& d, const std::vector<Row>& rows) {
+  auto finite = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  nlohmann::json j = {{"dataset", d.name},
+                      {"dims", {d.seq->info().dims.x, d.seq->info().dims.y, d.seq->info().dims.z}},
+                      {"steps", d.seq->step_count()},
+                      {"voxel_type", v4d::voxel_type_name(d.seq->info().type)},
+                      {"raw_bytes", d.raw.size()},
+                      {"rows", nlohmann::json::array()}};
+  for (const Row& r : rows) {
+    j["rows"].push_back({{"codec", r.codec}, {"bytes", r.bytes}, {"max_abs_error", finite(r.max_abs)},
+                         {"psnr_db", finite(r.psnr)}, {"encode_s", r.encode_s}, {"decode_s", r.decode_s},
+                         {"seek_s", finite(r.seek_s)}});
+  }
+  return j;
+}
+
+nlohmann::json run(Dataset& d) {
   for (uint32_t t = 0; t < d.seq->step_count(); ++t) {
     auto b = d.seq->step(t).bytes();
     d.raw.insert(d.raw.end(), b.begin(), b.end());
@@ -243,13 +312,24 @@ void run(Dataset& d) {
         [](const auto& in, auto& out) { ZSTD_decompress(out.data(), out.size(), in.data(), in.size()); }));
   }
   rows.push_back(zfp_row(d, -1, false));
-  rows.push_back(mvd_row(d, mvd::ErrorMode::kLossless, 0));
+  rows.push_back(mvd_row(d, v4d::ErrorMode::kLossless, 0));
+  rows.push_back(dllo_row(d, v4d::ErrorMode::kLossless, 0));
   rows.push_back(zfp_row(d, bound, false));
   rows.push_back(zfp_row(d, bound, true));
-  rows.push_back(zfp_tuned_row(d, bound));
-  rows.push_back(mvd_row(d, mvd::ErrorMode::kMaxAbs, bound));
+  // The lossy settings of the benchmarks issue: 0.5 %, 1 % and 2 % of the value range, then the
+  // thesis's NED threshold.
+  for (auto [share, label] : {std::pair{0.005, "0.5 %"}, std::pair{0.01, "1 %"}, std::pair{0.02, "2 %"}}) {
+    const double b = std::floor(share * d.range);
+    rows.push_back(zfp_tuned_row(d, b));
+    rows.push_back(mvd_row(d, v4d::ErrorMode::kMaxAbs, b, label));
+    rows.push_back(dllo_row(d, v4d::ErrorMode::kMaxAbs, b, label));
+  }
+  rows.push_back(mvd_row(d, v4d::ErrorMode::kNed, 0.1));
+  rows.push_back(dllo_row(d, v4d::ErrorMode::kNed, 0.1));
   print_rows(d, rows);
-  std::printf("\nBound for the lossy rows: max-abs %.0f stored units (1%% of the value range %.0f).\n", bound, d.range);
+  std::printf("\nZFP 3D/4D fixed-accuracy rows at max-abs %.0f stored units (1%% of the value range %.0f).\n", bound,
+              d.range);
+  return rows_json(d, rows);
 }
 
 }  // namespace
@@ -258,28 +338,46 @@ int main(int argc, char** argv) {
   v4d::Dims dims{160, 160, 48};
   uint32_t steps = 8;
   std::vector<std::string> files;
+  std::vector<std::pair<v4d::PhantomKind, std::array<unsigned, 4>>> datasets;  // --dataset
+  std::string json_path;
   bool phantoms = true;
   for (int i = 1; i < argc; ++i) {
+    unsigned x, y, z, t;
+    char kind[16];
     if (std::strcmp(argv[i], "--no-phantoms") == 0) {
       phantoms = false;
+    } else if (std::strcmp(argv[i], "--json") == 0 && i + 1 < argc) {
+      json_path = argv[++i];
     } else if (std::strcmp(argv[i], "--size") == 0 && i + 1 < argc) {
-      unsigned x, y, z, t;
       if (std::sscanf(argv[++i], "%u,%u,%u,%u", &x, &y, &z, &t) == 4) dims = {x, y, z}, steps = t;
+    } else if (std::strcmp(argv[i], "--dataset") == 0 && i + 1 < argc &&
+               std::sscanf(argv[++i], "%15[a-z]:%u,%u,%u,%u", kind, &x, &y, &z, &t) == 5) {
+      auto k = v4d::parse_phantom_kind(kind);
+      if (!k.ok()) {
+        std::fprintf(stderr, "%s\n", k.status().to_string().c_str());
+        return 2;
+      }
+      datasets.push_back({*k, {x, y, z, t}});
     } else {
       files.emplace_back(argv[i]);
     }
   }
-  std::printf("## Compression, MVD against zlib, zstd and ZFP (same process, same voxels)\n");
-  for (auto kind : {v4d::PhantomKind::kVessels, v4d::PhantomKind::kHeart, v4d::PhantomKind::kAbdomen}) {
-    if (!phantoms) break;
+  if (datasets.empty() && phantoms) {
+    for (auto kind : {v4d::PhantomKind::kVessels, v4d::PhantomKind::kHeart, v4d::PhantomKind::kAbdomen}) {
+      datasets.push_back({kind, {dims.x, dims.y, dims.z, steps}});
+    }
+  }
+  std::printf("## Compression, MVD and DLLO against zlib, zstd and ZFP (same process, same voxels)\n");
+  nlohmann::json results = nlohmann::json::array();
+  for (const auto& [kind, size] : datasets) {
     v4d::PhantomOptions o;
     o.kind = kind;
-    o.dims = dims;
-    o.steps = steps;
+    o.dims = {size[0], size[1], size[2]};
+    o.steps = size[3];
     Dataset d;
     d.name = std::string("phantom ") + v4d::phantom_kind_name(kind);
     d.seq = std::move(v4d::read_all(**v4d::make_phantom(o))).value();
-    run(d);
+    results.push_back(run(d));
   }
   for (const auto& f : files) {
     auto seq = v4d::open_nifti(f);
@@ -290,7 +388,15 @@ int main(int argc, char** argv) {
     Dataset d;
     d.name = std::filesystem::path(f).filename().string();
     d.seq = std::move(v4d::read_all(**seq)).value();
-    run(d);
+    results.push_back(run(d));
+  }
+  if (!json_path.empty()) {
+    const std::string text = results.dump(1) + "\n";
+    if (auto s = v4d::write_file_atomically(json_path, {reinterpret_cast<const uint8_t*>(text.data()), text.size()});
+        !s.ok()) {
+      std::fprintf(stderr, "%s\n", s.to_string().c_str());
+      return 1;
+    }
   }
   return 0;
 }
