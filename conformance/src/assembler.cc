@@ -57,16 +57,15 @@ std::vector<uint8_t> deflated(std::span<const uint8_t> bytes) {
   return *z;
 }
 
-bool is_mvd(const std::vector<uint8_t>& f) { return f.size() > 8 && f[1] == 'M'; }
-
 // After the file header in `w`: every GOV (its header, then `write_step(w, gov, step_number)` for
 // each of its steps), the index and the footer; then every CRC.
 template <class Gov, class ItemCount, class WriteStep>
 std::vector<uint8_t> assemble_container(v4d::ByteWriter& w, const std::vector<Gov>& govs,
-                                        const v4d::gov::Magics& magics, ItemCount item_count, WriteStep write_step,
-                                        FileLayout* layout_out) {
+                                        const v4d::gov::Magics& magics, uint64_t step_crc_at, ItemCount item_count,
+                                        WriteStep write_step, FileLayout* layout_out) {
   FileLayout layout;
   layout.header_size = w.size();
+  layout.step_crc_at = step_crc_at;
   std::vector<v4d::gov::IndexEntry> index;
   uint32_t step = 0;
   for (size_t g = 0; g < govs.size(); ++g) {
@@ -190,7 +189,7 @@ void refresh_crc(std::vector<uint8_t>& f, const FileLayout& layout, Section sect
     }
     case Section::kStepRecord: {
       const SectionAt& s = layout.govs.at(gov).steps.at(step);
-      write_crc(f, s.offset, s.offset + (is_mvd(f) ? 24 : 20), s.offset + s.size);
+      write_crc(f, s.offset, s.offset + layout.step_crc_at, s.offset + s.size);
       break;
     }
     case Section::kIndex:
@@ -220,7 +219,7 @@ std::vector<uint8_t> assemble_mvd(const MvdFile& file, FileLayout* layout) {
     return n;
   };
   auto step = [](v4d::ByteWriter& out, const MvdGov& g, size_t s, uint32_t t) { write_mvd_step(out, g, s, t); };
-  return assemble_container(w, file.govs, kMvdContainer, keyblocks, step, layout);
+  return assemble_container(w, file.govs, kMvdContainer, 24, keyblocks, step, layout);
 }
 
 uint64_t octant_code(uint32_t depth, uint32_t x, uint32_t y, uint32_t z) {
@@ -253,7 +252,7 @@ std::vector<uint8_t> assemble_dllo(const DlloFile& file, FileLayout* layout) {
   auto step = [type](v4d::ByteWriter& out, const DlloGov& g, size_t s, uint32_t t) {
     write_dllo_step(out, type, g.steps[s], t);
   };
-  return assemble_container(w, file.govs, kDlloContainer, octants, step, layout);
+  return assemble_container(w, file.govs, kDlloContainer, 20, octants, step, layout);
 }
 
 }  // namespace conformance

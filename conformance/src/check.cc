@@ -23,12 +23,6 @@ v4d::Result<nlohmann::json> read_json(const fs::path& path) {
   return j;
 }
 
-v4d::Result<std::vector<uint8_t>> read_bytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status(ErrorCode::kNotFound, "cannot open " + path.string());
-  return std::vector<uint8_t>(std::istreambuf_iterator<char>(in), {});
-}
-
 struct Results {
   std::vector<CheckResult> list;
   void add(const nlohmann::json& m, bool negative, std::string check, bool pass, std::string detail) {
@@ -46,7 +40,7 @@ struct Results {
 void check_positive(const fs::path& dir, const nlohmann::json& m, DecoderUnderTest& decoder,
                     const CheckOptions& options, Results& results) {
   const fs::path file = dir / m["file"].get<std::string>();
-  auto bytes = read_bytes(file);
+  auto bytes = read_file_bytes(file);
   const bool intact = bytes.ok() && sha256_hex(*bytes) == m["file_sha256"].get<std::string>();
   results.add(m, false, "bytes", intact, intact ? "" : "the vector file differs from its manifest's SHA-256");
 

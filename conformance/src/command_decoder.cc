@@ -3,7 +3,6 @@
 #include <sys/wait.h>
 
 #include <cstdlib>
-#include <fstream>
 #include <sstream>
 
 #include "conformance/decoder_under_test.h"
@@ -21,11 +20,10 @@ std::string quoted(const std::string& s) {
   return q + "'";
 }
 
+// A file the command wrote, as text (empty if it wrote none).
 std::string slurp(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  auto bytes = read_file_bytes(path);
+  return bytes.ok() ? std::string(bytes->begin(), bytes->end()) : std::string();
 }
 
 std::string number(double v) {

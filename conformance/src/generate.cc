@@ -56,22 +56,23 @@ nlohmann::json image_json(const ImageCase& c, const std::string& png, const std:
   return j;
 }
 
+// Writes the vector and its manifest; `features_out` gets the features its bytes show.
 Status generate_positive(const fs::path& dir, const PositiveVector& v, const GenerateOptions& options,
-                         nlohmann::json& manifest, std::set<std::string>& features_out) {
+                         std::set<std::string>& features_out) {
   const std::string file = v.name + "." + v.format;
   const fs::path path = dir / file;
   V4D_RETURN_IF_ERROR(v4d::write_file_atomically(path, v.bytes));
   V4D_ASSIGN_OR_RETURN(std::set<std::string> features, scan_features(v.bytes));
   features_out = features;
   V4D_ASSIGN_OR_RETURN(nlohmann::json info, reference_info(path));
-  manifest = {{"name", v.name},
-              {"format", v.format},
-              {"file", file},
-              {"description", v.description},
-              {"file_size", v.bytes.size()},
-              {"file_sha256", sha256_hex(v.bytes)},
-              {"features", features},
-              {"info", info}};
+  nlohmann::json manifest = {{"name", v.name},
+                             {"format", v.format},
+                             {"file", file},
+                             {"description", v.description},
+                             {"file_size", v.bytes.size()},
+                             {"file_sha256", sha256_hex(v.bytes)},
+                             {"features", features},
+                             {"info", info}};
   const uint32_t steps = info["steps"].get<uint32_t>();
   nlohmann::json step_list = nlohmann::json::array();
   std::vector<std::vector<uint8_t>> decoded;
@@ -163,9 +164,8 @@ Status generate_vectors(const fs::path& dir, const GenerateOptions& options) {
   V4D_RETURN_IF_ERROR(write_json(dir / "index.json", index));  // marks the folder as a vector set
   std::map<std::string, std::vector<std::string>> by_feature;
   for (const PositiveVector& v : positive_vectors()) {
-    nlohmann::json manifest;
     std::set<std::string> features;
-    V4D_RETURN_IF_ERROR(generate_positive(dir, v, options, manifest, features));
+    V4D_RETURN_IF_ERROR(generate_positive(dir, v, options, features));
     for (const std::string& f : features) by_feature[f].push_back(v.name);
     index["positive"].push_back(v.name);
   }

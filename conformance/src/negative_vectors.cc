@@ -53,124 +53,123 @@ std::vector<uint8_t> dllo_with(Change change) {
 void container_negatives(Negatives& n, const std::string& format, const std::vector<uint8_t>& base,
                          const FileLayout& layout, uint32_t gov1_first_step) {
   const std::string p = format + "-";
-  auto copy = [&] { return base; };
   {
-    auto f = copy();
+    auto f = base;
     f[1] ^= 0x20;
     n.add(p + "bad-magic", format, "the file magic's second byte changed", f, 0, ErrorCode::kCorrupt, "magic");
   }
   {
-    auto f = copy();
+    auto f = base;
     put<uint16_t>(f, 8, 2);
     refresh_crc(f, layout, Section::kFileHeader);
     n.add(p + "unknown-major-version", format, "version_major 2 (CRC valid)", f, 0, ErrorCode::kUnsupported,
           "version_major");
   }
   {
-    auto f = copy();
+    auto f = base;
     f[16] ^= 1;
     n.add(p + "header-crc", format, "dims_x changed without its CRC", f, 0, ErrorCode::kChecksumMismatch,
           "header_crc32");
   }
   {
-    auto f = copy();
+    auto f = base;
     for (uint64_t o : {16, 20, 24}) put<uint32_t>(f, o, 0x7FFFFFFF);
     refresh_crc(f, layout, Section::kFileHeader);
     n.add(p + "dims-overflow", format, "dims 2^31−1 on every axis: the byte size does not fit 62 bits", f, 0,
           ErrorCode::kCorrupt, "dims");
   }
   {
-    auto f = copy();
+    auto f = base;
     put<uint32_t>(f, 12, 16u << 20);
     n.add(p + "header-size-beyond-file", format, "header_size 16 MiB in a file of a few KB (allocation bomb)", f,
           0, ErrorCode::kTruncated);
   }
   {
-    auto f = copy();
+    auto f = base;
     put<uint32_t>(f, 28, 0);
     refresh_crc(f, layout, Section::kFileHeader);
     n.add(p + "zero-steps", format, "step_count 0", f, 0, ErrorCode::kCorrupt, "step_count");
   }
   {
-    auto f = copy();
+    auto f = base;
     f[32] = 9;
     refresh_crc(f, layout, Section::kFileHeader);
     n.add(p + "unknown-voxel-type", format, "voxel_type 9", f, 0, ErrorCode::kCorrupt, "voxel_type");
   }
   {
-    auto f = copy();
+    auto f = base;
     const uint64_t spacing = format == "mvd" ? 56 : 64;
     put<double>(f, spacing, 0.0);
     refresh_crc(f, layout, Section::kFileHeader);
     n.add(p + "zero-spacing", format, "spacing_x 0", f, 0, ErrorCode::kCorrupt, "spacing");
   }
   {
-    auto f = copy();
+    auto f = base;
     f[(format == "mvd" ? 82 : 90) + 3] = 1;
     refresh_crc(f, layout, Section::kFileHeader);
     n.add(p + "reserved-in-header", format, "a byte of reserved1 set (CRC valid)", f, 0, ErrorCode::kCorrupt,
           "reserved1");
   }
   {
-    auto f = copy();
+    auto f = base;
     f[layout.govs[0].gov.offset + 30] = 1;
     n.add(p + "gov-header-crc", format, "a GovHeader byte changed without its CRC", f, 0,
           ErrorCode::kChecksumMismatch, "gov_header_crc32");
   }
   {
-    auto f = copy();
+    auto f = base;
     f[layout.govs[0].gov.offset + 30] = 1;
     refresh_crc(f, layout, Section::kGovHeader, 0);
     n.add(p + "reserved-in-gov-header", format, "a reserved GovHeader byte set (CRC valid)", f, 0,
           ErrorCode::kCorrupt, "reserved");
   }
   {
-    auto f = copy();
+    auto f = base;
     put<uint64_t>(f, layout.govs[1].gov.offset + 16, uint64_t{1} << 40);
     refresh_crc(f, layout, Section::kGovHeader, 1);
     n.add(p + "gov-size-beyond-file", format, "GOV 1's gov_size 2^40 (allocation bomb; CRC valid)", f,
           gov1_first_step, ErrorCode::kCorrupt, "gov_header");
   }
   {
-    auto f = copy();
+    auto f = base;
     const SectionAt& s = layout.govs[0].steps[0];
     f[s.offset + s.size - 1] ^= 0x55;
     n.add(p + "step-crc", format, "the last byte of step 0's record changed", f, 0, ErrorCode::kChecksumMismatch);
   }
   {
-    auto f = copy();
+    auto f = base;
     f[layout.index.offset + 8 + 16 + 9] ^= 1;
     n.add(p + "index-crc", format, "a GovIndex entry changed without its CRC (strict reader)", f, 0,
           ErrorCode::kChecksumMismatch, "index_crc32", true);
   }
   {
-    auto f = copy();
+    auto f = base;
     f[layout.footer.offset] ^= 1;
     n.add(p + "footer-crc", format, "index_offset changed without the footer's CRC (strict reader)", f, 0,
           ErrorCode::kChecksumMismatch, "footer_crc32", true);
   }
   {
-    auto f = copy();
+    auto f = base;
     f[layout.footer.offset + 23] ^= 0x40;
     n.add(p + "footer-magic", format, "the footer magic's last byte changed (strict reader)", f, 0,
           ErrorCode::kCorrupt, "footer_magic", true);
   }
   {
-    auto f = copy();
+    auto f = base;
     put<uint64_t>(f, layout.index.offset + 8 + 16, uint64_t{1} << 40);
     refresh_crc(f, layout, Section::kIndex);
     n.add(p + "index-offset-beyond-file", format, "GOV 1's index offset 2^40 (strict reader)", f, 0,
           ErrorCode::kCorrupt, "gov_size", true);
   }
   {
-    auto f = copy();
+    auto f = base;
     put<uint64_t>(f, layout.index.offset + 8 + 16, layout.govs[0].gov.offset + 48);
     refresh_crc(f, layout, Section::kIndex);
     n.add(p + "index-offsets-overlap", format, "GOV 1's index offset inside GOV 0 (strict reader)", f, 0,
           ErrorCode::kCorrupt, "gov_header", true);
   }
   {
-    auto f = copy();
+    auto f = base;
     put<uint32_t>(f, layout.index.offset + 8 + 16 + 8, layout.govs.size() + 5);
     refresh_crc(f, layout, Section::kIndex);
     n.add(p + "index-steps-not-contiguous", format, "GOV 1's first_step in the index leaves a gap (strict reader)",

@@ -38,12 +38,11 @@ std::unique_ptr<v4d::VolumeSequence> phantom(const Input& in) {
   return std::move(*seq);
 }
 
-std::vector<std::string> step_digests(const Input& in) {
-  auto seq = phantom(in);
+std::vector<std::string> step_digests(v4d::VolumeSequence& seq) {
   std::vector<std::string> out;
   v4d::Volume volume;
-  for (uint32_t t = 0; t < seq->step_count(); ++t) {
-    if (!seq->read_step(t, volume).ok()) throw std::runtime_error("phantom step");
+  for (uint32_t t = 0; t < seq.step_count(); ++t) {
+    if (!seq.read_step(t, volume).ok()) throw std::runtime_error("phantom step");
     out.push_back(sha256_hex(volume.bytes()));
   }
   return out;
@@ -69,7 +68,7 @@ PositiveVector encoded_vector(std::string name, std::string format, std::string 
   v.format = std::move(format);
   v.description = std::move(description);
   v.bytes = bytes_or_throw(encode(*seq, o), v.name);
-  if (o.mode == v4d::ErrorMode::kLossless) v.input_sha256 = step_digests(in);
+  if (o.mode == v4d::ErrorMode::kLossless) v.input_sha256 = step_digests(*seq);
   return v;
 }
 

@@ -23,14 +23,6 @@ Format format_of(std::span<const uint8_t> head) {
   return Format::kUnknown;
 }
 
-v4d::Result<std::vector<uint8_t>> read_file(const std::filesystem::path& path) {
-  auto source = v4d::open_file_source(path);
-  if (!source.ok()) return source.status();
-  std::vector<uint8_t> bytes((*source)->size());
-  V4D_RETURN_IF_ERROR((*source)->read(0, bytes));
-  return bytes;
-}
-
 template <class Reader, class Options>
 DecodeOutcome decode_with(std::span<const uint8_t> file, uint32_t step, bool strict) {
   Options options;
@@ -77,7 +69,7 @@ class ReferenceDecoder final : public DecoderUnderTest {
   v4d::Result<nlohmann::json> info(const std::filesystem::path& file) override { return reference_info(file); }
 
   DecodeOutcome decode(const std::filesystem::path& file, uint32_t step, bool strict) override {
-    auto bytes = read_file(file);
+    auto bytes = read_file_bytes(file);
     if (!bytes.ok()) return {bytes.status(), {}};
     return decode_step(*bytes, step, strict);
   }
@@ -118,17 +110,26 @@ DecodeOutcome decode_step(std::span<const uint8_t> file, uint32_t step, bool str
           {}};
 }
 
+v4d::Result<std::vector<uint8_t>> read_file_bytes(const std::filesystem::path& path) {
+  V4D_ASSIGN_OR_RETURN(auto source, v4d::open_file_source(path));
+  std::vector<uint8_t> bytes(source->size());
+  V4D_RETURN_IF_ERROR(source->read(0, bytes));
+  return bytes;
+}
+
 v4d::Result<nlohmann::json> reference_info(const std::filesystem::path& file) {
-  V4D_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, read_file(file));
-  switch (format_of(bytes)) {
+  V4D_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, read_file_bytes(file));
+  const Format format = format_of(bytes);
+  auto source = v4d::make_memory_source(std::move(bytes));
+  switch (format) {
     case Format::kMvd: {
-      V4D_ASSIGN_OR_RETURN(auto reader, mvd::Reader::open(file));
+      V4D_ASSIGN_OR_RETURN(auto reader, mvd::Reader::open(std::move(source)));
       const mvd::FileInfo& i = reader->info();
       return info_json("mvd", i.volume, i.version_minor, i.step_count, i.error_mode, i.error_bound, i.gov_length,
                        i.govs.size());
     }
     case Format::kDllo: {
-      V4D_ASSIGN_OR_RETURN(auto reader, dllo::Reader::open(file));
+      V4D_ASSIGN_OR_RETURN(auto reader, dllo::Reader::open(std::move(source)));
       const dllo::FileInfo& i = reader->info();
       return info_json("dllo", i.volume, i.version_minor, i.step_count, i.error_mode, i.error_bound, i.gov_length,
                        i.govs.size());

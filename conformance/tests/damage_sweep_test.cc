@@ -50,8 +50,7 @@ std::vector<Vector> load_vectors() {
     const nlohmann::json m = nlohmann::json::parse(mf);
     Vector v;
     v.name = name;
-    std::ifstream in(kVectors / m["file"].get<std::string>(), std::ios::binary);
-    v.bytes.assign(std::istreambuf_iterator<char>(in), {});
+    v.bytes = *conformance::read_file_bytes(kVectors / m["file"].get<std::string>());
     for (const auto& s : m["steps"]) v.digests.push_back(s["sha256"]);
     v.is_mvd = m["format"] == "mvd";
     if (v.is_mvd) {

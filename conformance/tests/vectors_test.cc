@@ -20,8 +20,9 @@ nlohmann::json read_json(const fs::path& path) {
 }
 
 std::vector<uint8_t> read_bytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
+  auto bytes = conformance::read_file_bytes(path);
+  EXPECT_TRUE(bytes.ok()) << bytes.status().to_string();
+  return bytes.ok() ? *bytes : std::vector<uint8_t>();
 }
 
 TEST(ConformanceVectors, given_checked_in_vectors_expect_manifest_features_from_their_bytes_covering_the_required_set) {

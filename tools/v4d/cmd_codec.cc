@@ -194,23 +194,6 @@ int run_encode(int argc, char** argv) {
   return is_mvd_path(out) ? encode_mvd(*args, **input, out, common, bar) : encode_dllo(*args, **input, out, common, bar);
 }
 
-namespace {
-
-// An MVD or DLLO file as a sequence; strict: a damaged footer or GOV index is an error.
-Result<std::unique_ptr<VolumeSequence>> open_coded(const std::string& path, bool strict) {
-  if (!strict) return open_input(path);
-  if (is_mvd_path(path)) {
-    mvd::ReaderOptions options;
-    options.strict = true;
-    return mvd::open_sequence(path, options);
-  }
-  dllo::ReaderOptions options;
-  options.strict = true;
-  return dllo::open_sequence(path, options);
-}
-
-}  // namespace
-
 int run_decode(int argc, char** argv) {
   constexpr const char* kName = "decode";
   auto args = Args::parse(argc, argv, {"--time", "--range", "--raw"}, {"--sync", "--strict"});
@@ -229,7 +212,7 @@ int run_decode(int argc, char** argv) {
   }
   const std::string& in = args->positional()[0];
   if (!is_mvd_path(in) && !is_dllo_path(in)) return usage_error(kName, "the input must end in .mvd or .dllo");
-  auto input = open_coded(in, args->has("--strict"));
+  auto input = open_coded(in, 0, args->has("--strict"));
   if (!input.ok()) return fail(kName, input.status());
   uint32_t first = 0, count = (*input)->step_count();
   if (auto t = args->value("--time")) {

@@ -18,19 +18,23 @@ bool is_dllo_path(const std::string& path) {
   return path.size() > 5 && path.ends_with(".dllo");
 }
 
+Result<std::unique_ptr<VolumeSequence>> open_coded(const std::string& path, uint64_t max_volume_bytes, bool strict) {
+  if (is_mvd_path(path)) {
+    mvd::ReaderOptions options;
+    options.max_volume_bytes = max_volume_bytes;
+    options.strict = strict;
+    return mvd::open_sequence(path, options);
+  }
+  dllo::ReaderOptions options;
+  options.max_volume_bytes = max_volume_bytes;
+  options.strict = strict;
+  return dllo::open_sequence(path, options);
+}
+
 Result<std::unique_ptr<VolumeSequence>> open_input(const std::string& input,
                                                    const std::optional<std::string>& size,
                                                    const ReadOptions& options) {
-  if (is_mvd_path(input)) {
-    mvd::ReaderOptions mo;
-    mo.max_volume_bytes = options.max_volume_bytes;
-    return mvd::open_sequence(input, mo);
-  }
-  if (is_dllo_path(input)) {
-    dllo::ReaderOptions dopt;
-    dopt.max_volume_bytes = options.max_volume_bytes;
-    return dllo::open_sequence(input, dopt);
-  }
+  if (is_mvd_path(input) || is_dllo_path(input)) return open_coded(input, options.max_volume_bytes);
   std::error_code ec;
   if (!std::filesystem::exists(input, ec)) {
     if (auto kind = parse_phantom_kind(input); kind.ok()) {

@@ -25,6 +25,7 @@ struct GovAt {
 };
 struct FileLayout {
   uint64_t header_size = 0;
+  uint64_t step_crc_at = 0;  // offset of the CRC in a step record: MVD 24, DLLO 20
   std::vector<GovAt> govs;
   SectionAt index, footer;
 };

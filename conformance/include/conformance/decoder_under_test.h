@@ -45,6 +45,9 @@ std::unique_ptr<DecoderUnderTest> make_reference_decoder();
 // `command`: the program (and leading arguments) to run; temporary files go to `work_dir`.
 std::unique_ptr<DecoderUnderTest> make_command_decoder(std::string command, std::filesystem::path work_dir);
 
+// A whole file's bytes.
+v4d::Result<std::vector<uint8_t>> read_file_bytes(const std::filesystem::path& path);
+
 // The reference decoder on bytes in memory: open (MVD or DLLO by magic), seek to `step`, decode.
 DecodeOutcome decode_step(std::span<const uint8_t> file, uint32_t step, bool strict);
 
