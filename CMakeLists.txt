@@ -54,6 +54,7 @@ add_subdirectory(libdllo)
 add_subdirectory(decoders)
 add_subdirectory(tools)
 add_subdirectory(conformance)
+add_subdirectory(bench/plot)  # the PNG line plots of bench/ (tested with the rest)
 if(V4D_BUILD_TESTS)
   add_subdirectory(bench/regression)  # the encoded-size regression test runs in ctest
 endif()

@@ -10,11 +10,22 @@
 // Lossy rows at max-abs 0.5 %, 1 % and 2 % of the value range (ZFP tuned to each bound, MVD, DLLO)
 // and at NED 0.1; containers also report the time to open, seek to the middle step and decode it.
 //
+// Decoder peak RSS: each row's encoded stream is written to a temporary file and decoded by a
+// fresh child process (this program again, with --decoder-rss), which reads it in chunks and
+// delivers one step at a time, as a viewer streaming the series would; its peak resident set
+// (VmHWM of its own address space, which the child reports: wait4's ru_maxrss would carry the
+// parent's peak across the spawn) is the figure. ZFP 4D can only deliver the whole 4D array at once. The
+// footnote gives the peak of a child that decodes nothing (the program and its libraries).
+//
 // usage: v4d_codec_compare [--size X,Y,Z,T | --dataset KIND:X,Y,Z,T ...] [--no-phantoms] [--json FILE]
 //                          [FILE.nii[.gz] ...]
 //   --size     the three phantoms at one size (default 160,160,48,8)
 //   --dataset  one phantom (vessels, heart, abdomen) at its own size, instead; repeatable
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <zfp.h>
+#include <zlib.h>
 #include <zstd.h>
 
 #include <algorithm>
@@ -23,6 +34,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <string>
 #include <vector>
@@ -65,6 +78,7 @@ struct Row {
   size_t bytes = 0;
   double max_abs = 0, psnr = INFINITY, encode_s = 0, decode_s = 0;
   double seek_s = NAN;  // containers: open, seek to the middle step, decode it
+  double rss_mib = NAN;  // peak resident set of a child process decoding the stream
 };
 
 struct Dataset {
@@ -78,6 +92,175 @@ v4d::ErrorStats error_of(const Dataset& d, const std::vector<v4d::Volume>& decod
   v4d::ErrorAccumulator acc;
   for (uint32_t t = 0; t < d.seq->step_count(); ++t) (void)acc.add(d.seq->step(t), decoded[t]);
   return acc.stats();
+}
+
+// ---- Decoder peak RSS, measured in a child process ----
+
+extern "C" char** environ;
+
+// Which decoder the child runs: the stream's codec, plus what ZFP needs to rebuild its fields.
+struct DecoderJob {
+  std::string codec;  // none, zlib, zstd, zfp3d, zfp4d, mvd, dllo
+  v4d::Dims dims;
+  uint32_t steps = 0;
+  uint64_t volume_bytes = 0;
+  double tolerance = -1;  // ZFP: < 0 reversible
+};
+
+// Child side. The stream is read in 1 MiB chunks (MVD and DLLO read what their reader asks
+// for) and decoded into one step's buffer, reused for every step.
+int decode_for_rss(const DecoderJob& job, const std::string& path) {
+  if (job.codec == "none") return 0;
+  auto stream_steps = [&](auto opened) {
+    if (!opened.ok()) return 1;
+    v4d::Volume volume;
+    for (uint32_t t = 0; t < job.steps; ++t) {
+      if (!(*opened)->next().ok() || !(*opened)->reconstruct(volume).ok()) return 1;
+    }
+    return 0;
+  };
+  if (job.codec == "mvd") return stream_steps(mvd::Reader::open(path));
+  if (job.codec == "dllo") return stream_steps(dllo::Reader::open(path));
+  std::ifstream in(path, std::ios::binary);
+  std::vector<uint8_t> chunk(1 << 20), step(job.volume_bytes);
+  auto read_chunk = [&] {
+    in.read(reinterpret_cast<char*>(chunk.data()), static_cast<std::streamsize>(chunk.size()));
+    return static_cast<size_t>(in.gcount());
+  };
+  if (job.codec == "zlib") {
+    z_stream z{};
+    if (inflateInit(&z) != Z_OK) return 1;
+    int rc = Z_OK;
+    while (rc != Z_STREAM_END) {
+      if (z.avail_in == 0) {
+        z.next_in = chunk.data();
+        z.avail_in = static_cast<uInt>(read_chunk());
+        if (z.avail_in == 0) break;
+      }
+      if (z.avail_out == 0) z.next_out = step.data(), z.avail_out = static_cast<uInt>(step.size());
+      rc = inflate(&z, Z_NO_FLUSH);
+      if (rc != Z_OK && rc != Z_STREAM_END) break;
+    }
+    inflateEnd(&z);
+    return rc == Z_STREAM_END ? 0 : 1;
+  }
+  if (job.codec == "zstd") {
+    ZSTD_DStream* z = ZSTD_createDStream();
+    ZSTD_outBuffer out{step.data(), step.size(), 0};
+    size_t rc = 1;
+    for (size_t n; rc != 0 && (n = read_chunk()) > 0;) {
+      ZSTD_inBuffer zin{chunk.data(), n, 0};
+      while (zin.pos < zin.size && rc != 0) {
+        if (out.pos == out.size) out.pos = 0;
+        rc = ZSTD_decompressStream(z, &out, &zin);
+        if (ZSTD_isError(rc)) return 1;
+      }
+    }
+    ZSTD_freeDStream(z);
+    return rc == 0 ? 0 : 1;
+  }
+  if (job.codec == "zfp3d" || job.codec == "zfp4d") {
+    // Fields prefixed by their size (u64): one per step, or one 4D array.
+    const bool as_4d = job.codec == "zfp4d";
+    std::vector<float> values(job.dims.voxel_count() * (as_4d ? job.steps : 1));
+    std::vector<uint8_t> packed;
+    for (uint64_t size; in.read(reinterpret_cast<char*>(&size), sizeof size);) {
+      packed.resize(size);
+      in.read(reinterpret_cast<char*>(packed.data()), static_cast<std::streamsize>(size));
+      zfp_field* field = as_4d ? zfp_field_4d(values.data(), zfp_type_float, job.dims.x, job.dims.y, job.dims.z, job.steps)
+                               : zfp_field_3d(values.data(), zfp_type_float, job.dims.x, job.dims.y, job.dims.z);
+      zfp_stream* zfp = zfp_stream_open(nullptr);
+      if (job.tolerance < 0) zfp_stream_set_reversible(zfp);
+      else zfp_stream_set_accuracy(zfp, job.tolerance);
+      bitstream* stream = stream_open(packed.data(), packed.size());
+      zfp_stream_set_bit_stream(zfp, stream);
+      zfp_stream_rewind(zfp);
+      const size_t used = zfp_decompress(zfp, field);
+      stream_close(stream);
+      zfp_stream_close(zfp);
+      zfp_field_free(field);
+      if (used == 0) return 1;
+    }
+    return 0;
+  }
+  return 2;
+}
+
+// Parent side: writes `parts` (ZFP fields get a u64 size prefix) to a temporary file, runs this
+// program on it and returns the child's peak RSS in MiB (NaN if it failed).
+double decoder_rss_mib(const DecoderJob& job, const std::vector<std::span<const uint8_t>>& parts) {
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("v4d-codec-compare-" + std::to_string(getpid()) + "." + job.codec);
+  {
+    std::ofstream out(path, std::ios::binary);
+    for (auto part : parts) {
+      const uint64_t size = part.size();
+      if (job.codec.starts_with("zfp")) out.write(reinterpret_cast<const char*>(&size), sizeof size);
+      out.write(reinterpret_cast<const char*>(part.data()), static_cast<std::streamsize>(part.size()));
+    }
+  }
+  char number_buffer[5][32];
+  std::snprintf(number_buffer[0], 32, "%u,%u,%u", job.dims.x, job.dims.y, job.dims.z);
+  std::snprintf(number_buffer[1], 32, "%u", job.steps);
+  std::snprintf(number_buffer[2], 32, "%llu", static_cast<unsigned long long>(job.volume_bytes));
+  std::snprintf(number_buffer[3], 32, "%.17g", job.tolerance);
+  std::string self = "/proc/self/exe", flag = "--decoder-rss", codec = job.codec, file = path.string();
+  char* argv[] = {self.data(), flag.data(), codec.data(), file.data(), number_buffer[0], number_buffer[1],
+                  number_buffer[2], number_buffer[3], nullptr};
+  // The child prints its peak (kB) on stdout, a pipe here.
+  int pipe_fds[2];
+  if (pipe(pipe_fds) != 0) return NAN;
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, pipe_fds[1], STDOUT_FILENO);
+  posix_spawn_file_actions_addclose(&actions, pipe_fds[0]);
+  pid_t pid;
+  double mib = NAN;
+  const int spawned = posix_spawn(&pid, self.c_str(), &actions, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&actions);
+  close(pipe_fds[1]);
+  std::string report;
+  for (char buffer[64]; ssize_t n = read(pipe_fds[0], buffer, sizeof buffer);) {
+    if (n < 0) break;
+    report.append(buffer, static_cast<size_t>(n));
+  }
+  close(pipe_fds[0]);
+  if (spawned == 0) {
+    int status = 0;
+    unsigned long long kib = 0;
+    if (waitpid(pid, &status, 0) == pid && WIFEXITED(status) && WEXITSTATUS(status) == 0 &&
+        std::sscanf(report.c_str(), "%llu", &kib) == 1) {
+      mib = static_cast<double>(kib) / 1024.0;
+    }
+  }
+  std::filesystem::remove(path);
+  return mib;
+}
+
+DecoderJob decoder_job(const Dataset& d, std::string codec, double tolerance = -1) {
+  return {std::move(codec), d.seq->info().dims, d.seq->step_count(), d.seq->info().volume_bytes(), tolerance};
+}
+
+// Child: --decoder-rss CODEC FILE X,Y,Z STEPS VOLUME_BYTES TOLERANCE
+int decoder_rss_child(char** argv) {
+  DecoderJob job;
+  job.codec = argv[2];
+  unsigned long long volume_bytes = 0;
+  if (std::sscanf(argv[4], "%u,%u,%u", &job.dims.x, &job.dims.y, &job.dims.z) != 3 ||
+      std::sscanf(argv[5], "%u", &job.steps) != 1 || std::sscanf(argv[6], "%llu", &volume_bytes) != 1 ||
+      std::sscanf(argv[7], "%lf", &job.tolerance) != 1) {
+    return 2;
+  }
+  job.volume_bytes = volume_bytes;
+  if (const int rc = decode_for_rss(job, argv[3]); rc != 0) return rc;
+  std::ifstream status("/proc/self/status");
+  for (std::string line; std::getline(status, line);) {
+    if (line.starts_with("VmHWM:")) {
+      std::printf("%s\n", line.c_str() + 6);  // "   1234 kB"
+      return 0;
+    }
+  }
+  return 1;
 }
 
 // Voxels as float (exact for ≤ 16-bit integers), and back with rounding and clamping.
@@ -157,6 +340,10 @@ Row zfp_row(const Dataset& d, double tolerance, bool as_4d, bool timed = true) {
   }
   };
   row.decode_s = timed ? best_seconds(decode) : (decode(), 0.0);
+  if (timed) {
+    row.rss_mib = decoder_rss_mib(decoder_job(d, as_4d ? "zfp4d" : "zfp3d", tolerance),
+                                  std::vector<std::span<const uint8_t>>(packed.begin(), packed.end()));
+  }
   std::vector<v4d::Volume> decoded(steps, v4d::Volume(dims, d.seq->info().type));
   for (uint32_t t = 0; t < steps; ++t) from_float(out.data() + size_t{t} * (all.size() / steps), decoded[t]);
   const auto e = error_of(d, decoded);
@@ -183,7 +370,7 @@ Row zfp_tuned_row(const Dataset& d, double bound) {
   return best;
 }
 
-Row byte_codec_row(const Dataset& d, const std::string& name,
+Row byte_codec_row(const Dataset& d, const std::string& name, const char* rss_codec,
                    const std::function<std::vector<uint8_t>(const std::vector<uint8_t>&)>& pack,
                    const std::function<void(const std::vector<uint8_t>&, std::vector<uint8_t>&)>& unpack) {
   Row row;
@@ -193,6 +380,7 @@ Row byte_codec_row(const Dataset& d, const std::string& name,
   row.bytes = packed.size();
   std::vector<uint8_t> out(d.raw.size());
   row.decode_s = best_seconds([&] { unpack(packed, out); });
+  row.rss_mib = decoder_rss_mib(decoder_job(d, rss_codec), {packed});
   row.max_abs = out == d.raw ? 0 : INFINITY;
   return row;
 }
@@ -200,7 +388,7 @@ Row byte_codec_row(const Dataset& d, const std::string& name,
 // An MVD or DLLO row: `encode` makes the file in memory; Reader decodes it step by step, and once
 // more after a seek to the middle step (what a viewer jumping into a series pays).
 template <class Reader, class Encode>
-Row container_row(const Dataset& d, std::string name, Encode encode) {
+Row container_row(const Dataset& d, std::string name, const char* rss_codec, Encode encode) {
   Row row;
   row.codec = std::move(name);
   std::vector<uint8_t> file;
@@ -221,6 +409,7 @@ Row container_row(const Dataset& d, std::string name, Encode encode) {
     (void)(*reader)->next();
     (void)(*reader)->reconstruct(middle);
   });
+  row.rss_mib = decoder_rss_mib(decoder_job(d, rss_codec), {file});
   const auto e = error_of(d, decoded);
   row.max_abs = e.max_abs_error;
   row.psnr = e.psnr_db;
@@ -239,7 +428,7 @@ Row mvd_row(const Dataset& d, v4d::ErrorMode mode, double bound, const char* sha
   mvd::EncoderOptions o;
   o.mode = mode;
   o.error_bound = bound;
-  return container_row<mvd::Reader>(d, "MVD " + bound_label(mode, bound, share),
+  return container_row<mvd::Reader>(d, "MVD " + bound_label(mode, bound, share), "mvd",
                                     [&](v4d::VolumeSequence& s) { return mvd::encode_to_memory(s, o); });
 }
 
@@ -247,7 +436,7 @@ Row dllo_row(const Dataset& d, v4d::ErrorMode mode, double bound, const char* sh
   dllo::EncoderOptions o;
   o.mode = mode;
   o.error_bound = bound;
-  return container_row<dllo::Reader>(d, "DLLO " + bound_label(mode, bound, share),
+  return container_row<dllo::Reader>(d, "DLLO " + bound_label(mode, bound, share), "dllo",
                                      [&](v4d::VolumeSequence& s) { return dllo::encode_to_memory(s, o); });
 }
 
@@ -263,12 +452,12 @@ void print_rows(const Dataset& d, const std::vector<Row>& rows) {
   const double raw = static_cast<double>(d.raw.size());
   std::printf("\n### %s (%s, %u steps, %s, %.1f MB raw)\n\n", d.name.c_str(), v4d::to_string(d.seq->info().dims).c_str(),
               d.seq->step_count(), v4d::voxel_type_name(d.seq->info().type), raw / 1e6);
-  std::printf("| codec | ratio | R %% | max abs error | PSNR dB | encode MB/s | decode MB/s | seek ms |\n");
-  std::printf("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+  std::printf("| codec | ratio | R %% | max abs error | PSNR dB | encode MB/s | decode MB/s | seek ms | decoder peak RSS MiB |\n");
+  std::printf("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
   for (const Row& r : rows) {
-    std::printf("| %s | %.2f | %.1f | %.4g | %s | %.1f | %.1f | %s |\n", r.codec.c_str(), raw / r.bytes,
+    std::printf("| %s | %.2f | %.1f | %.4g | %s | %.1f | %.1f | %s | %s |\n", r.codec.c_str(), raw / r.bytes,
                 (1 - r.bytes / raw) * 100, r.max_abs, number(r.psnr, "%.2f").c_str(), raw / 1e6 / r.encode_s,
-                raw / 1e6 / r.decode_s, number(r.seek_s * 1e3, "%.2f").c_str());
+                raw / 1e6 / r.decode_s, number(r.seek_s * 1e3, "%.2f").c_str(), number(r.rss_mib, "%.1f").c_str());
   }
 }
 
@@ -284,7 +473,7 @@ nlohmann::json rows_json(const Dataset& d, const std::vector<Row>& rows) {
   for (const Row& r : rows) {
     j["rows"].push_back({{"codec", r.codec}, {"bytes", r.bytes}, {"max_abs_error", finite(r.max_abs)},
                          {"psnr_db", finite(r.psnr)}, {"encode_s", r.encode_s}, {"decode_s", r.decode_s},
-                         {"seek_s", finite(r.seek_s)}});
+                         {"seek_s", finite(r.seek_s)}, {"decoder_peak_rss_mib", finite(r.rss_mib)}});
   }
   return j;
 }
@@ -299,11 +488,11 @@ nlohmann::json run(Dataset& d) {
   d.range = range.stats().ref_max - range.stats().ref_min;
   const double bound = std::floor(0.01 * d.range);
   std::vector<Row> rows;
-  rows.push_back(byte_codec_row(d, "zlib -6 (.nii.gz)", [](const auto& in) { return *v4d::deflate_compress(in, 6); },
+  rows.push_back(byte_codec_row(d, "zlib -6 (.nii.gz)", "zlib", [](const auto& in) { return *v4d::deflate_compress(in, 6); },
                                 [](const auto& in, auto& out) { (void)v4d::inflate_exact(in, out); }));
   for (int level : {3, 19}) {
     rows.push_back(byte_codec_row(
-        d, "zstd -" + std::to_string(level),
+        d, "zstd -" + std::to_string(level), "zstd",
         [level](const auto& in) {
           std::vector<uint8_t> out(ZSTD_compressBound(in.size()));
           out.resize(ZSTD_compress(out.data(), out.size(), in.data(), in.size(), level));
@@ -327,14 +516,18 @@ nlohmann::json run(Dataset& d) {
   rows.push_back(mvd_row(d, v4d::ErrorMode::kNed, 0.1));
   rows.push_back(dllo_row(d, v4d::ErrorMode::kNed, 0.1));
   print_rows(d, rows);
-  std::printf("\nZFP 3D/4D fixed-accuracy rows at max-abs %.0f stored units (1%% of the value range %.0f).\n", bound,
-              d.range);
+  std::printf("\nZFP 3D/4D fixed-accuracy rows at max-abs %.0f stored units (1%% of the value range %.0f). "
+              "Decoder peak RSS: a child process streaming the file step by step (ZFP 4D: the whole array); "
+              "one that decodes nothing peaks at %.1f MiB; one step is %.1f MiB.\n",
+              bound, d.range, decoder_rss_mib(decoder_job(d, "none"), {}),
+              static_cast<double>(d.seq->info().volume_bytes()) / (1 << 20));
   return rows_json(d, rows);
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc == 8 && std::strcmp(argv[1], "--decoder-rss") == 0) return decoder_rss_child(argv);
   v4d::Dims dims{160, 160, 48};
   uint32_t steps = 8;
   std::vector<std::string> files;
