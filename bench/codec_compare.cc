@@ -1,5 +1,5 @@
 // Side-by-side compression table: MVD and DLLO against what users would pick instead — zlib -6 (the
-// content of a .nii.gz), zstd -3 and -19, ZFP (reversible, and fixed-accuracy at the same max-abs
+// content of a .nii.gz), zstd -3 and -19 (on both cores, as MVD and DLLO), ZFP (reversible, and fixed-accuracy at the same max-abs
 // bound as MVD; per 3D volume and as one 4D array) — on the built-in phantoms and, when given,
 // real NIfTI files. Every codec runs on the same voxels in the same process; times are wall
 // clock on this machine, so read the ratios between rows, not the absolute figures. Each time is
@@ -355,14 +355,23 @@ Row zfp_row(const Dataset& d, double tolerance, bool as_4d, bool timed = true) {
 // ZFP's fixed-accuracy mode keeps its error well under the tolerance (tol/4 to tol/7), so the
 // same tolerance is not the same error. This row raises the tolerance, by bisection on a log
 // scale, to the largest whose achieved max error still meets the bound: ZFP at its best ratio
-// for the bound, as MVD is.
+// for the bound, as MVD is. Six halvings of [bound, 16·bound] end within 5 % of it. They run on
+// the middle step alone (ZFP 3D codes every step on its own; each probe of the whole 356 MB
+// series would cost 8 s), and the row on every step then backs the tolerance off, 5 % at a
+// time, until the whole series meets the bound.
 Row zfp_tuned_row(const Dataset& d, double bound) {
+  Dataset probe;
+  std::vector<v4d::Volume> middle;
+  middle.push_back(d.seq->step(d.seq->step_count() / 2));
+  probe.seq = std::move(v4d::InMemorySequence::create(d.seq->info(), std::move(middle))).value();
+  const double step = std::pow(16.0, 1.0 / 64);
   double lo = bound, hi = bound * 16;
-  for (int i = 0; i < 10; ++i) {
+  for (int i = 0; i < 6; ++i) {
     const double mid = std::sqrt(lo * hi);
-    if (zfp_row(d, mid, false, false).max_abs <= bound) lo = mid;
+    if (zfp_row(probe, mid, false, false).max_abs <= bound) lo = mid;
     else hi = mid;
   }
+  while (lo > bound && zfp_row(d, lo, false, false).max_abs > bound) lo = std::max(bound, lo / step);
   Row best = zfp_row(d, lo, false);
   char name[96];
   std::snprintf(name, sizeof name, "ZFP accuracy 3D, tolerance %.3g (max error = bound)", lo);
@@ -492,10 +501,15 @@ nlohmann::json run(Dataset& d) {
                                 [](const auto& in, auto& out) { (void)v4d::inflate_exact(in, out); }));
   for (int level : {3, 19}) {
     rows.push_back(byte_codec_row(
-        d, "zstd -" + std::to_string(level), "zstd",
+        d, "zstd -" + std::to_string(level) + " -T2", "zstd",
         [level](const auto& in) {
+          // Both cores, as `zstd -T2` (its output does not depend on the worker count).
+          ZSTD_CCtx* cctx = ZSTD_createCCtx();
+          ZSTD_CCtx_setParameter(cctx, ZSTD_c_compressionLevel, level);
+          ZSTD_CCtx_setParameter(cctx, ZSTD_c_nbWorkers, 2);
           std::vector<uint8_t> out(ZSTD_compressBound(in.size()));
-          out.resize(ZSTD_compress(out.data(), out.size(), in.data(), in.size(), level));
+          out.resize(ZSTD_compress2(cctx, out.data(), out.size(), in.data(), in.size()));
+          ZSTD_freeCCtx(cctx);
           return out;
         },
         [](const auto& in, auto& out) { ZSTD_decompress(out.data(), out.size(), in.data(), in.size()); }));
