@@ -86,6 +86,32 @@ OneVolume& piecewise_constant_volume() {
   return v;
 }
 
+void BM_RenderRegular(benchmark::State& state) {
+  auto& v = one_volume();
+  const auto s = settings();
+  render::RenderStats stats;
+  for (auto _ : state) {
+    auto image = render::render_regular(v.volume, v.seq->info(), s, &stats);
+    benchmark::DoNotOptimize(image);
+  }
+  state.counters["samples"] = static_cast<double>(stats.samples);
+  state.counters["shaded"] = static_cast<double>(stats.shaded_samples);
+}
+BENCHMARK(BM_RenderRegular)->Unit(benchmark::kMillisecond)->MinTime(2)->UseRealTime();
+
+void BM_RenderBlockwise(benchmark::State& state) {
+  auto& v = one_volume();
+  const auto s = settings();
+  const auto frame = render::dense_frame(v.volume, v.seq->info());
+  render::RayCaster caster({static_cast<uint32_t>(state.range(0)), true, false, true});
+  for (auto _ : state) {
+    auto image = caster.render(frame, s);
+    benchmark::DoNotOptimize(image);
+  }
+  state.counters["samples"] = static_cast<double>(caster.last_stats().samples);
+}
+BENCHMARK(BM_RenderBlockwise)->Arg(16)->Arg(32)->Unit(benchmark::kMillisecond)->MinTime(2)->UseRealTime();
+
 // Compositing runs through regions of one value sample by sample (arg 0) or in closed form (arg
 // 1, thesis eq. 3.5, 3.6), block-wise with 16³ render blocks.
 void BM_Compositing(benchmark::State& state) {
