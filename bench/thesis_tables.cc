@@ -94,15 +94,18 @@ struct Dataset {
   std::vector<Encoding> encodings;
 };
 
+// Mean of v[from..]; NaN when that is empty.
+double mean_from(const std::vector<double>& v, size_t from) {
+  if (v.size() <= from) return NAN;
+  return std::accumulate(v.begin() + static_cast<ptrdiff_t>(from), v.end(), 0.0) /
+         static_cast<double>(v.size() - from);
+}
+
 // Per step: its cycle time and image.
 struct Playback {
   std::vector<double> cycle_ms;
   std::vector<v4d::ImageRgba8> images;
-  double mean(size_t from = 0) const {
-    if (cycle_ms.size() <= from) return NAN;
-    return std::accumulate(cycle_ms.begin() + static_cast<ptrdiff_t>(from), cycle_ms.end(), 0.0) /
-           static_cast<double>(cycle_ms.size() - from);
-  }
+  double mean(size_t from = 0) const { return mean_from(cycle_ms, from); }
 };
 
 Playback play_regular(const Dataset& d, const render::RenderSettings& settings) {
@@ -463,13 +466,8 @@ int main(int argc, char** argv) {
                                      {"global", s.global},
                                      {"dllo_leaves", s.leaves},
                                      {"dllo_changed_octants", s.changed_octants}});
-      auto later_mean = [](const std::vector<double>& v) {
-        return v.size() > 1 ? std::accumulate(v.begin() + 1, v.end(), 0.0) /
-                                  static_cast<double>(v.size() - 1)
-                            : NAN;
-      };
       auto first_later = [&](const std::vector<double>& v) {
-        return size_text(v[0]) + (v.size() > 1 ? " / " + size_text(later_mean(v)) : "");
+        return size_text(v[0]) + (v.size() > 1 ? " / " + size_text(mean_from(v, 1)) : "");
       };
       io_rows.push_back("| " + d.name + " | " + e.setting + " | " + size_text(raw) + " | " +
                         first_later(s.mvd_bytes) + " | " + first_later(s.dllo_bytes) + " |");
