@@ -489,14 +489,16 @@ v4d::Result<v4d::ImageRgbaF> render_fused(const v4d::Volume& first, const v4d::V
   v4d::ImageRgbaF image(camera.width, camera.height);
   std::vector<MarchCounters> counters(size_t{(camera.width + kTile - 1) / kTile} * ((camera.height + kTile - 1) / kTile));
   for_each_tile(camera, pool, [&](uint32_t x0, uint32_t y0, uint32_t x1, uint32_t y1, size_t t) {
+    MarchCounters count;  // local: neighbouring tiles' counters share cache lines
     for (uint32_t y = y0; y < y1; ++y) {
       for (uint32_t x = x0; x < x1; ++x) {
         const RayGeometry::Ray ray = p.geometry.ray(x, y);
         Partial acc;
-        if (ray.first <= ray.last) marcher.composite(ray, ray.first, ray.last, acc, p.ert, counters[t]);
+        if (ray.first <= ray.last) marcher.composite(ray, ray.first, ray.last, acc, p.ert, count);
         finish_pixel(p, RenderMode::kComposite, acc, ray.first <= ray.last, image.at(x, y));
       }
     }
+    counters[t] = count;
   });
   if (stats) {
     *stats = RenderStats{};

@@ -89,6 +89,28 @@ class Marcher {
   // Composites samples n0..n1 of `ray` into `acc`; stops once acc.a ≥ ert. Returns whether it
   // stopped early.
   bool composite(const RayGeometry::Ray& ray, int32_t n0, int32_t n1, Partial& acc, float ert, MarchCounters& count) const {
+    // Counted locally and added once: callers keep one counter per tile, side by side, and two
+    // threads incrementing neighbouring counters every sample would share a cache line (which
+    // cost 45 % of the regular ray-caster's frame time). The partial stays local the same way.
+    MarchCounters local;
+    Partial sum = acc;
+    const bool stopped = composite_counted(ray, n0, n1, sum, ert, local);
+    acc = sum;
+    count.samples += local.samples, count.shaded += local.shaded, count.closed_form_runs += local.closed_form_runs;
+    return stopped;
+  }
+
+  // The maximum of samples n0..n1 into acc.r (MIP).
+  void maximum(const RayGeometry::Ray& ray, int32_t n0, int32_t n1, Partial& acc, MarchCounters& count) const {
+    MarchCounters local;
+    Partial max = acc;
+    maximum_counted(ray, n0, n1, max, local);
+    acc = max;
+    count.samples += local.samples;
+  }
+
+ private:
+  bool composite_counted(const RayGeometry::Ray& ray, int32_t n0, int32_t n1, Partial& acc, float ert, MarchCounters& count) const {
     const auto& cls = *c_.cell_class;
     int32_t n = n0;
     while (n <= n1) {
@@ -120,8 +142,7 @@ class Marcher {
     return false;
   }
 
-  // The maximum of samples n0..n1 into acc.r (MIP).
-  void maximum(const RayGeometry::Ray& ray, int32_t n0, int32_t n1, Partial& acc, MarchCounters& count) const {
+  void maximum_counted(const RayGeometry::Ray& ray, int32_t n0, int32_t n1, Partial& acc, MarchCounters& count) const {
     const auto& grid = *c_.cells;
     int32_t n = n0;
     while (n <= n1) {
