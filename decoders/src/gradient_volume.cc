@@ -3,6 +3,11 @@
 #include "cell_grid.h"
 
 #include <algorithm>
+#include <cstdlib>
+
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 namespace render::internal {
 
@@ -17,7 +22,15 @@ v4d::Status GradientVolume::build(const v4d::Volume& volume, const std::array<fl
   dims_ = volume.dims();
   if (size_ != voxels) {
     data_.reset();
-    data_.reset(new Float4[voxels]);  // default-initialized: left unwritten here
+    size_ = 0;
+    constexpr size_t kHugePage = size_t{2} << 20;
+    const size_t bytes = (voxels * sizeof(Float4) + kHugePage - 1) / kHugePage * kHugePage;
+    void* memory = std::aligned_alloc(kHugePage, bytes);  // left unwritten here
+    if (!memory) return v4d::Status(v4d::ErrorCode::kLimitExceeded, "raycast: out of memory for the gradients");
+#ifdef __linux__
+    madvise(memory, bytes, MADV_HUGEPAGE);  // a hint: without huge pages all still works
+#endif
+    data_.reset(static_cast<Float4*>(memory));
     size_ = voxels;
   }
   pool.parallel_for(dims_.z, [&](size_t z) { compute_rows(volume, static_cast<uint32_t>(z), 0, dims_.y, 0, dims_.x); });

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstdint>
+#include <cstdlib>
 #include <memory>
 #include <vector>
 
@@ -36,8 +37,14 @@ class GradientVolume {
   v4d::Dims dims_{0, 0, 0};
   std::array<float, 9> to_world_{};
   // Not a std::vector: every voxel is written by build(), so no zeroing pass first; the
-  // allocation is kept while the volume size stays.
-  std::unique_ptr<Float4[]> data_;
+  // allocation is kept while the volume size stays. Aligned to 2 MiB and, on Linux, marked for
+  // transparent huge pages: a sample's corners lie in four rows a page or more apart, so with
+  // 4 KiB pages nearly every sample missed the TLB (the regular frame of a 256³ volume, whose
+  // gradients take 256 MiB, ran that much slower).
+  struct Free {
+    void operator()(Float4* p) const { std::free(p); }
+  };
+  std::unique_ptr<Float4[], Free> data_;
   uint64_t size_ = 0;
 };
 

@@ -7,6 +7,7 @@
 #include "cell_grid.h"
 #include "fused_march.h"
 #include "gradient_volume.h"
+#include "packet_march.h"
 #include "ray_march.h"
 #include "tf_table.h"
 #include "v4d/volume_sequence.h"
@@ -31,6 +32,7 @@ struct Prepared {
   std::unique_ptr<TfTable> table;
   std::vector<uint8_t> cell_class;
   std::vector<float> cell_value;  // of constant cells
+  bool has_constant_cells = false;
   MarchContext ctx;
   float ert = 0.99f;
   std::array<float, 3> background{};
@@ -76,9 +78,11 @@ v4d::Result<std::unique_ptr<Prepared>> prepare(const v4d::Volume& volume, const 
     } else if (closed_form && lo == hi && std::isfinite(lo)) {
       p->cell_class[i] = internal::kConstantCell;  // exact: every sample has this value
       p->cell_value[i] = lo;
+      p->has_constant_cells = true;
     } else if (tau > 0 && std::isfinite(lo) && std::isfinite(hi) && grid.variance(i) <= tau) {
       p->cell_class[i] = internal::kConstantCell;  // adaptive: the mean stands for the cell
       p->cell_value[i] = grid.mean(i);
+      p->has_constant_cells = true;
     }
   }
   MarchContext& c = p->ctx;
@@ -178,25 +182,42 @@ std::optional<std::array<int64_t, 4>> footprint(const RayGeometry& g, const doub
 
 // Every pixel's ray marched whole (no partials): the regular ray-caster, and the block-wise
 // renderer's fallback when too much changed for reuse to pay.
-void march_whole_image(const Prepared& p, v4d::VoxelType type, const RenderSettings& settings, v4d::ThreadPool& pool,
+void march_whole_image(const Prepared& p, v4d::VoxelType type, const RenderSettings& settings, bool packets, v4d::ThreadPool& pool,
                        v4d::ImageRgbaF& image, std::vector<MarchCounters>& counters) {
   const Camera& camera = settings.camera;
   counters.assign(size_t{(camera.width + kTile - 1) / kTile} * ((camera.height + kTile - 1) / kTile), {});
   v4d::visit_voxel_type(type, [&](auto tag) {
     using T = decltype(tag);
+    using Packets = internal::PacketMarcher<T>;
+    constexpr uint32_t kLanes = Packets::kLanes;
     const Marcher<T> marcher(p.ctx);
+    const Packets packet_marcher(marcher);
+    const bool use_packets = packets && settings.mode == RenderMode::kComposite && Packets::can_use(p.ctx, p.has_constant_cells);
     for_each_tile(camera, pool, [&](uint32_t x0, uint32_t y0, uint32_t x1, uint32_t y1, size_t t) {
+      MarchCounters count;  // local: neighbouring tiles' counters share cache lines
       for (uint32_t y = y0; y < y1; ++y) {
-        for (uint32_t x = x0; x < x1; ++x) {
+        uint32_t x = x0;
+        for (; use_packets && x + kLanes <= x1; x += kLanes) {
+          RayGeometry::Ray rays[kLanes];
+          const RayGeometry::Ray* lanes[kLanes];
+          for (uint32_t l = 0; l < kLanes; ++l) rays[l] = p.geometry.ray(x + l, y), lanes[l] = &rays[l];
+          Partial acc[kLanes];
+          packet_marcher.composite(lanes, p.ert, acc, count);
+          for (uint32_t l = 0; l < kLanes; ++l) {
+            finish_pixel(p, settings.mode, acc[l], rays[l].first <= rays[l].last, image.at(x + l, y));
+          }
+        }
+        for (; x < x1; ++x) {
           const RayGeometry::Ray ray = p.geometry.ray(x, y);
           Partial acc = internal::empty_partial(settings.mode);
           if (ray.first <= ray.last) {
-            if (settings.mode == RenderMode::kMip) marcher.maximum(ray, ray.first, ray.last, acc, counters[t]);
-            else marcher.composite(ray, ray.first, ray.last, acc, p.ert, counters[t]);
+            if (settings.mode == RenderMode::kMip) marcher.maximum(ray, ray.first, ray.last, acc, count);
+            else marcher.composite(ray, ray.first, ray.last, acc, p.ert, count);
           }
           finish_pixel(p, settings.mode, acc, ray.first <= ray.last, image.at(x, y));
         }
       }
+      counters[t] = count;
     });
   });
 }
@@ -337,7 +358,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
   if (!use_partials) {
     if (s.image.width != width || s.image.height != height) s.image = v4d::ImageRgbaF(width, height);
     std::vector<MarchCounters> counters;
-    march_whole_image(p, volume.type(), settings, pool, s.image, counters);
+    march_whole_image(p, volume.type(), settings, s.options.packets, pool, s.image, counters);
     add_counters(s.stats, counters);
     s.stats.pixels_rendered = dirty_pixel.size();
     s.stats.whole_rays = s.options.partials;

@@ -110,7 +110,10 @@ class Marcher {
   }
 
  private:
-  bool composite_counted(const RayGeometry::Ray& ray, int32_t n0, int32_t n1, Partial& acc, float ert, MarchCounters& count) const {
+  template <class U>
+  friend class PacketMarcher;
+
+  [[gnu::always_inline]] bool composite_counted(const RayGeometry::Ray& ray, int32_t n0, int32_t n1, Partial& acc, float ert, MarchCounters& count) const {
     const auto& cls = *c_.cell_class;
     int32_t n = n0;
     while (n <= n1) {
@@ -142,7 +145,7 @@ class Marcher {
     return false;
   }
 
-  void maximum_counted(const RayGeometry::Ray& ray, int32_t n0, int32_t n1, Partial& acc, MarchCounters& count) const {
+  [[gnu::always_inline]] void maximum_counted(const RayGeometry::Ray& ray, int32_t n0, int32_t n1, Partial& acc, MarchCounters& count) const {
     const auto& grid = *c_.cells;
     int32_t n = n0;
     while (n <= n1) {

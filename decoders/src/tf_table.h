@@ -36,6 +36,23 @@ class TfTable {
     const float w = u - static_cast<float>(i);
     return {lerp4(rgba_[i], rgba_[i + 1], w), raw_[i] + w * (raw_[i + 1] - raw_[i])};
   }
+  // at() of four values at once, with per lane the same arithmetic: the entries' colour and
+  // corrected opacity in rgba[lane], their raw opacities side by side in raw.
+  [[gnu::always_inline]] void at4(Float4 value, Float4 rgba[4], Float4& raw) const {
+    Float4 u = (value - lo_) * inv_step_;
+    const Float4 zero{}, top = Float4{} + kMaxU;
+    u = select4(u < zero, zero, select4(u > top, top, u));
+    u = select4(u == u, u, zero);  // NaN voxels (f32) classify as the lowest value
+    const Int4 i = __builtin_convertvector(u, Int4);
+    const Float4 w = u - __builtin_convertvector(i, Float4);
+    Float4 raw0, raw1;
+    for (int l = 0; l < 4; ++l) {
+      rgba[l] = lerp4(rgba_[i[l]], rgba_[i[l] + 1], w[l]);
+      raw0[l] = raw_[i[l]];
+      raw1[l] = raw_[i[l] + 1];
+    }
+    raw = raw0 + w * (raw1 - raw0);
+  }
   // Whether every value in [lo, hi] looks up opacity 0.
   bool transparent(float lo, float hi) const;
   // Corrected opacity for a raw opacity (after a gradient factor).

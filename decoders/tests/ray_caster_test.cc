@@ -154,6 +154,53 @@ TEST(RayCaster, SameImageForAnyThreadCount) {
   EXPECT_EQ(images[1], images[5]);
 }
 
+// The regular ray-caster marches four pixels at once in SSE lanes (packet_march.h): every pixel
+// and every count must be exactly what marching its ray alone gives, for any voxel type, both
+// projections, shading on and off, rays that miss the volume and an image width that leaves a
+// remainder of single rays.
+TEST(RayCaster, PacketLanesEqualRayByRay) {
+  const struct {
+    v4d::PhantomKind kind;
+    v4d::VoxelType type;
+  } inputs[] = {{v4d::PhantomKind::kVessels, v4d::VoxelType::kU16},
+                {v4d::PhantomKind::kHeart, v4d::VoxelType::kU8},
+                {v4d::PhantomKind::kAbdomen, v4d::VoxelType::kF32}};
+  for (const auto& in : inputs) {
+    v4d::PhantomOptions o;
+    o.kind = in.kind;
+    o.type = in.type;
+    o.dims = {44, 38, 26};
+    o.steps = 1;
+    auto seq = v4d::make_phantom(o);
+    ASSERT_TRUE(seq.ok());
+    v4d::Volume volume;
+    ASSERT_TRUE((*seq)->read_step(0, volume).ok());
+    const double hi = in.type == v4d::VoxelType::kU8 ? 255 : (in.type == v4d::VoxelType::kF32 ? 1 : 4095);
+    for (const Projection projection : {Projection::kOrthographic, Projection::kPerspective}) {
+      for (const bool shading : {true, false}) {
+        for (const double zoom : {1.0, 1.6}) {  // zoomed in, some tiles hold no volume at all
+          RenderSettings s = settings_for("ct-bone", 0, hi, 67);
+          s.camera.projection = projection;
+          s.camera.zoom = zoom;
+          s.tf.shading.enabled = shading;
+          RayCasterOptions lanes = regular_ray_caster_options(), alone = lanes;
+          alone.packets = false;
+          RayCaster packed(lanes), single(alone);
+          auto a = packed.render(dense_frame(volume, (*seq)->info()), s);
+          auto b = single.render(dense_frame(volume, (*seq)->info()), s);
+          ASSERT_TRUE(a.ok() && b.ok());
+          SCOPED_TRACE(testing::Message() << v4d::phantom_kind_name(in.kind) << (projection == Projection::kPerspective ? " perspective" : " ortho")
+                                          << (shading ? " shaded" : " unshaded") << " zoom " << zoom);
+          EXPECT_EQ(*a, *b);
+          EXPECT_GT(packed.last_stats().samples, 0u);
+          EXPECT_EQ(packed.last_stats().samples, single.last_stats().samples);
+          EXPECT_EQ(packed.last_stats().shaded_samples, single.last_stats().shaded_samples);
+        }
+      }
+    }
+  }
+}
+
 // With ERT on, block-wise rendering may finish the brick it is in: at most 1 − threshold apart.
 TEST(RayCaster, EarlyRayTerminationStaysWithinItsBound) {
   auto seq = phantom(v4d::PhantomKind::kHeart, {40, 40, 24}, 1);

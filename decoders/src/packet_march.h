@@ -1,0 +1,256 @@
+// Four rays of neighbouring pixels composited in lock-step, sample index by sample index, with
+// the per-sample arithmetic in SSE lanes: the regular ray-caster's kernel when the image is
+// marched whole. Each lane takes exactly the samples of Marcher::composite for its ray — the
+// same min–max cell runs, cut at the same points — and evaluates them with the same IEEE
+// operations in the same order, so every pixel is bit-identical to marching its ray alone (a
+// test holds it to that). What changes is the cost: a scalar sample spends about 170
+// instructions, mostly on lookups, shading and compositing that four lanes share.
+//
+// Lanes that are between their runs, past their ray or terminated are masked off; their
+// corners are still loaded (every clamped sample point has a valid cell), so no lane branches.
+// Limits, checked by can_use(): composite mode, no constant cells (closed form off), no
+// gradient-dependent opacity; anything else marches ray by ray.
+#ifndef RENDER_SRC_PACKET_MARCH_H_
+#define RENDER_SRC_PACKET_MARCH_H_
+
+#include <xmmintrin.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <limits>
+
+#include "float4.h"
+#include "ray_march.h"
+
+namespace render::internal {
+
+template <class T>
+class PacketMarcher {
+ public:
+  static constexpr int kLanes = 4;
+
+  explicit PacketMarcher(const Marcher<T>& marcher) : m_(marcher), c_(marcher.context()) {}
+
+  // Whether these settings are within the packet kernel's limits.
+  static bool can_use(const MarchContext& c, bool has_constant_cells) { return !has_constant_cells && !c.gradient_opacity; }
+
+  // Composites samples first..last of each of the four rays into acc[lane] (from empty).
+  void composite(const RayGeometry::Ray* const rays[kLanes], float ert, Partial acc[kLanes], MarchCounters& count) const {
+    int32_t first[kLanes], last[kLanes], run_end[kLanes];
+    bool live[kLanes], sampling[kLanes];
+    int32_t n = std::numeric_limits<int32_t>::max();
+    Float4 ox, oy, oz, sx, sy, sz, lx, ly, lz;
+    for (int l = 0; l < kLanes; ++l) {
+      const RayGeometry::Ray& r = *rays[l];
+      first[l] = r.first, last[l] = r.last;
+      live[l] = r.first <= r.last;
+      sampling[l] = false;
+      run_end[l] = r.first;  // the lane looks up its first cell when n reaches its first sample
+      if (live[l]) n = std::min(n, r.first);
+      ox[l] = r.origin[0], oy[l] = r.origin[1], oz[l] = r.origin[2];
+      sx[l] = r.step[0], sy[l] = r.step[1], sz[l] = r.step[2];
+      lx[l] = r.light[0], ly[l] = r.light[1], lz[l] = r.light[2];
+    }
+    Float4 ar{}, ag{}, ab{}, aa{};
+    uint64_t samples = 0, shaded = 0;
+    const Lanes3 rays_at{ox, oy, oz, sx, sy, sz}, light{lx, ly, lz, {}, {}, {}};
+    Classified current;  // sample `ready`, classified
+    Interpolated ahead;  // sample ready + 1, interpolated
+    int32_t ready = std::numeric_limits<int32_t>::min();
+    const auto& cls = *c_.cell_class;
+    while (true) {
+      // Lanes at the end of a run look up their next cell; then all lanes go on together until
+      // the first of them reaches the end of its run.
+      bool any_live = false, any_sampling = false;
+      int32_t next = std::numeric_limits<int32_t>::max();
+      Int4 mask{};
+      for (int l = 0; l < kLanes; ++l) {
+        if (!live[l]) continue;
+        if (n > last[l]) {
+          live[l] = false;
+          continue;
+        }
+        if (n == run_end[l]) {
+          int32_t o[3];
+          const uint64_t cell = m_.cell_of(*rays[l], n, o);
+          run_end[l] = m_.cell_run_end(*rays[l], n, o, last[l]);
+          sampling[l] = cls[cell] == kSampleCell;
+        }
+        any_live = true;
+        next = std::min(next, run_end[l]);
+        if (sampling[l] && n >= first[l]) {
+          any_sampling = true;
+          mask[l] = -1;
+        }
+      }
+      if (!any_live) break;
+      if (!any_sampling) {
+        n = next;
+        continue;
+      }
+      // Software-pipelined in three stages: while sample n is composited, sample n + 1 is
+      // classified and shaded and the corners of sample n + 2 are loaded and interpolated, so
+      // that the next samples' loads and long chains of dependent operations (lookup, square
+      // root, division, lookup) overlap this one's instead of waiting for it.
+      if (ready != n) {
+        Interpolated now;
+        interpolate(n, rays_at, now);
+        classify(now, light, current);
+        interpolate(n + 1, rays_at, ahead);
+      }
+      for (; n < next; ++n) {
+        Interpolated after;
+        interpolate(n + 2, rays_at, after);
+        Classified following;
+        classify(ahead, light, following);
+        const Classified now = current;
+        current = following;
+        ahead = after;
+        ready = n + 1;
+        // Marcher::sample on the lanes that take sample n and see something: w = (1 − a)·α,
+        // then each channel, in the same order.
+        samples += popcount4(movemask(mask));
+        const Int4 added = mask & now.visible;
+        const unsigned added_bits = movemask(added);
+        if (!added_bits) continue;
+        if (c_.shade) shaded += popcount4(added_bits);
+        const Float4 w = (1.0f - aa) * now.alpha;
+        ar = select4(added, ar + w * now.r, ar);
+        ag = select4(added, ag + w * now.g, ag);
+        ab = select4(added, ab + w * now.b, ab);
+        aa = select4(added, aa + w, aa);
+        const Int4 stops = added & (aa >= Float4{} + ert);
+        if (movemask(stops)) {
+          for (int l = 0; l < kLanes; ++l) {
+            if (stops[l]) live[l] = false, mask[l] = 0;
+          }
+          if (!movemask(mask)) {
+            ++n;
+            break;
+          }
+        }
+      }
+    }
+    for (int l = 0; l < kLanes; ++l) acc[l] = Partial{ar[l], ag[l], ab[l], aa[l]};
+    count.samples += samples;
+    count.shaded += shaded;
+  }
+
+ private:
+  struct Lanes3 {
+    Float4 x, y, z, sx, sy, sz;  // per lane: a ray's origin and step, or the light vector
+  };
+  struct Interpolated {
+    Float4 value{}, gx{}, gy{}, gz{};
+  };
+  struct Classified {
+    Float4 r{}, g{}, b{}, alpha{};
+    Int4 visible{};  // raw opacity > 0
+  };
+  static unsigned movemask(Int4 mask) { return static_cast<unsigned>(_mm_movemask_ps(reinterpret_cast<Float4>(mask))); }
+
+  // Sample n of the four rays (RayGeometry::sample_point per lane): value and gradient.
+  [[gnu::always_inline]] void interpolate(int32_t n, const Lanes3& rays, Interpolated& out) const {
+    const Float4 t = Float4{} + static_cast<float>(n);
+    corners_and_value(rays.x + t * rays.sx, rays.y + t * rays.sy, rays.z + t * rays.sz, out.value, out.gx, out.gy, out.gz);
+  }
+
+  // Marcher::evaluate after the interpolation: the TF lookup, then shading where any lane
+  // sees something.
+  [[gnu::always_inline]] void classify(const Interpolated& in, const Lanes3& light, Classified& out) const {
+    Float4 rgba[kLanes], raw;
+    c_.table->at4(in.value, rgba, raw);
+    out.visible = raw > Float4{};
+    if (!movemask(out.visible)) return;
+    Float4 r = rgba[0], g = rgba[1], b = rgba[2], alpha = rgba[3];
+    _MM_TRANSPOSE4_PS(r, g, b, alpha);
+    if (c_.shade) shade(in.gx, in.gy, in.gz, light.x, light.y, light.z, r, g, b);
+    out.r = r, out.g = g, out.b = b, out.alpha = alpha;
+  }
+
+  // Marcher::corner_of and Marcher::evaluate's interpolation, per lane.
+  [[gnu::always_inline]] void corners_and_value(Float4 px, Float4 py, Float4 pz, Float4& value, Float4& gx, Float4& gy,
+                                                Float4& gz) const {
+    // std::min(std::max(p, 0), top) and std::min(int(q), last_cell), as the scalar code has them.
+    const Float4 qx = clamp_to(px, m_.top_[0]), qy = clamp_to(py, m_.top_[1]), qz = clamp_to(pz, m_.top_[2]);
+    const Int4 ix = min_int(__builtin_convertvector(qx, Int4), m_.last_cell_[0]);
+    const Int4 iy = min_int(__builtin_convertvector(qy, Int4), m_.last_cell_[1]);
+    const Int4 iz = min_int(__builtin_convertvector(qz, Int4), m_.last_cell_[2]);
+    const Float4 fx = qx - __builtin_convertvector(ix, Float4);
+    const Float4 fy = qy - __builtin_convertvector(iy, Float4);
+    const Float4 fz = qz - __builtin_convertvector(iz, Float4);
+    if (c_.gradients) {
+      const Float4* grad = c_.gradients;
+      const int64_t sx = m_.sx_, sy = m_.sy_, sz = m_.sz_;
+      Float4 r[kLanes];
+      for (int l = 0; l < kLanes; ++l) {
+        const int64_t o = ix[l] + int64_t{iy[l]} * m_.stride_[1] + int64_t{iz[l]} * m_.stride_[2];
+        const Float4 c00 = lerp4(grad[o], grad[o + sx], fx[l]);
+        const Float4 c10 = lerp4(grad[o + sy], grad[o + sy + sx], fx[l]);
+        const Float4 c01 = lerp4(grad[o + sz], grad[o + sz + sx], fx[l]);
+        const Float4 c11 = lerp4(grad[o + sz + sy], grad[o + sz + sy + sx], fx[l]);
+        r[l] = lerp4(lerp4(c00, c10, fy[l]), lerp4(c01, c11, fy[l]), fz[l]);
+      }
+      _MM_TRANSPOSE4_PS(r[0], r[1], r[2], r[3]);
+      value = r[0], gx = r[1], gy = r[2], gz = r[3];
+    } else {
+      for (int l = 0; l < kLanes; ++l) {
+        const int64_t o = ix[l] + int64_t{iy[l]} * m_.stride_[1] + int64_t{iz[l]} * m_.stride_[2];
+        const float f[3] = {fx[l], fy[l], fz[l]};
+        value[l] = m_.trilinear(o, f);
+      }
+    }
+  }
+
+  // std::min(std::max(p, 0.0f), top): max(p, 0) is (p < 0 ? 0 : p), min(q, top) is (top < q ? top : q).
+  [[gnu::always_inline]] static Float4 clamp_to(Float4 p, float top) {
+    const Float4 zero{}, t = Float4{} + top;
+    const Float4 q = select4(p < zero, zero, p);
+    return select4(t < q, t, q);
+  }
+  // Lanes set in a 4-bit mask (no popcnt instruction in the baseline ISA).
+  static int popcount4(unsigned bits) { return (bits & 1) + ((bits >> 1) & 1) + ((bits >> 2) & 1) + ((bits >> 3) & 1); }
+  [[gnu::always_inline]] static Int4 min_int(Int4 a, int32_t b) {
+    const Int4 bb = Int4{} + b;
+    return select4(bb < a, bb, a);
+  }
+
+  // Marcher::shade, per lane.
+  [[gnu::always_inline]] void shade(Float4 wx, Float4 wy, Float4 wz, Float4 lx, Float4 ly, Float4 lz, Float4& r, Float4& g,
+                                    Float4& b) const {
+    const Float4 magnitude = _mm_sqrt_ps(wx * wx + wy * wy + wz * wz);
+    const Int4 lit = magnitude > Float4{} + c_.flat_epsilon;
+    const Float4 dot = wx * lx + wy * ly + wz * lz;
+    const Float4 abs_dot = reinterpret_cast<Float4>(reinterpret_cast<Int4>(dot) & 0x7fffffff);
+    const Float4 ratio = abs_dot / magnitude;
+    const Float4 one = Float4{} + 1.0f;
+    const Float4 ndl = select4(ratio < one, ratio, one);  // std::min(1.0f, ratio)
+    const Float4 k_flat = Float4{} + (c_.ambient + c_.diffuse);
+    const Float4 k_lit = c_.ambient + c_.diffuse * ndl;
+    const auto& table = c_.specular_table;
+    const Float4 u = ndl * static_cast<float>(table.size() - 1);
+    Float4 s0, s1, fraction;
+    const int32_t top = static_cast<int32_t>(table.size() - 2);
+    for (int l = 0; l < 4; ++l) {
+      // Lanes that are not lit may hold NaN here; their index is clamped and their result dropped.
+      const float ul = lit[l] ? u[l] : 0.0f;
+      const int32_t i = std::min(static_cast<int32_t>(ul), top);
+      s0[l] = table[i];
+      s1[l] = table[i + 1];
+      fraction[l] = ul - static_cast<float>(i);
+    }
+    const Float4 zero{};
+    const Float4 k = select4(lit, k_lit, k_flat);
+    const Float4 s = select4(lit, c_.specular * (s0 + fraction * (s1 - s0)), zero);
+    r = r * k + s;
+    g = g * k + s;
+    b = b * k + s;
+  }
+
+  const Marcher<T>& m_;
+  const MarchContext& c_;
+};
+
+}  // namespace render::internal
+
+#endif  // RENDER_SRC_PACKET_MARCH_H_
