@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <limits>
+#include <type_traits>
 
 #include "float4.h"
 #include "ray_march.h"
@@ -32,12 +33,41 @@ class PacketMarcher {
   explicit PacketMarcher(const Marcher<T>& marcher) : m_(marcher), c_(marcher.context()) {}
 
   // Whether these settings are within the packet kernel's limits.
-  static bool can_use(const MarchContext& c, bool has_constant_cells) { return !has_constant_cells && !c.gradient_opacity; }
+  static bool can_use(const MarchContext& c) { return !c.gradient_opacity; }
 
   // Composites samples first..last of each of the four rays into acc[lane] (from empty).
   void composite(const RayGeometry::Ray* const rays[kLanes], float ert, Partial acc[kLanes], MarchCounters& count) const {
-    int32_t first[kLanes], last[kLanes], run_end[kLanes];
-    bool live[kLanes], sampling[kLanes];
+    march<WholeRays>(rays, ert, nullptr, acc, count);
+  }
+
+  // Block-wise, as the block-wise renderer walks a ray: the ray is cut into segments where it
+  // crosses render-block faces; each segment composites from empty into its partial (stopping
+  // once the partial reaches ert), which `blocks` keeps, and the partials composite with the over
+  // operator into acc[lane] (stopping once that reaches ert). `blocks` says for each segment where
+  // it ends and whether a kept partial stands for it:
+  //   Segment begin(int lane, int32_t n, uint32_t ordinal);  // {end, kept, partial}
+  //   void emit(int lane, uint32_t ordinal, const Partial&);  // a segment that adds something
+  //   void reached(int lane, uint32_t segments);              // the ray is done
+  template <class Blocks>
+  void composite_segments(const RayGeometry::Ray* const rays[kLanes], float ert, Blocks& blocks, Partial acc[kLanes],
+                          MarchCounters& count) const {
+    march<Blocks>(rays, ert, &blocks, acc, count);
+  }
+  struct Segment {
+    int32_t end;       // the first sample past the segment
+    bool kept;         // `partial` stands for the segment: nothing to sample
+    Partial partial;
+  };
+
+ private:
+  struct WholeRays {};
+
+  template <class Blocks>
+  void march(const RayGeometry::Ray* const rays[kLanes], float ert, Blocks* blocks, Partial acc[kLanes], MarchCounters& count) const {
+    constexpr bool kSegments = !std::is_same_v<Blocks, WholeRays>;
+    int32_t first[kLanes], last[kLanes], run_end[kLanes], segment_end[kLanes];
+    uint32_t ordinal[kLanes];
+    bool live[kLanes], sampling[kLanes], in_segment[kLanes];
     int32_t n = std::numeric_limits<int32_t>::max();
     Float4 ox, oy, oz, sx, sy, sz, lx, ly, lz;
     for (int l = 0; l < kLanes; ++l) {
@@ -45,39 +75,86 @@ class PacketMarcher {
       first[l] = r.first, last[l] = r.last;
       live[l] = r.first <= r.last;
       sampling[l] = false;
+      in_segment[l] = false;
+      ordinal[l] = 0;
       run_end[l] = r.first;  // the lane looks up its first cell when n reaches its first sample
+      segment_end[l] = kSegments ? r.first : std::numeric_limits<int32_t>::max();
       if (live[l]) n = std::min(n, r.first);
+      if constexpr (kSegments) {
+        if (!live[l]) blocks->reached(l, 0);
+      }
       ox[l] = r.origin[0], oy[l] = r.origin[1], oz[l] = r.origin[2];
       sx[l] = r.step[0], sy[l] = r.step[1], sz[l] = r.step[2];
       lx[l] = r.light[0], ly[l] = r.light[1], lz[l] = r.light[2];
     }
-    Float4 ar{}, ag{}, ab{}, aa{};
-    uint64_t samples = 0, shaded = 0;
+    // Samples composite into the partial (pr, pg, pb, pa): a segment's, or the whole ray's.
+    Float4 pr{}, pg{}, pb{}, pa{};
+    Partial total[kLanes];  // segments: what the closed segments composite to
+    uint64_t samples = 0, shaded = 0, closed_form_runs = 0;
     const Lanes3 rays_at{ox, oy, oz, sx, sy, sz}, light{lx, ly, lz, {}, {}, {}};
     Classified current;  // sample `ready`, classified
     Interpolated ahead;  // sample ready + 1, interpolated
     int32_t ready = std::numeric_limits<int32_t>::min();
     const auto& cls = *c_.cell_class;
     while (true) {
-      // Lanes at the end of a run look up their next cell; then all lanes go on together until
-      // the first of them reaches the end of its run.
+      // Lanes at the end of a segment or run go on to the next; then all lanes go on together
+      // until the first of them reaches the end of its run.
       bool any_live = false, any_sampling = false;
       int32_t next = std::numeric_limits<int32_t>::max();
       Int4 mask{};
       for (int l = 0; l < kLanes; ++l) {
         if (!live[l]) continue;
-        if (n > last[l]) {
+        if constexpr (kSegments) {
+          if (n == segment_end[l]) {
+            if (in_segment[l]) {
+              // The block-wise renderer's step past a segment: keep it if it adds, then over.
+              const Partial part{pr[l], pg[l], pb[l], pa[l]};
+              if (part.a > 0) blocks->emit(l, ordinal[l], part);
+              Partial& t = total[l];
+              const float w = 1.0f - t.a;
+              t.r += w * part.r, t.g += w * part.g, t.b += w * part.b, t.a += w * part.a;
+              ++ordinal[l];
+              if (t.a >= ert) {
+                live[l] = false;
+                blocks->reached(l, ordinal[l]);
+                continue;
+              }
+            }
+            if (n > last[l]) {
+              live[l] = false;
+              blocks->reached(l, ordinal[l]);
+              continue;
+            }
+            const Segment segment = blocks->begin(l, n, ordinal[l]);
+            segment_end[l] = segment.end;
+            in_segment[l] = true;
+            const Partial part = segment.kept ? segment.partial : Partial{};
+            pr[l] = part.r, pg[l] = part.g, pb[l] = part.b, pa[l] = part.a;
+            sampling[l] = false;
+            run_end[l] = segment.kept ? segment.end : n;  // kept: wait for its end
+          }
+        } else if (n > last[l]) {
           live[l] = false;
           continue;
         }
         if (n == run_end[l]) {
           int32_t o[3];
           const uint64_t cell = m_.cell_of(*rays[l], n, o);
-          run_end[l] = m_.cell_run_end(*rays[l], n, o, last[l]);
-          sampling[l] = cls[cell] == kSampleCell;
+          run_end[l] = m_.cell_run_end(*rays[l], n, o, (kSegments ? segment_end[l] : last[l] + 1) - 1);
+          const uint8_t kind = cls[cell];
+          sampling[l] = kind == kSampleCell;
+          if (kind == kConstantCell) {
+            // Marcher::composite's closed form, on this lane's partial.
+            Partial part{pr[l], pg[l], pb[l], pa[l]};
+            m_.closed_form(*rays[l], (*c_.cell_value)[cell], run_end[l] - n, part);
+            ++closed_form_runs;
+            pr[l] = part.r, pg[l] = part.g, pb[l] = part.b, pa[l] = part.a;
+            if (part.a >= ert) stop_lane<kSegments>(l, live, sampling, run_end, segment_end);
+            if (!live[l]) continue;
+          }
         }
         any_live = true;
-        next = std::min(next, run_end[l]);
+        next = std::min(next, std::min(run_end[l], segment_end[l]));
         if (sampling[l] && n >= first[l]) {
           any_sampling = true;
           mask[l] = -1;
@@ -114,15 +191,15 @@ class PacketMarcher {
         const unsigned added_bits = movemask(added);
         if (!added_bits) continue;
         if (c_.shade) shaded += popcount4(added_bits);
-        const Float4 w = (1.0f - aa) * now.alpha;
-        ar = select4(added, ar + w * now.r, ar);
-        ag = select4(added, ag + w * now.g, ag);
-        ab = select4(added, ab + w * now.b, ab);
-        aa = select4(added, aa + w, aa);
-        const Int4 stops = added & (aa >= Float4{} + ert);
+        const Float4 w = (1.0f - pa) * now.alpha;
+        pr = select4(added, pr + w * now.r, pr);
+        pg = select4(added, pg + w * now.g, pg);
+        pb = select4(added, pb + w * now.b, pb);
+        pa = select4(added, pa + w, pa);
+        const Int4 stops = added & (pa >= Float4{} + ert);
         if (movemask(stops)) {
           for (int l = 0; l < kLanes; ++l) {
-            if (stops[l]) live[l] = false, mask[l] = 0;
+            if (stops[l]) stop_lane<kSegments>(l, live, sampling, run_end, segment_end), mask[l] = 0;
           }
           if (!movemask(mask)) {
             ++n;
@@ -131,9 +208,22 @@ class PacketMarcher {
         }
       }
     }
-    for (int l = 0; l < kLanes; ++l) acc[l] = Partial{ar[l], ag[l], ab[l], aa[l]};
+    for (int l = 0; l < kLanes; ++l) acc[l] = kSegments ? total[l] : Partial{pr[l], pg[l], pb[l], pa[l]};
     count.samples += samples;
     count.shaded += shaded;
+    count.closed_form_runs += closed_form_runs;
+  }
+
+  // The lane's partial reached ert: a whole ray stops; a segment takes no more samples and waits
+  // for its end.
+  template <bool kSegments>
+  static void stop_lane(int l, bool live[], bool sampling[], int32_t run_end[], const int32_t segment_end[]) {
+    if (kSegments) {
+      sampling[l] = false;
+      run_end[l] = segment_end[l];
+    } else {
+      live[l] = false;
+    }
   }
 
  private:

@@ -32,7 +32,6 @@ struct Prepared {
   std::unique_ptr<TfTable> table;
   std::vector<uint8_t> cell_class;
   std::vector<float> cell_value;  // of constant cells
-  bool has_constant_cells = false;
   MarchContext ctx;
   float ert = 0.99f;
   std::array<float, 3> background{};
@@ -78,11 +77,9 @@ v4d::Result<std::unique_ptr<Prepared>> prepare(const v4d::Volume& volume, const 
     } else if (closed_form && lo == hi && std::isfinite(lo)) {
       p->cell_class[i] = internal::kConstantCell;  // exact: every sample has this value
       p->cell_value[i] = lo;
-      p->has_constant_cells = true;
     } else if (tau > 0 && std::isfinite(lo) && std::isfinite(hi) && grid.variance(i) <= tau) {
       p->cell_class[i] = internal::kConstantCell;  // adaptive: the mean stands for the cell
       p->cell_value[i] = grid.mean(i);
-      p->has_constant_cells = true;
     }
   }
   MarchContext& c = p->ctx;
@@ -192,7 +189,7 @@ void march_whole_image(const Prepared& p, v4d::VoxelType type, const RenderSetti
     constexpr uint32_t kLanes = Packets::kLanes;
     const Marcher<T> marcher(p.ctx);
     const Packets packet_marcher(marcher);
-    const bool use_packets = packets && settings.mode == RenderMode::kComposite && Packets::can_use(p.ctx, p.has_constant_cells);
+    const bool use_packets = packets && settings.mode == RenderMode::kComposite && Packets::can_use(p.ctx);
     for_each_tile(camera, pool, [&](uint32_t x0, uint32_t y0, uint32_t x1, uint32_t y1, size_t t) {
       MarchCounters count;  // local: neighbouring tiles' counters share cache lines
       for (uint32_t y = y0; y < y1; ++y) {
@@ -222,6 +219,18 @@ void march_whole_image(const Prepared& p, v4d::VoxelType type, const RenderSetti
   });
 }
 
+// The partial images a tile keeps between frames: per pixel, the segments of its ray (one per
+// render block crossed) that added something.
+struct KeptSegment {
+  uint32_t ordinal;  // the segment's position along its ray
+  Partial partial;
+};
+struct TileCache {
+  std::vector<uint32_t> begin;        // per pixel (+1): its segments
+  std::vector<uint32_t> reached;      // per pixel: segments walked (ERT may stop early)
+  std::vector<KeptSegment> segments;  // by pixel, then ordinal
+};
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -241,15 +250,6 @@ struct RayCaster::State {
   internal::GradientVolume gradients;
   v4d::ImageRgbaF image;
 
-  struct Segment {
-    uint32_t ordinal;  // the run's position along its ray
-    Partial partial;
-  };
-  struct TileCache {
-    std::vector<uint32_t> begin;    // per pixel (+1): its segments
-    std::vector<uint32_t> reached;  // per pixel: runs walked (ERT may stop early)
-    std::vector<Segment> segments;  // runs that added something, by pixel then ordinal
-  };
   std::vector<TileCache> tiles;
 
   // Remembers what the grid and gradients now describe.
@@ -267,6 +267,65 @@ RayCaster::RayCaster(const RayCasterOptions& options) : state_(std::make_unique<
 RayCaster::~RayCaster() = default;
 const RenderStats& RayCaster::last_stats() const { return state_->stats; }
 void RayCaster::reset() { state_->valid = false; }
+
+namespace {
+
+// The render block that sample n of `ray` lies in, and the first sample past it along the ray.
+struct BlockRun {
+  uint64_t block;
+  int32_t end;
+};
+BlockRun block_run(const RayGeometry::Ray& ray, int32_t n, v4d::Dims dims, uint32_t edge, v4d::Dims blocks) {
+  const auto q = RayGeometry::sample_point(ray, n);
+  int32_t lo[3], hi[3];
+  const uint32_t d[3] = {dims.x, dims.y, dims.z};
+  uint32_t bi[3];
+  for (int a = 0; a < 3; ++a) {
+    const int32_t o = std::clamp(internal::owner(q[a]), 0, int32_t(d[a]) - 1);
+    bi[a] = static_cast<uint32_t>(o) / edge;
+    lo[a] = int32_t(bi[a] * edge);
+    hi[a] = lo[a] + int32_t(edge) - 1;
+  }
+  return {(uint64_t{bi[2]} * blocks.y + bi[1]) * blocks.x + bi[0], internal::run_end(ray, n, lo, hi, ray.last)};
+}
+
+// What a packet of four re-cast pixels (tile-local indices local..local + 3) needs to walk its
+// segments: which blocks are dirty, the pixels' kept partials from the last frame, and where the
+// new ones go (PacketMarcher::composite_segments).
+template <class Packets>
+struct PacketSegments {
+  static constexpr uint32_t kLanes = Packets::kLanes;
+  PacketSegments(const TileCache& old_cache, bool have_old, uint32_t local, const std::vector<uint8_t>& dirty,
+                 v4d::Dims d, uint32_t e, v4d::Dims b)
+      : old(old_cache), dirty_block(dirty), dims(d), edge(e), blocks(b) {
+    for (uint32_t l = 0; l < kLanes; ++l) {
+      old_at[l] = have_old ? old.begin[local + l] : 0;
+      old_end[l] = have_old ? old.begin[local + l + 1] : 0;
+      old_reached[l] = have_old ? old.reached[local + l] : 0;
+    }
+  }
+  typename Packets::Segment begin(int l, int32_t n, uint32_t ordinal) {
+    const auto [block, end] = block_run(*rays[l], n, dims, edge, blocks);
+    while (old_at[l] < old_end[l] && old.segments[old_at[l]].ordinal < ordinal) ++old_at[l];
+    if (dirty_block[block] || ordinal >= old_reached[l]) return {end, false, {}};
+    const bool found = old_at[l] < old_end[l] && old.segments[old_at[l]].ordinal == ordinal;
+    return {end, true, found ? old.segments[old_at[l]].partial : Partial{}};
+  }
+  void emit(int l, uint32_t ordinal, const Partial& part) { out[l].push_back({ordinal, part}); }
+  void reached(int l, uint32_t segments) { reached_count[l] = segments; }
+
+  const TileCache& old;
+  const std::vector<uint8_t>& dirty_block;
+  const v4d::Dims dims;
+  const uint32_t edge;
+  const v4d::Dims blocks;
+  const RayGeometry::Ray* const* rays = nullptr;
+  uint32_t old_at[kLanes], old_end[kLanes], old_reached[kLanes];
+  std::vector<KeptSegment> out[kLanes];
+  uint32_t reached_count[kLanes] = {};
+};
+
+}  // namespace
 
 v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const RenderSettings& settings) {
   State& s = *state_;
@@ -378,14 +437,24 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
 
   v4d::visit_voxel_type(volume.type(), [&](auto tag) {
     using T = decltype(tag);
+    using Packets = internal::PacketMarcher<T>;
+    constexpr uint32_t kLanes = Packets::kLanes;
     const Marcher<T> marcher(p.ctx);
+    const Packets packet_marcher(marcher);
+    const bool use_packets = s.options.packets && mode == RenderMode::kComposite && Packets::can_use(p.ctx);
+    const auto all_dirty = [&](size_t at) {
+      for (uint32_t l = 0; l < kLanes; ++l) {
+        if (!dirty_pixel[at + l]) return false;
+      }
+      return true;
+    };
     for_each_tile(camera, pool, [&](uint32_t x0, uint32_t y0, uint32_t x1, uint32_t y1, size_t t) {
       bool any = false;
       for (uint32_t y = y0; y < y1 && !any; ++y)
         for (uint32_t x = x0; x < x1 && !any; ++x) any = dirty_pixel[size_t{y} * width + x] != 0;
       if (!any) return;
-      State::TileCache& old = s.tiles[t];
-      State::TileCache fresh;
+      TileCache& old = s.tiles[t];
+      TileCache fresh;
       const uint32_t pixels = (x1 - x0) * (y1 - y0);
       fresh.begin.reserve(pixels + 1);
       fresh.reached.reserve(pixels);
@@ -395,6 +464,28 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
       uint32_t local = 0;
       for (uint32_t y = y0; y < y1; ++y) {
         for (uint32_t x = x0; x < x1; ++x, ++local) {
+          // Four neighbouring pixels to cast again go as one packet (packet_march.h), walking
+          // their segments exactly as the loop below does for one.
+          if (use_packets && x + kLanes <= x1 && all_dirty(size_t{y} * width + x)) {
+            PacketSegments<Packets> segments(old, have_old, local, dirty_block, dims, edge, blocks);
+            RayGeometry::Ray rays[kLanes];
+            const RayGeometry::Ray* lanes[kLanes];
+            for (uint32_t l = 0; l < kLanes; ++l) rays[l] = p.geometry.ray(x + l, y), lanes[l] = &rays[l];
+            segments.rays = lanes;
+            Partial acc[kLanes];
+            MarchCounters count;
+            packet_marcher.composite_segments(lanes, p.ert, segments, acc, count);
+            counters[t] += count;
+            for (uint32_t l = 0; l < kLanes; ++l) {
+              fresh.segments.insert(fresh.segments.end(), segments.out[l].begin(), segments.out[l].end());
+              fresh.reached.push_back(segments.reached_count[l]);
+              fresh.begin.push_back(static_cast<uint32_t>(fresh.segments.size()));
+              finish_pixel(p, mode, acc[l], rays[l].first <= rays[l].last, s.image.at(x + l, y));
+            }
+            rendered[t] += kLanes;
+            x += kLanes - 1, local += kLanes - 1;
+            continue;
+          }
           if (!dirty_pixel[size_t{y} * width + x]) {
             fresh.segments.insert(fresh.segments.end(), old.segments.begin() + old.begin[local],
                                   old.segments.begin() + old.begin[local + 1]);
@@ -410,18 +501,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
           const uint32_t old_reached = have_old ? old.reached[local] : 0;
           uint32_t ordinal = 0;
           for (int32_t n = ray.first; n <= ray.last; ++ordinal) {
-            const auto q = RayGeometry::sample_point(ray, n);
-            int32_t lo[3], hi[3];
-            const uint32_t d[3] = {dims.x, dims.y, dims.z};
-            uint32_t bi[3];
-            for (int a = 0; a < 3; ++a) {
-              const int32_t o = std::clamp(internal::owner(q[a]), 0, int32_t(d[a]) - 1);
-              bi[a] = static_cast<uint32_t>(o) / edge;
-              lo[a] = int32_t(bi[a] * edge);
-              hi[a] = lo[a] + int32_t(edge) - 1;
-            }
-            const int32_t end = internal::run_end(ray, n, lo, hi, ray.last);
-            const uint64_t block = (uint64_t{bi[2]} * blocks.y + bi[1]) * blocks.x + bi[0];
+            const auto [block, end] = block_run(ray, n, dims, edge, blocks);
             while (old_at < old_end && old.segments[old_at].ordinal < ordinal) ++old_at;
             Partial part = internal::empty_partial(mode);
             if (!dirty_block[block] && ordinal < old_reached) {

@@ -50,6 +50,10 @@ inline Partial empty_partial(RenderMode mode) {
 struct MarchCounters {
   uint64_t samples = 0, shaded = 0, closed_form_runs = 0;
 };
+inline MarchCounters& operator+=(MarchCounters& to, const MarchCounters& c) {
+  to.samples += c.samples, to.shaded += c.shaded, to.closed_form_runs += c.closed_form_runs;
+  return to;
+}
 
 // Voxel index along an axis that owns coordinate p (spec §1), as an integer.
 inline int32_t owner(float p) { return static_cast<int32_t>(std::floor(p + 0.5f)); }
@@ -96,7 +100,7 @@ class Marcher {
     Partial sum = acc;
     const bool stopped = composite_counted(ray, n0, n1, sum, ert, local);
     acc = sum;
-    count.samples += local.samples, count.shaded += local.shaded, count.closed_form_runs += local.closed_form_runs;
+    count += local;
     return stopped;
   }
 

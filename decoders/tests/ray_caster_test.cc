@@ -278,6 +278,66 @@ TEST(RayCaster, ReuseEqualsFreshRenderForMip) {
   EXPECT_EQ(count.reused_frames + count.whole_ray_frames, 3u);
 }
 
+// The block-wise renderer casts four neighbouring pixels that must be cast again as one packet:
+// every frame of a playback (the first, whole; the later ones, reusing kept partials; whole-ray
+// fallbacks) is bit-identical to casting them one by one, and so are the counts.
+TEST(RayCaster, BlockWisePacketsEqualPixelByPixel) {
+  const struct {
+    v4d::PhantomKind kind;
+    bool quiet;  // noise-free: constant cells, composited in closed form
+    const char* tf;
+    uint32_t block;
+    double reuse_limit;
+    double tau;  // > 0: adaptive, cells of low variance composited in closed form
+  } cases[] = {{v4d::PhantomKind::kVessels, true, "vessels", 16, 1.0, 0},
+               {v4d::PhantomKind::kHeart, true, "ct-bone", 8, 1.0, 5000},
+               {v4d::PhantomKind::kHeart, false, "ct-bone", 32, 1.0, 0},
+               {v4d::PhantomKind::kAbdomen, false, "mri-soft", 16, RayCasterOptions{}.reuse_limit, 0}};
+  for (const auto& c : cases) {
+    for (const Projection projection : {Projection::kOrthographic, Projection::kPerspective}) {
+      SCOPED_TRACE(testing::Message() << v4d::phantom_kind_name(c.kind) << (c.quiet ? " quiet" : " noisy") << " block " << c.block
+                                      << (projection == Projection::kPerspective ? " perspective" : " ortho"));
+      const v4d::Dims dims{46, 42, 26};
+      auto packed_source = dense_brick_source(c.quiet ? quiet_phantom(c.kind, dims, 4) : phantom(c.kind, dims, 4));
+      auto single_source = dense_brick_source(c.quiet ? quiet_phantom(c.kind, dims, 4) : phantom(c.kind, dims, 4));
+      RenderSettings s = settings_for(c.tf, 0, 4095, 71);
+      s.camera.projection = projection;
+      s.tau = c.tau;
+      RayCasterOptions lanes;
+      lanes.block_edge = c.block;
+      lanes.reuse_limit = c.reuse_limit;
+      RayCasterOptions alone = lanes;
+      alone.packets = false;
+      RayCaster packed(lanes), single(alone);
+      uint64_t closed_form_runs = 0, reused = 0;
+      for (uint32_t t = 0; t < 4; ++t) {
+        auto a_frame = packed_source->next();
+        auto b_frame = single_source->next();
+        ASSERT_TRUE(a_frame.ok() && b_frame.ok());
+        auto a = packed.render(**a_frame, s);
+        auto b = single.render(**b_frame, s);
+        ASSERT_TRUE(a.ok() && b.ok());
+        EXPECT_EQ(*a, *b) << "step " << t;
+        const RenderStats& x = packed.last_stats();
+        const RenderStats& y = single.last_stats();
+        EXPECT_EQ(x.samples, y.samples) << "step " << t;
+        EXPECT_EQ(x.shaded_samples, y.shaded_samples) << "step " << t;
+        EXPECT_EQ(x.closed_form_runs, y.closed_form_runs) << "step " << t;
+        EXPECT_EQ(x.pixels_rendered, y.pixels_rendered) << "step " << t;
+        EXPECT_EQ(x.reused, y.reused) << "step " << t;
+        closed_form_runs += x.closed_form_runs;
+        reused += x.reused;
+      }
+      if (c.tau > 0) {
+        EXPECT_GT(closed_form_runs, 0u);
+      }
+      if (c.quiet) {
+        EXPECT_GT(reused, 0u);
+      }
+    }
+  }
+}
+
 // Noise everywhere changes every ray: reuse would lose, so the renderer marches whole rays.
 TEST(RayCaster, LowCoherenceFallsBackToWholeRays) {
   auto source = dense_brick_source(phantom(v4d::PhantomKind::kAbdomen, {40, 40, 20}, 4));
