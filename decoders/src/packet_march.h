@@ -1,14 +1,17 @@
 // Four rays of neighbouring pixels composited in lock-step, sample index by sample index, with
-// the per-sample arithmetic in SSE lanes: the regular ray-caster's kernel when the image is
-// marched whole. Each lane takes exactly the samples of Marcher::composite for its ray — the
-// same min–max cell runs, cut at the same points — and evaluates them with the same IEEE
-// operations in the same order, so every pixel is bit-identical to marching its ray alone (a
-// test holds it to that). What changes is the cost: a scalar sample spends about 170
-// instructions, mostly on lookups, shading and compositing that four lanes share.
+// the per-sample arithmetic in SSE lanes: the ray-caster's kernel for rays marched whole
+// (composite()) and for the block-wise renderer's rays cut into render-block segments
+// (composite_segments()). Each lane takes exactly the samples its ray takes alone — the same
+// segments and min–max cell runs, cut at the same points, the same closed-form runs and kept
+// partials — and evaluates them with the same IEEE operations in the same order, so every pixel
+// is bit-identical to marching its ray alone (tests hold both uses to that). What changes is the
+// cost: one ray's chain of dependent operations per sample is long, and four rays, pipelined
+// over three samples (interpolate n + 2, classify and shade n + 1, composite n), keep the core
+// busy while it runs.
 //
-// Lanes that are between their runs, past their ray or terminated are masked off; their
-// corners are still loaded (every clamped sample point has a valid cell), so no lane branches.
-// Limits, checked by can_use(): composite mode, no constant cells (closed form off), no
+// Lanes that are between their runs, in a kept segment, past their ray or terminated are masked
+// off; their corners are still loaded (every clamped sample point has a valid cell), so no lane
+// branches. Limits, checked by can_use(): composite mode (the callers' check) and no
 // gradient-dependent opacity; anything else marches ray by ray.
 #ifndef RENDER_SRC_PACKET_MARCH_H_
 #define RENDER_SRC_PACKET_MARCH_H_
