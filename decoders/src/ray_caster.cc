@@ -455,6 +455,8 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
       if (!any) return;
       TileCache& old = s.tiles[t];
       TileCache fresh;
+      MarchCounters count;  // local: neighbouring tiles' counters share cache lines
+      uint64_t cast = 0;
       const uint32_t pixels = (x1 - x0) * (y1 - y0);
       fresh.begin.reserve(pixels + 1);
       fresh.reached.reserve(pixels);
@@ -473,16 +475,14 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
             for (uint32_t l = 0; l < kLanes; ++l) rays[l] = p.geometry.ray(x + l, y), lanes[l] = &rays[l];
             segments.rays = lanes;
             Partial acc[kLanes];
-            MarchCounters count;
             packet_marcher.composite_segments(lanes, p.ert, segments, acc, count);
-            counters[t] += count;
             for (uint32_t l = 0; l < kLanes; ++l) {
               fresh.segments.insert(fresh.segments.end(), segments.out[l].begin(), segments.out[l].end());
               fresh.reached.push_back(segments.reached_count[l]);
               fresh.begin.push_back(static_cast<uint32_t>(fresh.segments.size()));
               finish_pixel(p, mode, acc[l], rays[l].first <= rays[l].last, s.image.at(x + l, y));
             }
-            rendered[t] += kLanes;
+            cast += kLanes;
             x += kLanes - 1, local += kLanes - 1;
             continue;
           }
@@ -493,7 +493,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
             fresh.begin.push_back(static_cast<uint32_t>(fresh.segments.size()));
             continue;
           }
-          ++rendered[t];
+          ++cast;
           const RayGeometry::Ray ray = p.geometry.ray(x, y);
           Partial acc = internal::empty_partial(mode);
           uint32_t old_at = have_old ? old.begin[local] : 0;
@@ -507,9 +507,9 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
             if (!dirty_block[block] && ordinal < old_reached) {
               if (old_at < old_end && old.segments[old_at].ordinal == ordinal) part = old.segments[old_at].partial;
             } else if (mode == RenderMode::kMip) {
-              marcher.maximum(ray, n, end - 1, part, counters[t]);
+              marcher.maximum(ray, n, end - 1, part, count);
             } else {
-              marcher.composite(ray, n, end - 1, part, p.ert, counters[t]);
+              marcher.composite(ray, n, end - 1, part, p.ert, count);
             }
             const bool adds = mode == RenderMode::kMip ? part.r > -std::numeric_limits<float>::infinity() : part.a > 0;
             if (adds) fresh.segments.push_back({ordinal, part});
@@ -531,6 +531,8 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
         }
       }
       old = std::move(fresh);
+      counters[t] = count;
+      rendered[t] = cast;
     });
   });
   add_counters(s.stats, counters);
