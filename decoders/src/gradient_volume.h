@@ -38,9 +38,10 @@ class GradientVolume {
   std::array<float, 9> to_world_{};
   // Not a std::vector: every voxel is written by build(), so no zeroing pass first; the
   // allocation is kept while the volume size stays. Aligned to 2 MiB and, on Linux, marked for
-  // transparent huge pages: a sample's corners lie in four rows a page or more apart, so with
-  // 4 KiB pages nearly every sample missed the TLB (the regular frame of a 256³ volume, whose
-  // gradients take 256 MiB, ran that much slower).
+  // transparent huge pages: a fresh allocation is first touched by build(), and faulting in
+  // 128 MiB as 4 KiB pages cost more than computing the gradients (the regular ray-caster's 4D
+  // cycle, which builds a new volume per step, went from 480–530 to 260–300 ms per step at
+  // 256×256×128; warm frames are unchanged).
   struct Free {
     void operator()(Float4* p) const { std::free(p); }
   };

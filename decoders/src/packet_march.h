@@ -229,7 +229,6 @@ class PacketMarcher {
     }
   }
 
- private:
   struct Lanes3 {
     Float4 x, y, z, sx, sy, sz;  // per lane: a ray's origin and step, or the light vector
   };
@@ -272,12 +271,14 @@ class PacketMarcher {
     const Float4 fx = qx - __builtin_convertvector(ix, Float4);
     const Float4 fy = qy - __builtin_convertvector(iy, Float4);
     const Float4 fz = qz - __builtin_convertvector(iz, Float4);
+    int64_t at[kLanes];
+    for (int l = 0; l < kLanes; ++l) at[l] = ix[l] + int64_t{iy[l]} * m_.stride_[1] + int64_t{iz[l]} * m_.stride_[2];
     if (c_.gradients) {
       const Float4* grad = c_.gradients;
       const int64_t sx = m_.sx_, sy = m_.sy_, sz = m_.sz_;
       Float4 r[kLanes];
       for (int l = 0; l < kLanes; ++l) {
-        const int64_t o = ix[l] + int64_t{iy[l]} * m_.stride_[1] + int64_t{iz[l]} * m_.stride_[2];
+        const int64_t o = at[l];
         const Float4 c00 = lerp4(grad[o], grad[o + sx], fx[l]);
         const Float4 c10 = lerp4(grad[o + sy], grad[o + sy + sx], fx[l]);
         const Float4 c01 = lerp4(grad[o + sz], grad[o + sz + sx], fx[l]);
@@ -288,9 +289,8 @@ class PacketMarcher {
       value = r[0], gx = r[1], gy = r[2], gz = r[3];
     } else {
       for (int l = 0; l < kLanes; ++l) {
-        const int64_t o = ix[l] + int64_t{iy[l]} * m_.stride_[1] + int64_t{iz[l]} * m_.stride_[2];
         const float f[3] = {fx[l], fy[l], fz[l]};
-        value[l] = m_.trilinear(o, f);
+        value[l] = m_.trilinear(at[l], f);
       }
     }
   }

@@ -295,9 +295,9 @@ BlockRun block_run(const RayGeometry::Ray& ray, int32_t n, v4d::Dims dims, uint3
 template <class Packets>
 struct PacketSegments {
   static constexpr uint32_t kLanes = Packets::kLanes;
-  PacketSegments(const TileCache& old_cache, bool have_old, uint32_t local, const std::vector<uint8_t>& dirty,
-                 v4d::Dims d, uint32_t e, v4d::Dims b)
-      : old(old_cache), dirty_block(dirty), dims(d), edge(e), blocks(b) {
+  PacketSegments(const RayGeometry::Ray* const* packet_rays, const TileCache& old_cache, bool have_old, uint32_t local,
+                 const std::vector<uint8_t>& dirty, v4d::Dims d, uint32_t e, v4d::Dims b)
+      : old(old_cache), dirty_block(dirty), dims(d), edge(e), blocks(b), rays(packet_rays) {
     for (uint32_t l = 0; l < kLanes; ++l) {
       old_at[l] = have_old ? old.begin[local + l] : 0;
       old_end[l] = have_old ? old.begin[local + l + 1] : 0;
@@ -319,7 +319,7 @@ struct PacketSegments {
   const v4d::Dims dims;
   const uint32_t edge;
   const v4d::Dims blocks;
-  const RayGeometry::Ray* const* rays = nullptr;
+  const RayGeometry::Ray* const* rays;
   uint32_t old_at[kLanes], old_end[kLanes], old_reached[kLanes];
   std::vector<KeptSegment> out[kLanes];
   uint32_t reached_count[kLanes] = {};
@@ -469,11 +469,10 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
           // Four neighbouring pixels to cast again go as one packet (packet_march.h), walking
           // their segments exactly as the loop below does for one.
           if (use_packets && x + kLanes <= x1 && all_dirty(size_t{y} * width + x)) {
-            PacketSegments<Packets> segments(old, have_old, local, dirty_block, dims, edge, blocks);
             RayGeometry::Ray rays[kLanes];
             const RayGeometry::Ray* lanes[kLanes];
             for (uint32_t l = 0; l < kLanes; ++l) rays[l] = p.geometry.ray(x + l, y), lanes[l] = &rays[l];
-            segments.rays = lanes;
+            PacketSegments<Packets> segments(lanes, old, have_old, local, dirty_block, dims, edge, blocks);
             Partial acc[kLanes];
             packet_marcher.composite_segments(lanes, p.ert, segments, acc, count);
             for (uint32_t l = 0; l < kLanes; ++l) {

@@ -110,7 +110,7 @@ class Marcher {
     Partial max = acc;
     maximum_counted(ray, n0, n1, max, local);
     acc = max;
-    count.samples += local.samples;
+    count += local;
   }
 
  private:

@@ -45,9 +45,9 @@ struct RayCasterOptions {
   // Reuse only while at most this share of the pixels the volume covers must be cast again
   // (above it, whole rays are faster); 1 = always reuse.
   double reuse_limit = 0.6;
-  // Whole rays (the regular ray-caster, the fallback) march four neighbouring pixels in SSE
-  // lanes where the settings allow it (composite mode, no closed form, no gradient opacity).
-  // The images are bit-identical either way; false marches ray by ray (for tests and timing).
+  // Four neighbouring pixels are cast together in SSE lanes (whole rays, and block-wise pixels
+  // cast again) where the settings allow it: composite mode, no gradient-dependent opacity.
+  // The images are bit-identical either way; false casts pixel by pixel (for tests and timing).
   bool packets = true;
 };
 
