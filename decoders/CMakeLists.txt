@@ -4,6 +4,7 @@ add_library(v4d_render
   src/camera.cc
   src/playback.cc
   src/cell_grid.cc
+  src/cell_groups.cc
   src/gradient_volume.cc
   src/ray_caster.cc
   src/renderer.cc

@@ -7,7 +7,7 @@
 // is bit-identical to marching its ray alone (tests hold both uses to that). What changes is the
 // cost: one ray's chain of dependent operations per sample is long, and four rays, pipelined
 // over three samples (interpolate n + 2, classify and shade n + 1, composite n), keep the core
-// busy while it runs.
+// busy while it runs. The kernel has a baseline (SSE2) and an AVX2 build (see march()).
 //
 // Lanes that are between their runs, in a kept segment, past their ray or terminated are masked
 // off; their corners are still loaded (every clamped sample point has a valid cell), so no lane
@@ -26,7 +26,24 @@
 #include "float4.h"
 #include "ray_march.h"
 
+// Whether the kernel also has an AVX2 build to dispatch to (x86-64 with GCC or Clang, when the
+// whole build does not already target AVX2).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__AVX2__)
+#define V4D_RENDER_AVX2 1
+#else
+#define V4D_RENDER_AVX2 0
+#endif
+
 namespace render::internal {
+
+// Whether this CPU (and OS) runs the kernel's AVX2 build.
+inline bool cpu_runs_avx2_kernel() {
+#if V4D_RENDER_AVX2
+  return __builtin_cpu_supports("avx2");
+#else
+  return false;
+#endif
+}
 
 template <class T>
 class PacketMarcher {
@@ -65,8 +82,29 @@ class PacketMarcher {
  private:
   struct WholeRays {};
 
+  // The kernel is compiled twice: for the baseline ISA (SSE2), and for AVX2, which the context
+  // picks where the CPU has it (wide_vectors). Both evaluate the same IEEE operations in the same
+  // order and give bit-identical pixels. The AVX2 target leaves FMA out on purpose: with it, a
+  // compiler may fuse a + w·(b − a) into one rounding (Clang does so by default), and the two
+  // builds would differ. AVX2 just encodes the same operations better.
   template <class Blocks>
   void march(const RayGeometry::Ray* const rays[kLanes], float ert, Blocks* blocks, Partial acc[kLanes], MarchCounters& count) const {
+#if V4D_RENDER_AVX2
+    if (c_.wide_vectors) return march_avx2<Blocks>(rays, ert, blocks, acc, count);
+#endif
+    march_body<Blocks>(rays, ert, blocks, acc, count);
+  }
+#if V4D_RENDER_AVX2
+  template <class Blocks>
+  [[gnu::target("avx2"), gnu::noinline]] void march_avx2(const RayGeometry::Ray* const rays[kLanes], float ert, Blocks* blocks,
+                                                          Partial acc[kLanes], MarchCounters& count) const {
+    march_body<Blocks>(rays, ert, blocks, acc, count);
+  }
+#endif
+
+  template <class Blocks>
+  [[gnu::always_inline]] void march_body(const RayGeometry::Ray* const rays[kLanes], float ert, Blocks* blocks, Partial acc[kLanes],
+                                         MarchCounters& count) const {
     constexpr bool kSegments = !std::is_same_v<Blocks, WholeRays>;
     int32_t first[kLanes], last[kLanes], run_end[kLanes], segment_end[kLanes];
     uint32_t ordinal[kLanes];
@@ -98,7 +136,6 @@ class PacketMarcher {
     Classified current;  // sample `ready`, classified
     Interpolated ahead;  // sample ready + 1, interpolated
     int32_t ready = std::numeric_limits<int32_t>::min();
-    const auto& cls = *c_.cell_class;
     while (true) {
       // Lanes at the end of a segment or run go on to the next; then all lanes go on together
       // until the first of them reaches the end of its run.
@@ -141,15 +178,13 @@ class PacketMarcher {
           continue;
         }
         if (n == run_end[l]) {
-          int32_t o[3];
-          const uint64_t cell = m_.cell_of(*rays[l], n, o);
-          run_end[l] = m_.cell_run_end(*rays[l], n, o, (kSegments ? segment_end[l] : last[l] + 1) - 1);
-          const uint8_t kind = cls[cell];
-          sampling[l] = kind == kSampleCell;
-          if (kind == kConstantCell) {
+          const auto run = m_.run_at(*rays[l], n, (kSegments ? segment_end[l] : last[l] + 1) - 1);
+          run_end[l] = run.end;
+          sampling[l] = run.kind == kSampleCell;
+          if (run.kind == kConstantCell) {
             // Marcher::composite's closed form, on this lane's partial.
             Partial part{pr[l], pg[l], pb[l], pa[l]};
-            m_.closed_form(*rays[l], (*c_.cell_value)[cell], run_end[l] - n, part);
+            m_.closed_form(*rays[l], (*c_.cell_value)[run.cell], run_end[l] - n, part);
             ++closed_form_runs;
             pr[l] = part.r, pg[l] = part.g, pb[l] = part.b, pa[l] = part.a;
             if (part.a >= ert) stop_lane<kSegments>(l, live, sampling, run_end, segment_end);

@@ -32,6 +32,7 @@ struct Prepared {
   std::unique_ptr<TfTable> table;
   std::vector<uint8_t> cell_class;
   std::vector<float> cell_value;  // of constant cells
+  internal::CellGroups groups;     // runs longer than a cell
   MarchContext ctx;
   float ert = 0.99f;
   std::array<float, 3> background{};
@@ -82,6 +83,7 @@ v4d::Result<std::unique_ptr<Prepared>> prepare(const v4d::Volume& volume, const 
       p->cell_value[i] = grid.mean(i);
     }
   }
+  p->groups.build(p->cell_class, grid.cells());
   MarchContext& c = p->ctx;
   c.voxels = volume.bytes().data();
   c.gradients = gradients && !gradients->empty() ? gradients->data() : nullptr;
@@ -91,6 +93,7 @@ v4d::Result<std::unique_ptr<Prepared>> prepare(const v4d::Volume& volume, const 
   c.cells = &grid;
   c.cell_class = &p->cell_class;
   c.cell_value = &p->cell_value;
+  c.groups = &p->groups;
   c.table = p->table.get();
   c.tf = &tf;
   c.shade = tf.shading.enabled && settings.mode == RenderMode::kComposite;
@@ -372,6 +375,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
   for (uint8_t d : dirty_block) s.stats.blocks_dirty += d;
 
   V4D_ASSIGN_OR_RETURN(auto prepared, prepare(volume, *frame.info, settings, s.grid, gradients ? &s.gradients : nullptr, s.options.closed_form));
+  prepared->ctx.wide_vectors = s.options.wide_vectors && internal::cpu_runs_avx2_kernel();
   const Prepared& p = *prepared;
   const Camera& camera = settings.camera;
   const uint32_t width = camera.width, height = camera.height;

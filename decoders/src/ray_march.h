@@ -13,14 +13,13 @@
 #include <vector>
 
 #include "cell_grid.h"
+#include "cell_groups.h"
 #include "gradient_volume.h"
 #include "render/camera.h"
 #include "render/renderer.h"
 #include "tf_table.h"
 
 namespace render::internal {
-
-enum CellClass : uint8_t { kSampleCell = 0, kTransparentCell = 1, kConstantCell = 2 };
 
 // What one render needs, fixed for the whole image.
 struct MarchContext {
@@ -31,9 +30,11 @@ struct MarchContext {
   const CellGrid* cells = nullptr;
   const std::vector<uint8_t>* cell_class = nullptr;  // composite mode, per cell
   const std::vector<float>* cell_value = nullptr;    // the value of each constant cell
+  const CellGroups* groups = nullptr;                // composite mode: runs over groups of cells
   const TfTable* table = nullptr;
   const TransferFunction* tf = nullptr;
   bool shade = false, gradient_opacity = false;
+  bool wide_vectors = false;  // the packet kernel may use AVX2 (packet_march.h): the CPU has it
   float ambient = 0, diffuse = 0, specular = 0;
   float flat_epsilon = 0;
   std::vector<float> specular_table;  // x^shininess at x = i / (size − 1)
@@ -118,19 +119,17 @@ class Marcher {
   friend class PacketMarcher;
 
   [[gnu::always_inline]] bool composite_counted(const RayGeometry::Ray& ray, int32_t n0, int32_t n1, Partial& acc, float ert, MarchCounters& count) const {
-    const auto& cls = *c_.cell_class;
     int32_t n = n0;
     while (n <= n1) {
-      int32_t o[3];
-      const uint64_t cell = cell_of(ray, n, o);
-      const uint8_t k = cls[cell];
-      const int32_t end = cell_run_end(ray, n, o, n1);
+      const Run run = run_at(ray, n, n1);
+      const uint8_t k = run.kind;
+      const int32_t end = run.end;
       if (k == kTransparentCell) {
         n = end;
         continue;
       }
       if (k == kConstantCell) {
-        closed_form(ray, (*c_.cell_value)[cell], end - n, acc);
+        closed_form(ray, (*c_.cell_value)[run.cell], end - n, acc);
         ++count.closed_form_runs;
         if (acc.a >= ert) return true;
         n = end;
@@ -195,12 +194,39 @@ class Marcher {
   }
 
   int32_t cell_run_end(const RayGeometry::Ray& ray, int32_t n, const int32_t o[3], int32_t n1) const {
+    return box_run_end(ray, n, o, kCellShift, n1);
+  }
+  // The end of the run from sample n (owned by voxel o) through the aligned box of 2^shift voxels
+  // per side around o, at most n1 + 1.
+  static int32_t box_run_end(const RayGeometry::Ray& ray, int32_t n, const int32_t o[3], uint32_t shift, int32_t n1) {
     int32_t lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
-      lo[a] = (o[a] >> kCellShift) << kCellShift;
-      hi[a] = lo[a] + int32_t(kCellEdge) - 1;
+      lo[a] = (o[a] >> shift) << shift;
+      hi[a] = lo[a] + (int32_t{1} << shift) - 1;
     }
     return run_end(ray, n, lo, hi, n1);
+  }
+
+  // The run of samples from n to at most n1 that one class covers, composite mode: through the
+  // largest group of cells around sample n's owner whose cells all take (or all skip) their
+  // samples (cell_groups.h), else through its cell. `cell` is the cell's index (for a constant
+  // cell's value); a group's run has none.
+  struct Run {
+    int32_t end;
+    uint8_t kind;
+    uint64_t cell;
+  };
+  [[gnu::always_inline]] Run run_at(const RayGeometry::Ray& ray, int32_t n, int32_t n1) const {
+    int32_t o[3];
+    owners(RayGeometry::sample_point(ray, n), o);
+    if (c_.groups) {
+      for (int level = CellGroups::kLevels; level >= 1; --level) {
+        const uint8_t kind = c_.groups->kind(level, o);
+        if (kind != kMixedGroup) return {box_run_end(ray, n, o, kCellShift + uint32_t(level), n1), kind, 0};
+      }
+    }
+    const uint64_t cell = c_.cells->index(o[0] >> kCellShift, o[1] >> kCellShift, o[2] >> kCellShift);
+    return {box_run_end(ray, n, o, kCellShift, n1), (*c_.cell_class)[cell], cell};
   }
 
   // The interpolation cell of a point: the linear index of its low corner and the fractions.

@@ -157,7 +157,7 @@ TEST(RayCaster, SameImageForAnyThreadCount) {
 // The regular ray-caster marches four pixels at once in SSE lanes (packet_march.h): every pixel
 // and every count must be exactly what marching its ray alone gives, for any voxel type, both
 // projections, shading on and off, rays that miss the volume and an image width that leaves a
-// remainder of single rays.
+// remainder of single rays. Both builds of the kernel (AVX2, SSE2) are held to it.
 TEST(RayCaster, PacketLanesEqualRayByRay) {
   const struct {
     v4d::PhantomKind kind;
@@ -183,18 +183,24 @@ TEST(RayCaster, PacketLanesEqualRayByRay) {
           s.camera.projection = projection;
           s.camera.zoom = zoom;
           s.tf.shading.enabled = shading;
-          RayCasterOptions lanes = regular_ray_caster_options(), alone = lanes;
+          RayCasterOptions alone = regular_ray_caster_options();
           alone.packets = false;
-          RayCaster packed(lanes), single(alone);
-          auto a = packed.render(dense_frame(volume, (*seq)->info()), s);
+          RayCaster single(alone);
           auto b = single.render(dense_frame(volume, (*seq)->info()), s);
-          ASSERT_TRUE(a.ok() && b.ok());
-          SCOPED_TRACE(testing::Message() << v4d::phantom_kind_name(in.kind) << (projection == Projection::kPerspective ? " perspective" : " ortho")
-                                          << (shading ? " shaded" : " unshaded") << " zoom " << zoom);
-          EXPECT_EQ(*a, *b);
-          EXPECT_GT(packed.last_stats().samples, 0u);
-          EXPECT_EQ(packed.last_stats().samples, single.last_stats().samples);
-          EXPECT_EQ(packed.last_stats().shaded_samples, single.last_stats().shaded_samples);
+          ASSERT_TRUE(b.ok());
+          for (const bool wide : {true, false}) {  // the kernel's AVX2 build (where the CPU has it), then SSE2
+            RayCasterOptions lanes = regular_ray_caster_options();
+            lanes.wide_vectors = wide;
+            RayCaster packed(lanes);
+            auto a = packed.render(dense_frame(volume, (*seq)->info()), s);
+            ASSERT_TRUE(a.ok());
+            SCOPED_TRACE(testing::Message() << v4d::phantom_kind_name(in.kind) << (projection == Projection::kPerspective ? " perspective" : " ortho")
+                                            << (shading ? " shaded" : " unshaded") << " zoom " << zoom << (wide ? " wide" : " sse2"));
+            EXPECT_EQ(*a, *b);
+            EXPECT_GT(packed.last_stats().samples, 0u);
+            EXPECT_EQ(packed.last_stats().samples, single.last_stats().samples);
+            EXPECT_EQ(packed.last_stats().shaded_samples, single.last_stats().shaded_samples);
+          }
         }
       }
     }
@@ -280,7 +286,8 @@ TEST(RayCaster, ReuseEqualsFreshRenderForMip) {
 
 // The block-wise renderer casts four neighbouring pixels that must be cast again as one packet:
 // every frame of a playback (the first, whole; the later ones, reusing kept partials; whole-ray
-// fallbacks) is bit-identical to casting them one by one, and so are the counts.
+// fallbacks) is bit-identical to casting them one by one, and so are the counts, with either
+// build of the kernel.
 TEST(RayCaster, BlockWisePacketsEqualPixelByPixel) {
   const struct {
     v4d::PhantomKind kind;
@@ -300,26 +307,33 @@ TEST(RayCaster, BlockWisePacketsEqualPixelByPixel) {
       const v4d::Dims dims{46, 42, 26};
       auto packed_source = dense_brick_source(c.quiet ? quiet_phantom(c.kind, dims, 4) : phantom(c.kind, dims, 4));
       auto single_source = dense_brick_source(c.quiet ? quiet_phantom(c.kind, dims, 4) : phantom(c.kind, dims, 4));
+      auto narrow_source = dense_brick_source(c.quiet ? quiet_phantom(c.kind, dims, 4) : phantom(c.kind, dims, 4));
       RenderSettings s = settings_for(c.tf, 0, 4095, 71);
       s.camera.projection = projection;
       s.tau = c.tau;
       RayCasterOptions lanes;
       lanes.block_edge = c.block;
       lanes.reuse_limit = c.reuse_limit;
-      RayCasterOptions alone = lanes;
+      RayCasterOptions alone = lanes, narrow = lanes;
       alone.packets = false;
-      RayCaster packed(lanes), single(alone);
+      narrow.wide_vectors = false;  // the kernel's SSE2 build; `lanes` runs AVX2 where the CPU has it
+      RayCaster packed(lanes), single(alone), narrow_packed(narrow);
       uint64_t closed_form_runs = 0, reused = 0;
       for (uint32_t t = 0; t < 4; ++t) {
         auto a_frame = packed_source->next();
         auto b_frame = single_source->next();
-        ASSERT_TRUE(a_frame.ok() && b_frame.ok());
+        auto c_frame = narrow_source->next();
+        ASSERT_TRUE(a_frame.ok() && b_frame.ok() && c_frame.ok());
         auto a = packed.render(**a_frame, s);
         auto b = single.render(**b_frame, s);
-        ASSERT_TRUE(a.ok() && b.ok());
+        auto n = narrow_packed.render(**c_frame, s);
+        ASSERT_TRUE(a.ok() && b.ok() && n.ok());
         EXPECT_EQ(*a, *b) << "step " << t;
+        EXPECT_EQ(*n, *b) << "step " << t;
         const RenderStats& x = packed.last_stats();
         const RenderStats& y = single.last_stats();
+        EXPECT_EQ(narrow_packed.last_stats().samples, y.samples) << "step " << t;
+        EXPECT_EQ(narrow_packed.last_stats().pixels_rendered, y.pixels_rendered) << "step " << t;
         EXPECT_EQ(x.samples, y.samples) << "step " << t;
         EXPECT_EQ(x.shaded_samples, y.shaded_samples) << "step " << t;
         EXPECT_EQ(x.closed_form_runs, y.closed_form_runs) << "step " << t;

@@ -49,6 +49,9 @@ struct RayCasterOptions {
   // cast again) where the settings allow it: composite mode, no gradient-dependent opacity.
   // The images are bit-identical either way; false casts pixel by pixel (for tests and timing).
   bool packets = true;
+  // The packet kernel runs its AVX2 build where the CPU has AVX2 (same pixels, bit for bit);
+  // false keeps it to the baseline SSE2 build (for tests and timing).
+  bool wide_vectors = true;
 };
 
 struct RenderStats {
