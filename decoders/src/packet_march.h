@@ -131,7 +131,10 @@ class PacketMarcher {
     // Samples composite into the partial (pr, pg, pb, pa): a segment's, or the whole ray's.
     Float4 pr{}, pg{}, pb{}, pa{};
     Partial total[kLanes];  // segments: what the closed segments composite to
-    uint64_t samples = 0, shaded = 0, closed_form_runs = 0;
+    // Per lane, counted by subtracting the lane masks (−1 where set); a ray has at most 2·10⁶
+    // samples (RayGeometry::make), so int32 lanes hold them.
+    Int4 samples{}, shaded{};
+    uint64_t closed_form_runs = 0;
     const Lanes3 rays_at{ox, oy, oz, sx, sy, sz}, light{lx, ly, lz, {}, {}, {}};
     Classified current;  // sample `ready`, classified
     Interpolated ahead;  // sample ready + 1, interpolated
@@ -224,11 +227,11 @@ class PacketMarcher {
         ready = n + 1;
         // Marcher::sample on the lanes that take sample n and see something: w = (1 − a)·α,
         // then each channel, in the same order.
-        samples += popcount4(movemask(mask));
+        samples -= mask;
         const Int4 added = mask & now.visible;
         const unsigned added_bits = movemask(added);
         if (!added_bits) continue;
-        if (c_.shade) shaded += popcount4(added_bits);
+        if (c_.shade) shaded -= added;
         const Float4 w = (1.0f - pa) * now.alpha;
         pr = select4(added, pr + w * now.r, pr);
         pg = select4(added, pg + w * now.g, pg);
@@ -247,8 +250,7 @@ class PacketMarcher {
       }
     }
     for (int l = 0; l < kLanes; ++l) acc[l] = kSegments ? total[l] : Partial{pr[l], pg[l], pb[l], pa[l]};
-    count.samples += samples;
-    count.shaded += shaded;
+    for (int l = 0; l < kLanes; ++l) count.samples += uint32_t(samples[l]), count.shaded += uint32_t(shaded[l]);
     count.closed_form_runs += closed_form_runs;
   }
 
@@ -336,8 +338,6 @@ class PacketMarcher {
     const Float4 q = select4(p < zero, zero, p);
     return select4(t < q, t, q);
   }
-  // Lanes set in a 4-bit mask (no popcnt instruction in the baseline ISA).
-  static int popcount4(unsigned bits) { return (bits & 1) + ((bits >> 1) & 1) + ((bits >> 2) & 1) + ((bits >> 3) & 1); }
   [[gnu::always_inline]] static Int4 min_int(Int4 a, int32_t b) {
     const Int4 bb = Int4{} + b;
     return select4(bb < a, bb, a);
