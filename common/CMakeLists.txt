@@ -11,6 +11,7 @@ add_library(v4d_common
   src/image.cc
   src/image_io_exr.cc
   src/image_io_png.cc
+  src/large_allocation.cc
   src/metrics.cc
   src/nifti_io.cc
   src/phantom.cc

@@ -3,8 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <set>
 
+#include "v4d/byte_buffer.h"
+#include "v4d/large_allocation.h"
 #include "v4d/volume_sequence.h"
 
 namespace v4d {
@@ -133,6 +136,36 @@ TEST(CheckFinite, given_nan_expect_error_naming_step_and_voxel) {
   ReadOptions allow;
   allow.allow_non_finite = true;
   EXPECT_TRUE(check_finite(v, 4, allow).ok());
+}
+
+}  // namespace
+}  // namespace v4d
+
+namespace v4d {
+namespace {
+
+// Whole volumes go on 2 MiB-aligned memory (huge pages where the OS has them); smaller buffers
+// through the ordinary allocator. Both keep their bytes through growth and are freed the way
+// they were allocated (the sanitizer build checks the pairing).
+TEST(ByteBuffer, given_volume_sized_buffer_expect_huge_page_aligned_and_contents_kept) {
+  ByteBuffer small(1000);
+  small[999] = 7;
+  ByteBuffer large;
+  large.resize(kLargeAllocationBytes - 1);  // just under: ordinary allocation
+  large[0] = 1;
+  large.resize(kLargeAllocationBytes + 3);  // grows onto huge pages, copying what it held
+  EXPECT_EQ(reinterpret_cast<uintptr_t>(large.data()) % kHugePageBytes, 0u);
+  EXPECT_EQ(large[0], 1);
+  large.back() = 9;
+  ByteBuffer copy = large;
+  EXPECT_EQ(copy.back(), 9);
+  EXPECT_EQ(reinterpret_cast<uintptr_t>(copy.data()) % kHugePageBytes, 0u);
+  large.clear();
+  large.shrink_to_fit();
+  EXPECT_EQ(small[999], 7);
+  Volume volume(Dims{256, 256, 128}, VoxelType::kU16);  // 16 MiB
+  EXPECT_EQ(reinterpret_cast<uintptr_t>(volume.bytes().data()) % kHugePageBytes, 0u);
+  EXPECT_EQ(volume.voxels<uint16_t>()[volume.voxel_count() - 1], 0);  // zero-filled, as documented
 }
 
 }  // namespace

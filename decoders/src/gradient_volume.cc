@@ -3,11 +3,8 @@
 #include "cell_grid.h"
 
 #include <algorithm>
-#include <cstdlib>
 
-#ifdef __linux__
-#include <sys/mman.h>
-#endif
+#include "v4d/large_allocation.h"
 
 namespace render::internal {
 
@@ -23,13 +20,8 @@ v4d::Status GradientVolume::build(const v4d::Volume& volume, const std::array<fl
   if (size_ != voxels) {
     data_.reset();
     size_ = 0;
-    constexpr size_t kHugePage = size_t{2} << 20;
-    const size_t bytes = (voxels * sizeof(Float4) + kHugePage - 1) / kHugePage * kHugePage;
-    void* memory = std::aligned_alloc(kHugePage, bytes);  // left unwritten here
+    void* memory = v4d::allocate_large(voxels * sizeof(Float4));  // left unwritten here
     if (!memory) return v4d::Status(v4d::ErrorCode::kLimitExceeded, "raycast: out of memory for the gradients");
-#ifdef __linux__
-    madvise(memory, bytes, MADV_HUGEPAGE);  // a hint: without huge pages all still works
-#endif
     data_.reset(static_cast<Float4*>(memory));
     size_ = voxels;
   }

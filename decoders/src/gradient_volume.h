@@ -14,6 +14,7 @@
 
 #include "float4.h"
 #include "render/brick_frame.h"
+#include "v4d/large_allocation.h"
 #include "v4d/status.h"
 #include "v4d/thread_pool.h"
 #include "v4d/volume.h"
@@ -37,13 +38,13 @@ class GradientVolume {
   v4d::Dims dims_{0, 0, 0};
   std::array<float, 9> to_world_{};
   // Not a std::vector: every voxel is written by build(), so no zeroing pass first; the
-  // allocation is kept while the volume size stays. Aligned to 2 MiB and, on Linux, marked for
-  // transparent huge pages: a fresh allocation is first touched by build(), and faulting in
-  // 128 MiB as 4 KiB pages cost more than computing the gradients (the regular ray-caster's 4D
-  // cycle, which builds a new volume per step, went from 480–530 to 260–300 ms per step at
-  // 256×256×128; warm frames are unchanged).
+  // allocation is kept while the volume size stays. On huge pages (v4d/large_allocation.h): a
+  // fresh allocation is first touched by build(), and faulting in 128 MiB as 4 KiB pages cost
+  // more than computing the gradients (the regular ray-caster's 4D cycle, which builds a new
+  // volume per step, went from 480–530 to 260–300 ms per step at 256×256×128; warm frames are
+  // unchanged).
   struct Free {
-    void operator()(Float4* p) const { std::free(p); }
+    void operator()(Float4* p) const { v4d::free_large(p); }
   };
   std::unique_ptr<Float4[], Free> data_;
   uint64_t size_ = 0;

@@ -1,0 +1,24 @@
+#include "v4d/large_allocation.h"
+
+#include <cstdint>
+#include <cstdlib>
+
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
+
+namespace v4d {
+
+void* allocate_large(size_t bytes) {
+  if (bytes > SIZE_MAX - kHugePageBytes) return nullptr;
+  const size_t rounded = (bytes + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes;  // aligned_alloc needs a multiple
+  void* memory = std::aligned_alloc(kHugePageBytes, rounded == 0 ? kHugePageBytes : rounded);
+#ifdef __linux__
+  if (memory) madvise(memory, rounded, MADV_HUGEPAGE);
+#endif
+  return memory;
+}
+
+void free_large(void* memory) { std::free(memory); }
+
+}  // namespace v4d
