@@ -254,6 +254,9 @@ struct RayCaster::State {
   v4d::ImageRgbaF image;
 
   std::vector<TileCache> tiles;
+  // The caches of the frame before, emptied and refilled as the next frame's: their capacity is
+  // kept, so a frame allocates (and faults in) no new memory for its partials.
+  std::vector<TileCache> spare_tiles;
 
   // Remembers what the grid and gradients now describe.
   void keep(const RenderSettings& s, const BrickFrame& frame) {
@@ -294,14 +297,16 @@ BlockRun block_run(const RayGeometry::Ray& ray, int32_t n, v4d::Dims dims, uint3
 
 // What a packet of four re-cast pixels (tile-local indices local..local + 3) needs to walk its
 // segments: which blocks are dirty, the pixels' kept partials from the last frame, and where the
-// new ones go (PacketMarcher::composite_segments).
+// new ones go (PacketMarcher::composite_segments): `out`, per lane, emptied here (the caller keeps
+// them from packet to packet, so that no packet allocates).
 template <class Packets>
 struct PacketSegments {
   static constexpr uint32_t kLanes = Packets::kLanes;
   PacketSegments(const RayGeometry::Ray* const* packet_rays, const TileCache& old_cache, bool have_old, uint32_t local,
-                 const std::vector<uint8_t>& dirty, v4d::Dims d, uint32_t e, v4d::Dims b)
-      : old(old_cache), dirty_block(dirty), dims(d), edge(e), blocks(b), rays(packet_rays) {
+                 const std::vector<uint8_t>& dirty, v4d::Dims d, uint32_t e, v4d::Dims b, std::vector<KeptSegment> (&lane_out)[kLanes])
+      : old(old_cache), dirty_block(dirty), dims(d), edge(e), blocks(b), rays(packet_rays), out(lane_out) {
     for (uint32_t l = 0; l < kLanes; ++l) {
+      out[l].clear();
       old_at[l] = have_old ? old.begin[local + l] : 0;
       old_end[l] = have_old ? old.begin[local + l + 1] : 0;
       old_reached[l] = have_old ? old.reached[local + l] : 0;
@@ -324,7 +329,7 @@ struct PacketSegments {
   const v4d::Dims blocks;
   const RayGeometry::Ray* const* rays;
   uint32_t old_at[kLanes], old_end[kLanes], old_reached[kLanes];
-  std::vector<KeptSegment> out[kLanes];
+  std::vector<KeptSegment> (&out)[kLanes];
   uint32_t reached_count[kLanes] = {};
 };
 
@@ -434,6 +439,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
     s.stats.blocks_dirty = dirty_block.size();
     s.image = v4d::ImageRgbaF(width, height);
     s.tiles.assign(size_t{tiles_x} * ((height + kTile - 1) / kTile), {});
+    s.spare_tiles.resize(s.tiles.size());
   }
   std::vector<MarchCounters> counters(s.tiles.size());
   std::vector<uint64_t> rendered(s.tiles.size(), 0);
@@ -458,7 +464,8 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
         for (uint32_t x = x0; x < x1 && !any; ++x) any = dirty_pixel[size_t{y} * width + x] != 0;
       if (!any) return;
       TileCache& old = s.tiles[t];
-      TileCache fresh;
+      TileCache& fresh = s.spare_tiles[t];
+      fresh.begin.clear(), fresh.reached.clear(), fresh.segments.clear();
       MarchCounters count;  // local: neighbouring tiles' counters share cache lines
       uint64_t cast = 0;
       const uint32_t pixels = (x1 - x0) * (y1 - y0);
@@ -467,6 +474,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
       fresh.segments.reserve(old.segments.size());
       fresh.begin.push_back(0);
       const bool have_old = !old.begin.empty();
+      std::vector<KeptSegment> lane_out[kLanes];  // a packet's new segments, per lane
       uint32_t local = 0;
       for (uint32_t y = y0; y < y1; ++y) {
         for (uint32_t x = x0; x < x1; ++x, ++local) {
@@ -476,7 +484,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
             RayGeometry::Ray rays[kLanes];
             const RayGeometry::Ray* lanes[kLanes];
             for (uint32_t l = 0; l < kLanes; ++l) rays[l] = p.geometry.ray(x + l, y), lanes[l] = &rays[l];
-            PacketSegments<Packets> segments(lanes, old, have_old, local, dirty_block, dims, edge, blocks);
+            PacketSegments<Packets> segments(lanes, old, have_old, local, dirty_block, dims, edge, blocks, lane_out);
             Partial acc[kLanes];
             packet_marcher.composite_segments(lanes, p.ert, segments, acc, count);
             for (uint32_t l = 0; l < kLanes; ++l) {
@@ -533,7 +541,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
           finish_pixel(p, mode, acc, ray.first <= ray.last, s.image.at(x, y));
         }
       }
-      old = std::move(fresh);
+      std::swap(old, fresh);
       counters[t] = count;
       rendered[t] = cast;
     });
