@@ -137,7 +137,10 @@ void BM_CompositeKeptPartials(benchmark::State& state) {
   auto unchanged = first;
   unchanged.all_changed = false;
   unchanged.changed.clear();
-  render::RayCaster caster({16, true, true, true});
+  render::RayCasterOptions options;
+  options.block_edge = 16;
+  options.lazy_partials = false;  // partials kept from the first frame on
+  render::RayCaster caster(options);
   if (!caster.render(first, s).ok()) std::abort();
   for (auto _ : state) {
     auto image = caster.render(unchanged, s);
