@@ -137,10 +137,7 @@ void BM_CompositeKeptPartials(benchmark::State& state) {
   auto unchanged = first;
   unchanged.all_changed = false;
   unchanged.changed.clear();
-  render::RayCasterOptions options;
-  options.block_edge = 16;
-  options.lazy_partials = false;  // partials kept from the first frame on
-  render::RayCaster caster(options);
+  render::RayCaster caster({16, true, true, true});
   if (!caster.render(first, s).ok()) std::abort();
   for (auto _ : state) {
     auto image = caster.render(unchanged, s);

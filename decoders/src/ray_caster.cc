@@ -228,8 +228,6 @@ struct KeptSegment {
   uint32_t ordinal;  // the segment's position along its ray
   Partial partial;
 };
-// A tile without caches (empty `begin`), or a pixel with `reached` 0, has no partials: its image
-// pixel came from a whole ray, and casting it again samples every segment.
 struct TileCache {
   std::vector<uint32_t> begin;        // per pixel (+1): its segments
   std::vector<uint32_t> reached;      // per pixel: segments walked (ERT may stop early)
@@ -424,21 +422,14 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
   const bool coherent = !same || dirty_pixels <= static_cast<uint64_t>(s.options.reuse_limit * double(volume_pixels));
   const bool use_partials = s.options.partials && (coherent || !s.options.reuse);
   const bool incremental = use_partials && s.options.reuse && same && s.partials_valid;
-  const bool lazy = s.options.partials && s.options.reuse && s.options.lazy_partials;
   s.partials_valid = false;
-  if (!use_partials || (lazy && !incremental)) {
+  if (!use_partials) {
     if (s.image.width != width || s.image.height != height) s.image = v4d::ImageRgbaF(width, height);
     std::vector<MarchCounters> counters;
     march_whole_image(p, volume.type(), settings, s.options.packets, pool, s.image, counters);
     add_counters(s.stats, counters);
     s.stats.pixels_rendered = dirty_pixel.size();
     s.stats.whole_rays = s.options.partials;
-    if (lazy) {
-      // Every pixel is exact and none has partials yet: tiles without caches (see below).
-      s.tiles.assign(size_t{tiles_x} * ((height + kTile - 1) / kTile), {});
-      s.spare_tiles.resize(s.tiles.size());
-      s.partials_valid = true;
-    }
     s.keep(settings, frame);
     return s.image;
   }
@@ -507,12 +498,9 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
             continue;
           }
           if (!dirty_pixel[size_t{y} * width + x]) {
-            // Its image pixel stands, and so do its partials (none in a tile of whole rays).
-            if (have_old) {
-              fresh.segments.insert(fresh.segments.end(), old.segments.begin() + old.begin[local],
-                                    old.segments.begin() + old.begin[local + 1]);
-            }
-            fresh.reached.push_back(have_old ? old.reached[local] : 0);
+            fresh.segments.insert(fresh.segments.end(), old.segments.begin() + old.begin[local],
+                                  old.segments.begin() + old.begin[local + 1]);
+            fresh.reached.push_back(old.reached[local]);
             fresh.begin.push_back(static_cast<uint32_t>(fresh.segments.size()));
             continue;
           }

@@ -113,10 +113,7 @@ TEST(BrickSource, DlloPlaybackWithReuseEqualsFreshRenders) {
   s.camera.width = 56;
   s.camera.height = 48;
   s.tf = *preset_transfer_function("vessels", 0, 4095);
-  RayCasterOptions options;
-  options.reuse_limit = 1.0;        // always reuse: this checks reuse, not when to
-  options.lazy_partials = false;    // every pixel keeps its partials from the first frame
-  RayCaster playing(options);
+  RayCaster playing({32, true, true, true, 1.0});  // always reuse: this checks reuse, not when to
   uint64_t rendered = 0;
   for (uint32_t t = 0; t < 5; ++t) {
     auto frame = source->next();
@@ -124,7 +121,7 @@ TEST(BrickSource, DlloPlaybackWithReuseEqualsFreshRenders) {
     auto image = playing.render(**frame, s);
     ASSERT_TRUE(image.ok());
     if (t > 0) rendered += playing.last_stats().pixels_rendered;
-    RayCaster fresh(options);
+    RayCaster fresh;
     ASSERT_EQ(*image, *fresh.render(dense_frame(*(*frame)->volume, source->info()), s)) << "step " << t;
   }
   EXPECT_LT(rendered, 4u * 56 * 48) << "a coherent series re-casts fewer pixels than full frames";

@@ -36,17 +36,6 @@ float max_channel_difference(const v4d::ImageRgbaF& a, const v4d::ImageRgbaF& b)
   return worst;
 }
 
-// A ray-caster that casts every frame without partials to reuse block-wise, keeping them all
-// (what tests of block-wise rendering and of exact reuse need; by default such frames march
-// whole rays, RayCasterOptions::lazy_partials).
-RayCasterOptions blockwise(uint32_t edge = 32, double reuse_limit = RayCasterOptions{}.reuse_limit) {
-  RayCasterOptions o;
-  o.block_edge = edge;
-  o.reuse_limit = reuse_limit;
-  o.lazy_partials = false;
-  return o;
-}
-
 double mean_alpha_weighted_brightness(const v4d::ImageRgbaF& image) {
   double sum = 0;
   for (size_t i = 0; i < image.pixels.size(); i += 4) sum += image.pixels[i] + image.pixels[i + 1] + image.pixels[i + 2];
@@ -78,11 +67,10 @@ TEST_P(BlockWiseEqualsMonolithic, WithinRounding) {
   auto regular = render_regular(volume, seq->info(), s, &regular_stats);
   ASSERT_TRUE(regular.ok()) << regular.status().to_string();
   for (uint32_t edge : {8u, 16u, 32u}) {
-    RayCaster caster(blockwise(edge));
-    auto image = caster.render(dense_frame(volume, seq->info()), s);
-    ASSERT_TRUE(image.ok()) << image.status().to_string();
-    EXPECT_FALSE(caster.last_stats().whole_rays);
-    EXPECT_LE(max_channel_difference(*regular, *image), 1e-5f) << "block edge " << edge;
+    RayCaster caster({edge, true, true});
+    auto blockwise = caster.render(dense_frame(volume, seq->info()), s);
+    ASSERT_TRUE(blockwise.ok()) << blockwise.status().to_string();
+    EXPECT_LE(max_channel_difference(*regular, *blockwise), 1e-5f) << "block edge " << edge;
   }
   EXPECT_GT(mean_alpha_weighted_brightness(*regular), 0.01) << "the image shows something";
   EXPECT_GT(regular_stats.samples, 0u);
@@ -111,7 +99,7 @@ TEST(RayCaster, HomogeneousCubeCompositesInClosedForm) {
   s.tf.colour = {{0, 1, 1, 1}};
   s.tf.opacity = {{0, 0.05}};
   s.tf.shading.enabled = false;
-  RayCaster caster(blockwise());
+  RayCaster caster;
   auto image = caster.render(dense_frame(volume, info), s);
   ASSERT_TRUE(image.ok());
   EXPECT_GT(caster.last_stats().closed_form_runs, 0u);
@@ -152,7 +140,7 @@ TEST(RayCaster, SameImageForAnyThreadCount) {
   std::vector<v4d::ImageRgbaF> images;
   for (v4d::ThreadPool* pool : {&one, &two, &three}) {
     s.pool = pool;
-    RayCaster caster(blockwise());
+    RayCaster caster;
     auto image = caster.render(dense_frame(volume, seq->info()), s);
     ASSERT_TRUE(image.ok());
     images.push_back(*image);
@@ -226,7 +214,7 @@ TEST(RayCaster, EarlyRayTerminationStaysWithinItsBound) {
   ASSERT_TRUE(seq->read_step(0, volume).ok());
   RenderSettings s = settings_for("ct-bone", 0, 2000);
   s.ert_threshold = 0.9;
-  RayCaster caster(blockwise());
+  RayCaster caster;
   auto blockwise = caster.render(dense_frame(volume, seq->info()), s);
   auto regular = render_regular(volume, seq->info(), s);
   ASSERT_TRUE(blockwise.ok() && regular.ok());
@@ -241,7 +229,7 @@ struct PlaybackCount {
 };
 
 PlaybackCount expect_reuse_equals_fresh(BrickSource& source, const RenderSettings& s, double reuse_limit = 1.0) {
-  RayCaster playing(blockwise(32, reuse_limit));
+  RayCaster playing({32, true, true, true, reuse_limit});
   PlaybackCount count;
   for (uint32_t t = 0; t < source.step_count(); ++t) {
     auto frame = source.next();
@@ -256,7 +244,7 @@ PlaybackCount expect_reuse_equals_fresh(BrickSource& source, const RenderSetting
     count.reused_frames += stats.reused;
     count.whole_ray_frames += stats.whole_rays;
     count.pixels += stats.pixels_rendered;
-    RayCaster fresh(blockwise());
+    RayCaster fresh;
     auto expected = fresh.render(dense_frame(*(*frame)->volume, source.info()), s);
     EXPECT_TRUE(expected.ok());
     count.fresh_pixels += fresh.last_stats().pixels_rendered;
@@ -323,7 +311,9 @@ TEST(RayCaster, BlockWisePacketsEqualPixelByPixel) {
       RenderSettings s = settings_for(c.tf, 0, 4095, 71);
       s.camera.projection = projection;
       s.tau = c.tau;
-      RayCasterOptions lanes = blockwise(c.block, c.reuse_limit);
+      RayCasterOptions lanes;
+      lanes.block_edge = c.block;
+      lanes.reuse_limit = c.reuse_limit;
       RayCasterOptions alone = lanes, narrow = lanes;
       alone.packets = false;
       narrow.wide_vectors = false;  // the kernel's SSE2 build; `lanes` runs AVX2 where the CPU has it
@@ -358,64 +348,6 @@ TEST(RayCaster, BlockWisePacketsEqualPixelByPixel) {
       if (c.quiet) {
         EXPECT_GT(reused, 0u);
       }
-    }
-  }
-}
-
-// By default a frame with nothing to reuse marches whole rays (RayCasterOptions::lazy_partials):
-// the first frame of a playback is then the whole-ray image bit for bit and costs no more. Later
-// frames cast again only the pixels that a changed block lies on, block-wise, and stay within
-// rounding of a fresh render; packets and pixel-by-pixel casting agree bit for bit throughout.
-// Where everything changes, every frame marches whole rays.
-TEST(RayCaster, LazyPartialsStartFromWholeRays) {
-  for (const bool coherent : {true, false}) {
-    SCOPED_TRACE(coherent ? "coherent vessels" : "noisy abdomen");
-    auto make_source = [&] {
-      return coherent ? dense_brick_source(quiet_phantom(v4d::PhantomKind::kVessels, {48, 48, 32}, 5))
-                      : dense_brick_source(phantom(v4d::PhantomKind::kAbdomen, {40, 40, 20}, 4));
-    };
-    auto source = make_source(), single_source = make_source();
-    const RenderSettings s = coherent ? settings_for("vessels", 0, 4095, 64) : settings_for("mri-soft", 0, 4095, 48);
-    RayCasterOptions lazy_options;  // the defaults, but on the small vessels always reuse
-    if (coherent) lazy_options.reuse_limit = 1.0;
-    RayCasterOptions alone_options = lazy_options;
-    alone_options.packets = false;
-    RayCasterOptions whole_options;
-    whole_options.partials = false;  // whole rays, closed form as the block-wise renderer has it
-    RayCaster lazy(lazy_options), alone(alone_options);
-    uint64_t cast = 0, pixels = 0, whole_frames = 0, reused = 0;
-    for (uint32_t t = 0; t < source->step_count(); ++t) {
-      auto frame = source->next();
-      auto single_frame = single_source->next();
-      ASSERT_TRUE(frame.ok() && single_frame.ok());
-      auto image = lazy.render(**frame, s);
-      auto single = alone.render(**single_frame, s);
-      ASSERT_TRUE(image.ok() && single.ok());
-      EXPECT_EQ(*image, *single) << "step " << t;
-      const RenderStats stats = lazy.last_stats();
-      RayCaster whole(whole_options), fresh(blockwise());
-      auto whole_image = whole.render(dense_frame(*(*frame)->volume, source->info()), s);
-      auto fresh_image = fresh.render(dense_frame(*(*frame)->volume, source->info()), s);
-      ASSERT_TRUE(whole_image.ok() && fresh_image.ok());
-      if (t == 0) {
-        EXPECT_TRUE(stats.whole_rays);
-      }
-      if (stats.whole_rays) {
-        EXPECT_EQ(*image, *whole_image) << "step " << t;
-      } else {
-        EXPECT_LE(max_channel_difference(*image, *fresh_image), 1e-5f) << "step " << t;
-      }
-      whole_frames += stats.whole_rays;
-      reused += stats.reused;
-      if (t > 0) cast += stats.pixels_rendered, pixels += image->pixels.size() / 4;
-    }
-    if (coherent) {
-      EXPECT_EQ(whole_frames, 1u);
-      EXPECT_EQ(reused, source->step_count() - 1);
-      EXPECT_LT(cast, pixels * 3 / 4);
-    } else {
-      EXPECT_EQ(whole_frames, source->step_count());
-      EXPECT_EQ(reused, 0u);
     }
   }
 }

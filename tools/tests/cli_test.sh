@@ -182,11 +182,6 @@ PY
       done
     done
     [[ -s sheet.png ]] || fail "no contact sheet"
-    # Partials kept from the first step on: the same images.
-    expect_exit 0 "$v4d" render seq.mvd --eager-partials --size 64x64 --ert 1 --out eager/ --quiet
-    expect_exit 0 "$v4d" compare regular/step_0003.png eager/step_0003.png --json
-    /usr/bin/python3 -c 'import json,sys; j=json.load(open("out")); assert j["max_pixel_error"] <= 1, j' \
-      || fail "--eager-partials step 3 differs from the regular rendering"
     # Modes, projections, renderers, a TF file; the resolved TF parses back.
     expect_exit 0 "$v4d" render seq.mvd --time 2 --mode mip --perspective 40 --size 32x32 --out mip.exr --quiet
     expect_exit 0 "$v4d" render seq.mvd --time 2 --renderer xray --size 32x32 --out xray.png --quiet

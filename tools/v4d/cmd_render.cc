@@ -151,7 +151,7 @@ int run_render(int argc, char** argv) {
                           {"--time", "--range", "--size", "--azimuth", "--elevation", "--zoom", "--perspective", "--tf",
                            "--mode", "--out", "--contact-sheet", "--threads", "--sample-distance", "--ert", "--renderer",
                            "--phantom-size", "--block", "--repeat", "--tau", "--fuse", "--fuse-tf", "--fuse-weights"},
-                          {"--regular", "--no-reuse", "--eager-partials", "--print-tf", "--quiet"});
+                          {"--regular", "--no-reuse", "--print-tf", "--quiet"});
   if (!args.ok()) return usage_error(kName, args.status().message());
   if (args->wants_help()) return print_usage(kName);
   if (args->positional().size() != 1) return usage_error(kName, "expected one input");
@@ -187,7 +187,6 @@ int run_render(int argc, char** argv) {
     caster_options.block_edge = static_cast<uint32_t>(*v);
   }
   caster_options.reuse = !args->has("--no-reuse");
-  caster_options.lazy_partials = !args->has("--eager-partials");
   const bool regular = args->has("--regular");
   const bool quiet = args->has("--quiet");
 

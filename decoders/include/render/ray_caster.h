@@ -52,15 +52,6 @@ struct RayCasterOptions {
   // The packet kernel runs its AVX2 build where the CPU has AVX2 (same pixels, bit for bit);
   // false keeps it to the baseline SSE2 build (for tests and timing).
   bool wide_vectors = true;
-  // With reuse: a frame that has nothing to reuse (the first of a playback, after a change of
-  // view or TF, after too much changed) marches whole rays as fast as the regular ray-caster
-  // and keeps no partials. A pixel gets its partials from the first later frame that must cast
-  // it again (a changed block on its ray); until then its whole-ray value stays exact. So no
-  // frame costs more than a regular one for keeping partials that may never be reused, and a
-  // pixel's image is block-wise (within rounding of whole rays) once it has been cast again.
-  // false: such frames are cast block-wise, every pixel keeping its partials (tests of
-  // block-wise rendering use this).
-  bool lazy_partials = true;
 };
 
 struct RenderStats {
