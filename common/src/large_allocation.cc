@@ -1,5 +1,6 @@
 #include "v4d/large_allocation.h"
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdlib>
 
@@ -11,8 +12,9 @@ namespace v4d {
 
 void* allocate_large(size_t bytes) {
   if (bytes > SIZE_MAX - kHugePageBytes) return nullptr;
-  const size_t rounded = (bytes + kHugePageBytes - 1) / kHugePageBytes * kHugePageBytes;  // aligned_alloc needs a multiple
-  void* memory = std::aligned_alloc(kHugePageBytes, rounded == 0 ? kHugePageBytes : rounded);
+  // aligned_alloc needs a non-zero multiple of the alignment.
+  const size_t rounded = std::max<size_t>(1, (bytes + kHugePageBytes - 1) / kHugePageBytes) * kHugePageBytes;
+  void* memory = std::aligned_alloc(kHugePageBytes, rounded);
 #ifdef __linux__
   if (memory) madvise(memory, rounded, MADV_HUGEPAGE);
 #endif
