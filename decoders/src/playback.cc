@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <future>
+#include <optional>
 
 namespace render {
 namespace {
@@ -18,14 +19,24 @@ v4d::Status play(BrickSource& source, Renderer& renderer, const RenderSettings& 
   V4D_RETURN_IF_ERROR(source.seek(first));
   auto decode = [&source] { return source.next(); };
   std::future<v4d::Result<const BrickFrame*>> pending = std::async(std::launch::deferred, decode);
+  // With look-ahead the second step is decoded before the first renders, and is then not
+  // overlapped: the first frame cannot overlap the third step's decode, which would end its
+  // validity (brick_source.h).
+  std::optional<v4d::Result<const BrickFrame*>> ahead;
+  const bool lookahead = count > 1 && renderer.wants_lookahead();
   for (uint32_t i = 0; i < count; ++i) {
     PlaybackTiming timing;
     auto start = std::chrono::steady_clock::now();
-    v4d::Result<const BrickFrame*> frame = pending.get();
+    v4d::Result<const BrickFrame*> frame = ahead ? std::move(*ahead) : pending.get();
+    ahead.reset();
+    if (frame.ok() && i == 0 && lookahead) {
+      ahead = decode();
+      if (ahead->ok()) renderer.expect_next(***ahead);
+    }
     timing.decode_ms = ms_since(start);
     if (!frame.ok()) return frame.status();
     // The source keeps this frame valid through the next decode (brick_source.h).
-    if (i + 1 < count) pending = std::async(overlap_decoding ? std::launch::async : std::launch::deferred, decode);
+    if (i + 1 < count && !ahead) pending = std::async(overlap_decoding ? std::launch::async : std::launch::deferred, decode);
     start = std::chrono::steady_clock::now();
     auto image = renderer.render(**frame, settings);
     timing.render_ms = ms_since(start);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <optional>
+#include <utility>
 
 #include "cell_grid.h"
 #include "fused_march.h"
@@ -234,6 +235,35 @@ struct TileCache {
   std::vector<KeptSegment> segments;  // by pixel, then ordinal
 };
 
+// Pixels whose rays may cross a dirty block: the blocks' projected bounding rectangles.
+void mark_dirty_pixels(const std::vector<uint8_t>& dirty_block, const RayGeometry& geometry, v4d::Dims dims, uint32_t edge,
+                       v4d::Dims blocks, uint32_t width, std::vector<uint8_t>& dirty_pixel) {
+  for (uint64_t b = 0; b < dirty_block.size(); ++b) {
+    if (!dirty_block[b]) continue;
+    const uint32_t bx = static_cast<uint32_t>(b % blocks.x), by = static_cast<uint32_t>((b / blocks.x) % blocks.y),
+                   bz = static_cast<uint32_t>(b / (uint64_t{blocks.x} * blocks.y));
+    const double lo[3] = {bx * double(edge) - 0.5, by * double(edge) - 0.5, bz * double(edge) - 0.5};
+    const double hi[3] = {std::min<double>((bx + 1.0) * edge, dims.x) - 0.5, std::min<double>((by + 1.0) * edge, dims.y) - 0.5,
+                          std::min<double>((bz + 1.0) * edge, dims.z) - 0.5};
+    const auto rect = footprint(geometry, lo, hi);
+    if (!rect) {
+      std::fill(dirty_pixel.begin(), dirty_pixel.end(), 1);
+      return;
+    }
+    const auto [px0, py0, px1, py1] = *rect;
+    for (int64_t y = py0; y <= py1; ++y) std::fill_n(dirty_pixel.begin() + y * width + px0, std::max<int64_t>(0, px1 - px0 + 1), 1);
+  }
+}
+
+// The part of a frame announced by expect_next that decides whether the frame before keeps partials.
+struct NextFrame {
+  bool all_changed;
+  v4d::Dims dims;
+  v4d::VoxelType type;
+  v4d::Affine affine;
+  std::vector<VoxelBox> changed;
+};
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -252,6 +282,9 @@ struct RayCaster::State {
   CellGrid grid;
   internal::GradientVolume gradients;
   v4d::ImageRgbaF image;
+
+  // What the frame after the next one changes (expect_next), for that frame only.
+  std::optional<NextFrame> next;
 
   std::vector<TileCache> tiles;
   // The caches of the frame before, emptied and refilled as the next frame's: their capacity is
@@ -272,7 +305,15 @@ struct RayCaster::State {
 RayCaster::RayCaster(const RayCasterOptions& options) : state_(std::make_unique<State>()) { state_->options = options; }
 RayCaster::~RayCaster() = default;
 const RenderStats& RayCaster::last_stats() const { return state_->stats; }
-void RayCaster::reset() { state_->valid = false; }
+void RayCaster::reset() {
+  state_->valid = false;
+  state_->next.reset();
+}
+bool RayCaster::wants_lookahead() const { return state_->options.partials && state_->options.reuse; }
+void RayCaster::expect_next(const BrickFrame& next) {
+  if (!next.volume || !next.info) return;
+  state_->next = NextFrame{next.all_changed, next.volume->dims(), next.volume->type(), next.info->voxel_to_world, next.changed};
+}
 
 namespace {
 
@@ -281,18 +322,35 @@ struct BlockRun {
   uint64_t block;
   int32_t end;
 };
-BlockRun block_run(const RayGeometry::Ray& ray, int32_t n, v4d::Dims dims, uint32_t edge, v4d::Dims blocks) {
+// The render blocks of a volume, with each voxel coordinate's block looked up per axis: block_run
+// runs once per segment of every ray cast again, and three integer divisions by the edge were a
+// good part of it.
+struct BlockLattice {
+  BlockLattice(v4d::Dims dims, uint32_t block_edge, v4d::Dims block_counts) : edge(block_edge), blocks(block_counts) {
+    const uint32_t d[3] = {dims.x, dims.y, dims.z};
+    for (int a = 0; a < 3; ++a) {
+      last[a] = int32_t(d[a]) - 1;
+      of[a].resize(d[a]);
+      for (uint32_t o = 0; o < d[a]; ++o) of[a][o] = o / edge;
+    }
+  }
+  uint32_t edge;
+  v4d::Dims blocks;
+  int32_t last[3];
+  std::vector<uint32_t> of[3];  // of[a][o]: the block coordinate of voxel o along axis a
+};
+
+BlockRun block_run(const RayGeometry::Ray& ray, int32_t n, const BlockLattice& lattice) {
   const auto q = RayGeometry::sample_point(ray, n);
   int32_t lo[3], hi[3];
-  const uint32_t d[3] = {dims.x, dims.y, dims.z};
   uint32_t bi[3];
   for (int a = 0; a < 3; ++a) {
-    const int32_t o = std::clamp(internal::owner(q[a]), 0, int32_t(d[a]) - 1);
-    bi[a] = static_cast<uint32_t>(o) / edge;
-    lo[a] = int32_t(bi[a] * edge);
-    hi[a] = lo[a] + int32_t(edge) - 1;
+    const int32_t o = std::clamp(internal::owner(q[a]), 0, lattice.last[a]);
+    bi[a] = lattice.of[a][size_t(o)];
+    lo[a] = int32_t(bi[a] * lattice.edge);
+    hi[a] = lo[a] + int32_t(lattice.edge) - 1;
   }
-  return {(uint64_t{bi[2]} * blocks.y + bi[1]) * blocks.x + bi[0], internal::run_end(ray, n, lo, hi, ray.last)};
+  return {(uint64_t{bi[2]} * lattice.blocks.y + bi[1]) * lattice.blocks.x + bi[0], internal::run_end(ray, n, lo, hi, ray.last)};
 }
 
 // What a packet of four re-cast pixels (tile-local indices local..local + 3) needs to walk its
@@ -303,8 +361,8 @@ template <class Packets>
 struct PacketSegments {
   static constexpr uint32_t kLanes = Packets::kLanes;
   PacketSegments(const RayGeometry::Ray* const* packet_rays, const TileCache& old_cache, bool have_old, uint32_t local,
-                 const std::vector<uint8_t>& dirty, v4d::Dims d, uint32_t e, v4d::Dims b, std::vector<KeptSegment> (&lane_out)[kLanes])
-      : old(old_cache), dirty_block(dirty), dims(d), edge(e), blocks(b), rays(packet_rays), out(lane_out) {
+                 const std::vector<uint8_t>& dirty, const BlockLattice& block_lattice, std::vector<KeptSegment> (&lane_out)[kLanes])
+      : old(old_cache), dirty_block(dirty), lattice(block_lattice), rays(packet_rays), out(lane_out) {
     for (uint32_t l = 0; l < kLanes; ++l) {
       out[l].clear();
       old_at[l] = have_old ? old.begin[local + l] : 0;
@@ -313,7 +371,7 @@ struct PacketSegments {
     }
   }
   typename Packets::Segment begin(int l, int32_t n, uint32_t ordinal) {
-    const auto [block, end] = block_run(*rays[l], n, dims, edge, blocks);
+    const auto [block, end] = block_run(*rays[l], n, lattice);
     while (old_at[l] < old_end[l] && old.segments[old_at[l]].ordinal < ordinal) ++old_at[l];
     if (dirty_block[block] || ordinal >= old_reached[l]) return {end, false, {}};
     const bool found = old_at[l] < old_end[l] && old.segments[old_at[l]].ordinal == ordinal;
@@ -324,9 +382,7 @@ struct PacketSegments {
 
   const TileCache& old;
   const std::vector<uint8_t>& dirty_block;
-  const v4d::Dims dims;
-  const uint32_t edge;
-  const v4d::Dims blocks;
+  const BlockLattice& lattice;
   const RayGeometry::Ray* const* rays;
   uint32_t old_at[kLanes], old_end[kLanes], old_reached[kLanes];
   std::vector<KeptSegment> (&out)[kLanes];
@@ -337,6 +393,7 @@ struct PacketSegments {
 
 v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const RenderSettings& settings) {
   State& s = *state_;
+  const std::optional<NextFrame> next = std::exchange(s.next, std::nullopt);
   const uint32_t edge = s.options.block_edge;
   if (edge < 8 || edge > 256 || edge % internal::kCellEdge != 0) {
     return Status(ErrorCode::kInvalidArgument, "raycast: the render-block edge must be a multiple of 8 in 8..256");
@@ -386,28 +443,9 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
   const uint32_t width = camera.width, height = camera.height;
   const uint32_t tiles_x = (width + kTile - 1) / kTile;
 
-  // Pixels whose rays may cross a dirty block: the blocks' projected bounding rectangles.
   std::vector<uint8_t> dirty_pixel(size_t{width} * height, same ? 0 : 1);
-  if (same && s.stats.blocks_dirty > 0) {
-    for (uint64_t b = 0; b < dirty_block.size(); ++b) {
-      if (!dirty_block[b]) continue;
-      const uint32_t bx = static_cast<uint32_t>(b % blocks.x), by = static_cast<uint32_t>((b / blocks.x) % blocks.y),
-                     bz = static_cast<uint32_t>(b / (uint64_t{blocks.x} * blocks.y));
-      const double lo[3] = {bx * double(edge) - 0.5, by * double(edge) - 0.5, bz * double(edge) - 0.5};
-      const double hi[3] = {std::min<double>((bx + 1.0) * edge, dims.x) - 0.5, std::min<double>((by + 1.0) * edge, dims.y) - 0.5,
-                            std::min<double>((bz + 1.0) * edge, dims.z) - 0.5};
-      const auto rect = footprint(p.geometry, lo, hi);
-      if (!rect) {
-        std::fill(dirty_pixel.begin(), dirty_pixel.end(), 1);
-        break;
-      }
-      const auto [px0, py0, px1, py1] = *rect;
-      for (int64_t y = py0; y <= py1; ++y) std::fill_n(dirty_pixel.begin() + y * width + px0, std::max<int64_t>(0, px1 - px0 + 1), 1);
-    }
-  }
-
-  uint64_t dirty_pixels = 0;
-  for (uint8_t d : dirty_pixel) dirty_pixels += d;
+  if (same && s.stats.blocks_dirty > 0) mark_dirty_pixels(dirty_block, p.geometry, dims, edge, blocks, width, dirty_pixel);
+  const uint64_t dirty_pixels = static_cast<uint64_t>(std::count(dirty_pixel.begin(), dirty_pixel.end(), 1));
   // Measured against the pixels the volume covers, not the whole image.
   uint64_t volume_pixels = dirty_pixel.size();
   {
@@ -418,9 +456,25 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
   }
   // Differential rendering loses once most rays must be cast again (each walks its whole run
   // list): then march the rays whole, keep no partials, and start keeping them again once a frame
-  // changes little. The first frame of a playback keeps them.
-  const bool coherent = !same || dirty_pixels <= static_cast<uint64_t>(s.options.reuse_limit * double(volume_pixels));
-  const bool use_partials = s.options.partials && (coherent || !s.options.reuse);
+  // changes little. A frame rendered afresh keeps them, unless playback announced a next frame
+  // that will not reuse them.
+  const uint64_t pixel_limit = static_cast<uint64_t>(s.options.reuse_limit * double(volume_pixels));
+  const bool coherent = !same || dirty_pixels <= pixel_limit;
+  bool use_partials = s.options.partials && (coherent || !s.options.reuse);
+  // A frame that renders afresh keeps partials only for the next one; when playback says that
+  // frame will be cast again mostly or wholly anyway (expect_next), keeping them is lost work.
+  if (use_partials && s.options.reuse && !(same && s.partials_valid) && next) {
+    bool next_coherent = !next->all_changed && next->dims == dims && next->type == volume.type() &&
+                         next->affine == frame.info->voxel_to_world;
+    if (next_coherent) {
+      std::vector<uint8_t> next_block(blocks.voxel_count(), 0);
+      for (const VoxelBox& box : next->changed) internal::mark_touched(box, internal::kReach, edge, blocks, next_block);
+      std::vector<uint8_t> next_pixel(dirty_pixel.size(), 0);
+      mark_dirty_pixels(next_block, p.geometry, dims, edge, blocks, width, next_pixel);
+      next_coherent = static_cast<uint64_t>(std::count(next_pixel.begin(), next_pixel.end(), 1)) <= pixel_limit;
+    }
+    use_partials = next_coherent;
+  }
   const bool incremental = use_partials && s.options.reuse && same && s.partials_valid;
   s.partials_valid = false;
   if (!use_partials) {
@@ -443,6 +497,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
   }
   std::vector<MarchCounters> counters(s.tiles.size());
   std::vector<uint64_t> rendered(s.tiles.size(), 0);
+  const BlockLattice lattice(dims, edge, blocks);
   const RenderMode mode = settings.mode;
 
   v4d::visit_voxel_type(volume.type(), [&](auto tag) {
@@ -484,7 +539,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
             RayGeometry::Ray rays[kLanes];
             const RayGeometry::Ray* lanes[kLanes];
             for (uint32_t l = 0; l < kLanes; ++l) rays[l] = p.geometry.ray(x + l, y), lanes[l] = &rays[l];
-            PacketSegments<Packets> segments(lanes, old, have_old, local, dirty_block, dims, edge, blocks, lane_out);
+            PacketSegments<Packets> segments(lanes, old, have_old, local, dirty_block, lattice, lane_out);
             Partial acc[kLanes];
             packet_marcher.composite_segments(lanes, p.ert, segments, acc, count);
             for (uint32_t l = 0; l < kLanes; ++l) {
@@ -512,7 +567,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
           const uint32_t old_reached = have_old ? old.reached[local] : 0;
           uint32_t ordinal = 0;
           for (int32_t n = ray.first; n <= ray.last; ++ordinal) {
-            const auto [block, end] = block_run(ray, n, dims, edge, blocks);
+            const auto [block, end] = block_run(ray, n, lattice);
             while (old_at < old_end && old.segments[old_at].ordinal < ordinal) ++old_at;
             Partial part = internal::empty_partial(mode);
             if (!dirty_block[block] && ordinal < old_reached) {

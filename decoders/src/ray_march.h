@@ -71,8 +71,12 @@ inline int32_t run_end(const RayGeometry::Ray& ray, int32_t n, const int32_t lo[
     else if (s < 0) t = std::min(t, (lo[a] - 0.5 - double(ray.origin[a])) / s);
   }
   if (!(t < double(limit))) return limit + 1;
-  const int64_t m = static_cast<int64_t>(std::floor(t)) + 1;
-  return static_cast<int32_t>(std::clamp<int64_t>(m, int64_t{n} + 1, int64_t{limit} + 1));
+  // floor(max(t, n)) + 1, clamped as floor(t) + 1 would be, by truncation: std::floor is a libm
+  // call in the baseline x86-64 build (no SSE4.1 round), and this runs at every stop of a run.
+  const double c = std::max(t, double(n));
+  int64_t m = static_cast<int64_t>(c);
+  if (double(m) > c) --m;
+  return static_cast<int32_t>(std::min<int64_t>(m + 1, int64_t{limit} + 1));
 }
 
 template <class T>

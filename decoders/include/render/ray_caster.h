@@ -70,8 +70,12 @@ class RayCaster final : public Renderer {
   ~RayCaster() override;
   std::string_view name() const override { return "raycast"; }
   v4d::Result<v4d::ImageRgbaF> render(const BrickFrame& frame, const RenderSettings& settings) override;
+  // Looks ahead when it keeps partials between frames: a first frame whose successor will be cast
+  // again mostly anyway (above reuse_limit) marches whole rays and keeps nothing.
+  bool wants_lookahead() const override;
+  void expect_next(const BrickFrame& next) override;
   const RenderStats& last_stats() const;
-  // Forgets the kept partials: the next frame renders afresh.
+  // Forgets the kept partials (and an expected next frame): the next frame renders afresh.
   void reset();
 
  private:

@@ -45,6 +45,14 @@ class Renderer {
   // The dense path: one plain volume. The default wraps it in a frame with one brick.
   virtual v4d::Result<v4d::ImageRgbaF> render_volume(const v4d::Volume& volume, const v4d::VolumeInfo& info,
                                                      const RenderSettings& settings);
+  // Look-ahead for 4D playback (render/playback.h). A renderer whose first frame costs more when
+  // it keeps state for the next one returns true; playback then decodes the second step before
+  // rendering the first (that decode is not overlapped) and announces it with expect_next.
+  virtual bool wants_lookahead() const { return false; }
+  // The frame that will follow the next render(), with the same settings: a hint for that one
+  // render, which may use it to keep only what `next` will reuse. The image does not depend on it
+  // beyond rounding. `next` need not outlive the call.
+  virtual void expect_next(const BrickFrame& next) { (void)next; }
 };
 
 // A frame holding `volume` whole, as one changed voxel brick.

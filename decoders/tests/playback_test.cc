@@ -1,0 +1,131 @@
+#include "render/playback.h"
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "render/ray_caster.h"
+#include "v4d/phantom.h"
+
+namespace render {
+namespace {
+
+std::unique_ptr<BrickSource> phantom_source(v4d::PhantomKind kind, v4d::Dims dims, uint32_t steps, double noise) {
+  v4d::PhantomOptions o;
+  o.kind = kind;
+  o.dims = dims;
+  o.steps = steps;
+  o.noise = noise;
+  auto seq = v4d::make_phantom(o);
+  EXPECT_TRUE(seq.ok());
+  return dense_brick_source(std::move(*seq));
+}
+
+RenderSettings small_settings(const char* preset) {
+  RenderSettings s;
+  s.camera.width = 48;
+  s.camera.height = 40;
+  s.tf = *preset_transfer_function(preset, 0, 4095);
+  return s;
+}
+
+// Records the calls playback makes, in order.
+class RecordingRenderer final : public Renderer {
+ public:
+  explicit RecordingRenderer(bool lookahead) : lookahead_(lookahead) {}
+  std::string_view name() const override { return "recording"; }
+  bool wants_lookahead() const override { return lookahead_; }
+  void expect_next(const BrickFrame& next) override { calls.push_back("expect " + std::to_string(next.step)); }
+  v4d::Result<v4d::ImageRgbaF> render(const BrickFrame& frame, const RenderSettings&) override {
+    calls.push_back("render " + std::to_string(frame.step));
+    return v4d::ImageRgbaF(2, 2);
+  }
+  std::vector<std::string> calls;
+
+ private:
+  bool lookahead_;
+};
+
+std::vector<uint32_t> played_steps(BrickSource& source, Renderer& renderer, uint32_t first, uint32_t count) {
+  std::vector<uint32_t> steps;
+  const auto status = play(source, renderer, small_settings("grey"), first, count,
+                           [&](const BrickFrame& frame, const v4d::ImageRgbaF&, const PlaybackTiming&) {
+                             steps.push_back(frame.step);
+                             return v4d::Status();
+                           });
+  EXPECT_TRUE(status.ok()) << status.to_string();
+  return steps;
+}
+
+TEST(Playback, AnnouncesTheSecondStepBeforeTheFirstRendersWhenTheRendererAsks) {
+  auto source = phantom_source(v4d::PhantomKind::kHeart, {16, 16, 8}, 5, 0);
+  RecordingRenderer renderer(true);
+  EXPECT_EQ(played_steps(*source, renderer, 1, 4), (std::vector<uint32_t>{1, 2, 3, 4}));
+  EXPECT_EQ(renderer.calls, (std::vector<std::string>{"expect 2", "render 1", "render 2", "render 3", "render 4"}));
+}
+
+TEST(Playback, DoesNotLookAheadForOneStepOrARendererThatDoesNotAsk) {
+  auto source = phantom_source(v4d::PhantomKind::kHeart, {16, 16, 8}, 3, 0);
+  RecordingRenderer asking(true);
+  EXPECT_EQ(played_steps(*source, asking, 2, 1), (std::vector<uint32_t>{2}));
+  EXPECT_EQ(asking.calls, (std::vector<std::string>{"render 2"}));
+  RecordingRenderer plain(false);
+  EXPECT_EQ(played_steps(*source, plain, 0, 3), (std::vector<uint32_t>{0, 1, 2}));
+  EXPECT_EQ(plain.calls, (std::vector<std::string>{"render 0", "render 1", "render 2"}));
+}
+
+// Each step against the same step rendered afresh: reuse is bit-identical, and whole rays stop
+// (ERT) within 1 − ert of where block-wise rendering does (spec/rendering.md).
+struct PlayedStats {
+  std::vector<RenderStats> stats;
+  float worst_reused = 0, worst_whole_rays = 0;
+};
+
+PlayedStats play_and_compare(BrickSource& source, const RenderSettings& s, uint32_t block_edge) {
+  RayCasterOptions options;
+  options.block_edge = block_edge;
+  RayCaster caster(options);
+  PlayedStats out;
+  const auto status = play(source, caster, s, 0, source.step_count(),
+                           [&](const BrickFrame& frame, const v4d::ImageRgbaF& image, const PlaybackTiming&) {
+                             out.stats.push_back(caster.last_stats());
+                             RayCaster fresh(options);
+                             auto expected = fresh.render(dense_frame(*frame.volume, *frame.info), s);
+                             EXPECT_TRUE(expected.ok());
+                             float& worst = caster.last_stats().whole_rays ? out.worst_whole_rays : out.worst_reused;
+                             for (size_t i = 0; i < image.pixels.size(); ++i) {
+                               worst = std::max(worst, std::abs(image.pixels[i] - expected->pixels[i]));
+                             }
+                             return v4d::Status();
+                           });
+  EXPECT_TRUE(status.ok()) << status.to_string();
+  return out;
+}
+
+// Noise everywhere: the second step re-casts every ray, so the first frame keeps no partials
+// either (it marches whole rays, as every later one does).
+TEST(Playback, LowCoherenceFirstFrameMarchesWholeRays) {
+  auto source = phantom_source(v4d::PhantomKind::kAbdomen, {40, 40, 20}, 3, -1);
+  const PlayedStats played = play_and_compare(*source, small_settings("mri-soft"), 8);
+  ASSERT_EQ(played.stats.size(), 3u);
+  for (const RenderStats& stats : played.stats) {
+    EXPECT_TRUE(stats.whole_rays);
+    EXPECT_FALSE(stats.reused);
+  }
+  EXPECT_LE(played.worst_whole_rays, 1 - 0.99f + 1e-5f);
+}
+
+// A coherent series: the first frame keeps its partials and the second reuses them.
+TEST(Playback, CoherentFirstFrameKeepsPartialsForTheNext) {
+  auto source = phantom_source(v4d::PhantomKind::kVessels, {64, 64, 48}, 3, 0);
+  const PlayedStats played = play_and_compare(*source, small_settings("vessels"), 8);
+  ASSERT_EQ(played.stats.size(), 3u);
+  EXPECT_FALSE(played.stats[0].whole_rays);
+  EXPECT_TRUE(played.stats[1].reused);
+  EXPECT_EQ(played.worst_reused, 0.0f);
+}
+
+}  // namespace
+}  // namespace render
