@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <utility>
 
@@ -317,41 +318,85 @@ void RayCaster::expect_next(const BrickFrame& next) {
 
 namespace {
 
-// The render block that sample n of `ray` lies in, and the first sample past it along the ray.
+// A segment of a ray: the render block it lies in, and the first sample past it.
 struct BlockRun {
   uint64_t block;
   int32_t end;
 };
-// The render blocks of a volume, with each voxel coordinate's block looked up per axis: block_run
-// runs once per segment of every ray cast again, and three integer divisions by the edge were a
-// good part of it.
+// The render blocks of a volume.
 struct BlockLattice {
-  BlockLattice(v4d::Dims dims, uint32_t block_edge, v4d::Dims block_counts) : edge(block_edge), blocks(block_counts) {
-    const uint32_t d[3] = {dims.x, dims.y, dims.z};
-    for (int a = 0; a < 3; ++a) {
-      last[a] = int32_t(d[a]) - 1;
-      of[a].resize(d[a]);
-      for (uint32_t o = 0; o < d[a]; ++o) of[a][o] = o / edge;
-    }
-  }
   uint32_t edge;
   v4d::Dims blocks;
-  int32_t last[3];
-  std::vector<uint32_t> of[3];  // of[a][o]: the block coordinate of voxel o along axis a
+  int32_t last[3];  // the last voxel index per axis
 };
 
-BlockRun block_run(const RayGeometry::Ray& ray, int32_t n, const BlockLattice& lattice) {
-  const auto q = RayGeometry::sample_point(ray, n);
-  int32_t lo[3], hi[3];
-  uint32_t bi[3];
-  for (int a = 0; a < 3; ++a) {
-    const int32_t o = std::clamp(internal::owner(q[a]), 0, lattice.last[a]);
-    bi[a] = lattice.of[a][size_t(o)];
-    lo[a] = int32_t(bi[a] * lattice.edge);
-    hi[a] = lo[a] + int32_t(lattice.edge) - 1;
+// Walks a ray's render blocks front to back, one segment at a time. The first block is the one
+// that owns the first sample's point (spec §1); from there the walk steps across the face the ray
+// leaves by. Where the ray crosses a face is computed once per face, in double as run_end does
+// (the first sample past it): finding each segment's block from its first sample point, as
+// before, computed all three faces for every segment (two divisions wasted) and cost about a
+// third as much as the sampling in a later frame of a playback. Rounding may count a sample
+// within rounding distance of a face to either block, as there; the dirty-block test allows for
+// that (kReach).
+class BlockWalk {
+ public:
+  void start(const RayGeometry::Ray& ray, int32_t n, const BlockLattice& lattice) {
+    const auto q = RayGeometry::sample_point(ray, n);
+    lattice_ = &lattice;
+    last_ = ray.last;
+    n_ = n;
+    const uint32_t count[3] = {lattice.blocks.x, lattice.blocks.y, lattice.blocks.z};
+    for (int a = 0; a < 3; ++a) {
+      const int32_t o = std::clamp(internal::owner(q[a]), 0, lattice.last[a]);
+      block_[a] = static_cast<uint32_t>(o) / lattice.edge;
+      count_[a] = count[a];
+      origin_[a] = ray.origin[a];
+      step_[a] = ray.step[a];
+      exit_[a] = exit_sample(a);
+    }
   }
-  return {(uint64_t{bi[2]} * lattice.blocks.y + bi[1]) * lattice.blocks.x + bi[0], internal::run_end(ray, n, lo, hi, ray.last)};
-}
+  // The segment from where the last one ended (from start's sample, first); then steps past it.
+  BlockRun next() {
+    const int64_t end = std::max<int64_t>(std::min({exit_[0], exit_[1], exit_[2], int64_t{last_} + 1}), int64_t{n_} + 1);
+    const BlockRun run{(uint64_t{block_[2]} * lattice_->blocks.y + block_[1]) * lattice_->blocks.x + block_[0], static_cast<int32_t>(end)};
+    n_ = static_cast<int32_t>(end);
+    for (int a = 0; a < 3; ++a) {
+      while (exit_[a] <= end) {
+        block_[a] = step_[a] > 0 ? block_[a] + 1 : block_[a] - 1;
+        exit_[a] = exit_sample(a);
+      }
+    }
+    return run;
+  }
+
+ private:
+  static constexpr int64_t kNever = std::numeric_limits<int64_t>::max();
+  // The first sample past the current block's face along axis a that the ray leaves by (at least
+  // the current sample + 1); kNever where it leaves the volume, or the ray ends, first.
+  int64_t exit_sample(int a) const {
+    const double s = step_[a];
+    double t;
+    if (s > 0 && block_[a] + 1 < count_[a]) {
+      t = ((block_[a] + 1.0) * lattice_->edge - 0.5 - origin_[a]) / s;
+    } else if (s < 0 && block_[a] > 0) {
+      t = (double(block_[a]) * lattice_->edge - 0.5 - origin_[a]) / s;
+    } else {
+      return kNever;
+    }
+    if (!(t < double(last_))) return kNever;
+    // floor(max(t, n)) + 1 by truncation, as run_end.
+    const double c = std::max(t, double(n_));
+    int64_t m = static_cast<int64_t>(c);
+    if (double(m) > c) --m;
+    return m + 1;
+  }
+
+  const BlockLattice* lattice_ = nullptr;
+  int32_t last_ = 0, n_ = 0;
+  uint32_t block_[3] = {}, count_[3] = {};
+  double origin_[3] = {}, step_[3] = {};
+  int64_t exit_[3] = {};
+};
 
 // What a packet of four re-cast pixels (tile-local indices local..local + 3) needs to walk its
 // segments: which blocks are dirty, the pixels' kept partials from the last frame, and where the
@@ -370,8 +415,10 @@ struct PacketSegments {
       old_reached[l] = have_old ? old.reached[local + l] : 0;
     }
   }
+  // Called for a lane's segments in order, each at the sample where the one before ended.
   typename Packets::Segment begin(int l, int32_t n, uint32_t ordinal) {
-    const auto [block, end] = block_run(*rays[l], n, lattice);
+    if (ordinal == 0) walk[l].start(*rays[l], n, lattice);
+    const auto [block, end] = walk[l].next();
     while (old_at[l] < old_end[l] && old.segments[old_at[l]].ordinal < ordinal) ++old_at[l];
     if (dirty_block[block] || ordinal >= old_reached[l]) return {end, false, {}};
     const bool found = old_at[l] < old_end[l] && old.segments[old_at[l]].ordinal == ordinal;
@@ -384,6 +431,7 @@ struct PacketSegments {
   const std::vector<uint8_t>& dirty_block;
   const BlockLattice& lattice;
   const RayGeometry::Ray* const* rays;
+  BlockWalk walk[kLanes];
   uint32_t old_at[kLanes], old_end[kLanes], old_reached[kLanes];
   std::vector<KeptSegment> (&out)[kLanes];
   uint32_t reached_count[kLanes] = {};
@@ -497,7 +545,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
   }
   std::vector<MarchCounters> counters(s.tiles.size());
   std::vector<uint64_t> rendered(s.tiles.size(), 0);
-  const BlockLattice lattice(dims, edge, blocks);
+  const BlockLattice lattice{edge, blocks, {int32_t(dims.x) - 1, int32_t(dims.y) - 1, int32_t(dims.z) - 1}};
   const RenderMode mode = settings.mode;
 
   v4d::visit_voxel_type(volume.type(), [&](auto tag) {
@@ -566,8 +614,10 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
           const uint32_t old_end = have_old ? old.begin[local + 1] : 0;
           const uint32_t old_reached = have_old ? old.reached[local] : 0;
           uint32_t ordinal = 0;
+          BlockWalk walk;
+          if (ray.first <= ray.last) walk.start(ray, ray.first, lattice);
           for (int32_t n = ray.first; n <= ray.last; ++ordinal) {
-            const auto [block, end] = block_run(ray, n, lattice);
+            const auto [block, end] = walk.next();
             while (old_at < old_end && old.segments[old_at].ordinal < ordinal) ++old_at;
             Partial part = internal::empty_partial(mode);
             if (!dirty_block[block] && ordinal < old_reached) {

@@ -78,6 +78,43 @@ TEST(Playback, DoesNotLookAheadForOneStepOrARendererThatDoesNotAsk) {
 
 // Each step against the same step rendered afresh: reuse is bit-identical, and whole rays stop
 // (ERT) within 1 − ert of where block-wise rendering does (spec/rendering.md).
+// A source whose decode fails at one step, as a damaged file's would.
+class FailingSource final : public BrickSource {
+ public:
+  FailingSource(std::unique_ptr<BrickSource> inner, uint32_t failing_step) : inner_(std::move(inner)), failing_(failing_step) {}
+  std::string_view format() const override { return inner_->format(); }
+  const v4d::VolumeInfo& info() const override { return inner_->info(); }
+  uint32_t step_count() const override { return inner_->step_count(); }
+  v4d::Status seek(uint32_t t) override {
+    at_ = t;
+    return inner_->seek(t);
+  }
+  v4d::Result<const BrickFrame*> next() override {
+    if (at_++ == failing_) return v4d::Status(v4d::ErrorCode::kCorrupt, "step record CRC-32 does not match");
+    return inner_->next();
+  }
+
+ private:
+  std::unique_ptr<BrickSource> inner_;
+  uint32_t failing_, at_ = 0;
+};
+
+// Looking ahead must not lose the first step when the second cannot be decoded: the first is
+// rendered and handed to the sink, then playback returns the second's error.
+TEST(Playback, RendersTheFirstStepWhenTheLookAheadDecodeFails) {
+  FailingSource source(phantom_source(v4d::PhantomKind::kHeart, {16, 16, 8}, 4, 0), 1);
+  RecordingRenderer renderer(true);
+  std::vector<uint32_t> steps;
+  const auto status = play(source, renderer, small_settings("grey"), 0, 4,
+                           [&](const BrickFrame& frame, const v4d::ImageRgbaF&, const PlaybackTiming&) {
+                             steps.push_back(frame.step);
+                             return v4d::Status();
+                           });
+  EXPECT_EQ(status.code(), v4d::ErrorCode::kCorrupt);
+  EXPECT_EQ(steps, (std::vector<uint32_t>{0}));
+  EXPECT_EQ(renderer.calls, (std::vector<std::string>{"render 0"}));
+}
+
 struct PlayedStats {
   std::vector<RenderStats> stats;
   float worst_reused = 0, worst_whole_rays = 0;
