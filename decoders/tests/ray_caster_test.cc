@@ -276,6 +276,42 @@ TEST(RayCaster, ReuseEqualsFreshRenderOnCoherentVessels) {
   EXPECT_LT(count.pixels, count.fresh_pixels * 3 / 4);
 }
 
+// Reuse walks each ray's render blocks face to face; every direction (rays along an axis, rays
+// stepping backwards on all three, perspective rays fanning out) and partial blocks at the far
+// faces must find the same blocks as the dirty-block test, or a kept partial would go stale.
+TEST(RayCaster, ReuseEqualsFreshRenderFromEveryDirection) {
+  struct View {
+    double azimuth, elevation;
+    Projection projection;
+  };
+  for (const View view : {View{0, 0, Projection::kOrthographic}, View{90, 0, Projection::kOrthographic},
+                          View{0, 90, Projection::kOrthographic}, View{215, -35, Projection::kOrthographic},
+                          View{140, 50, Projection::kPerspective}, View{-20, -70, Projection::kPerspective}}) {
+    for (uint32_t edge : {8u, 24u}) {
+      auto source = dense_brick_source(quiet_phantom(v4d::PhantomKind::kVessels, {52, 44, 36}, 3));
+      RenderSettings s = settings_for("vessels", 0, 4095, 40);
+      s.camera.azimuth = view.azimuth;
+      s.camera.elevation = view.elevation;
+      s.camera.projection = view.projection;
+      RayCaster playing({edge, true, true, true, 1.0});
+      for (uint32_t t = 0; t < 3; ++t) {
+        auto frame = source->next();
+        ASSERT_TRUE(frame.ok());
+        auto played = playing.render(**frame, s);
+        ASSERT_TRUE(played.ok());
+        if (t > 0) {
+          EXPECT_TRUE(playing.last_stats().reused);
+        }
+        RayCaster fresh({edge, true, true});
+        auto expected = fresh.render(dense_frame(*(*frame)->volume, source->info()), s);
+        ASSERT_TRUE(expected.ok());
+        EXPECT_EQ(*played, *expected) << "azimuth " << view.azimuth << " elevation " << view.elevation << " edge " << edge
+                                      << " step " << t;
+      }
+    }
+  }
+}
+
 TEST(RayCaster, ReuseEqualsFreshRenderForMip) {
   auto source = dense_brick_source(quiet_phantom(v4d::PhantomKind::kHeart, {40, 40, 24}, 4));
   RenderSettings s = settings_for("grey", 0, 4095, 40);
