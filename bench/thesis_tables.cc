@@ -112,10 +112,11 @@ Playback play_regular(const Dataset& d, const render::RenderSettings& settings) 
   Playback p;
   auto sequence = must(v4d::open_nifti(d.nifti));
   v4d::Volume volume;
+  render::RegularRayCaster regular;
   for (uint32_t t = 0; t < d.steps; ++t) {
     const auto start = Clock::now();
     must(sequence->read_step(t, volume));
-    auto image = must(render::render_regular(volume, d.info, settings));
+    auto image = must(regular.render(volume, d.info, settings));
     p.cycle_ms.push_back(ms_since(start));
     p.images.push_back(v4d::to_rgba8(image));
   }

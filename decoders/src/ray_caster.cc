@@ -664,9 +664,17 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
 
 v4d::Result<v4d::ImageRgbaF> render_regular(const v4d::Volume& volume, const v4d::VolumeInfo& info,
                                             const RenderSettings& settings, RenderStats* stats) {
-  RayCaster regular(regular_ray_caster_options());
-  auto image = regular.render(dense_frame(volume, info), settings);
-  if (stats) *stats = regular.last_stats();
+  return RegularRayCaster().render(volume, info, settings, stats);
+}
+
+RegularRayCaster::RegularRayCaster() : caster_(regular_ray_caster_options()) {}
+
+v4d::Result<v4d::ImageRgbaF> RegularRayCaster::render(const v4d::Volume& volume, const v4d::VolumeInfo& info,
+                                                      const RenderSettings& settings, RenderStats* stats) {
+  // A dense frame has all_changed set: the grid and gradients are computed afresh, into the
+  // memory of the last step's.
+  auto image = caster_.render(dense_frame(volume, info), settings);
+  if (stats) *stats = caster_.last_stats();
   return image;
 }
 

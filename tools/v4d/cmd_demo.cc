@@ -155,9 +155,10 @@ int run_demo(int argc, char** argv) {
   settings.tf = *tf;
   std::vector<ImageRgba8> regular;
   double regular_ms = 0;
+  render::RegularRayCaster regular_caster;
   for (uint32_t t = 0; t < original.step_count(); ++t) {
     const auto start = Clock::now();
-    auto image = render::render_regular(original.step(t), info, settings);
+    auto image = regular_caster.render(original.step(t), info, settings);
     regular_ms += ms_since(start);
     if (!image.ok()) return fail(kName, image.status());
     regular.push_back(to_rgba8(*image));

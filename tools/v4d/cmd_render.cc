@@ -339,7 +339,8 @@ int run_render(int argc, char** argv) {
       status = image.ok() ? sink(**a, *image, timing) : image.status();
     }
   } else if (regular) {
-    // The baseline: every step decoded to a dense volume and ray cast whole.
+    // The baseline: every step decoded to a dense volume and ray cast whole, from scratch.
+    render::RegularRayCaster regular_caster;
     status = (*source)->seek(range->first);
     for (uint32_t i = 0; status.ok() && i < range->count; ++i) {
       auto start = std::chrono::steady_clock::now();
@@ -351,7 +352,7 @@ int run_render(int argc, char** argv) {
       render::PlaybackTiming timing;
       timing.decode_ms = ms_since(start);
       start = std::chrono::steady_clock::now();
-      auto image = render::render_regular(*(*frame)->volume, info, settings, &regular_stats);
+      auto image = regular_caster.render(*(*frame)->volume, info, settings, &regular_stats);
       timing.render_ms = ms_since(start);
       status = image.ok() ? sink(**frame, *image, timing) : image.status();
     }

@@ -1,6 +1,9 @@
 // 4D playback: render steps [first, first + count) of a brick source with one renderer and fixed
 // settings (so a reusing renderer re-renders only what changed), decoding the next step on its own
-// thread while the current one renders (the thesis's chapter 6 pipeline).
+// thread while the current one renders (the thesis's chapter 6 pipeline). For a renderer that
+// asks (Renderer::wants_lookahead), the second step is decoded before the first renders and
+// announced to it (Renderer::expect_next), so that the first frame keeps only what the second
+// will reuse.
 #ifndef RENDER_PLAYBACK_H_
 #define RENDER_PLAYBACK_H_
 

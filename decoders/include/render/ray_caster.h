@@ -14,7 +14,9 @@
 // whose rays cross a block that can read a changed voxel, and in those only the dirty blocks' runs:
 // the image is bit-identical to rendering the frame afresh. When more than reuse_limit (60 %) of the pixels
 // would have to be cast again, reuse costs more than it saves: the frame is rendered by marching whole
-// rays (equal within rounding) and reuse resumes after a frame that changes less.
+// rays (equal within rounding) and reuse resumes after a frame that changes less. A frame rendered
+// afresh keeps partials only for the next one: told by playback that the next will be cast again
+// beyond that share (expect_next), it marches whole rays and keeps none.
 //
 // With settings.tau > 0 (adaptive rendering, thesis 3.3.3) 8³ cells whose voxel variance is at most
 // tau are composited in closed form at their mean: faster, and no longer the reference image.
@@ -87,6 +89,19 @@ class RayCaster final : public Renderer {
 // built in the call): what each step of a 4D series costs it.
 v4d::Result<v4d::ImageRgbaF> render_regular(const v4d::Volume& volume, const v4d::VolumeInfo& info,
                                             const RenderSettings& settings, RenderStats* stats = nullptr);
+// The same for the steps of a series, one after the other: each computed from scratch like
+// render_regular, with the memory of its grid, gradients and image kept from step to step, as any
+// renderer playing a series keeps it (a fresh 16 bytes per voxel of gradients is faulted in by
+// the kernel page by page, every step).
+class RegularRayCaster {
+ public:
+  RegularRayCaster();
+  v4d::Result<v4d::ImageRgbaF> render(const v4d::Volume& volume, const v4d::VolumeInfo& info, const RenderSettings& settings,
+                                      RenderStats* stats = nullptr);
+
+ private:
+  RayCaster caster_;
+};
 // The options that make a RayCaster the regular ray-caster (for frames of one volume).
 RayCasterOptions regular_ray_caster_options();
 
