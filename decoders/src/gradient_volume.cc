@@ -1,15 +1,14 @@
 #include "gradient_volume.h"
 
-#include "cell_grid.h"
-
 #include <algorithm>
+
+#include "cell_groups.h"
 
 #include "v4d/large_allocation.h"
 
 namespace render::internal {
 
-v4d::Status GradientVolume::build(const v4d::Volume& volume, const std::array<float, 9>& to_world, v4d::ThreadPool& pool,
-                                  uint64_t max_bytes) {
+v4d::Status GradientVolume::reset(const v4d::Volume& volume, const std::array<float, 9>& to_world, uint64_t max_bytes) {
   to_world_ = to_world;
   const uint64_t voxels = volume.voxel_count();
   if (voxels > max_bytes / sizeof(Float4)) {
@@ -17,6 +16,7 @@ v4d::Status GradientVolume::build(const v4d::Volume& volume, const std::array<fl
                                                            " MiB of gradients, above the renderer's limit");
   }
   dims_ = volume.dims();
+  pieces_ = {(dims_.x + kPieceEdge - 1) / kPieceEdge, (dims_.y + kPieceEdge - 1) / kPieceEdge, (dims_.z + kPieceEdge - 1) / kPieceEdge};
   if (size_ != voxels) {
     data_.reset();
     size_ = 0;
@@ -25,30 +25,82 @@ v4d::Status GradientVolume::build(const v4d::Volume& volume, const std::array<fl
     data_.reset(static_cast<Float4*>(memory));
     size_ = voxels;
   }
-  pool.parallel_for(dims_.z, [&](size_t z) { compute_rows(volume, static_cast<uint32_t>(z), 0, dims_.y, 0, dims_.x); });
+  stale_.assign(pieces_.voxel_count(), 1);
   return v4d::Status();
 }
 
-v4d::Status GradientVolume::update(const v4d::Volume& volume, const std::array<float, 9>& to_world,
-                                   const std::vector<VoxelBox>& changed, v4d::ThreadPool& pool, uint64_t max_bytes) {
-  if (volume.dims() != dims_ || size_ == 0 || to_world != to_world_) return build(volume, to_world, pool, max_bytes);
-  if (mostly_changed(changed, volume)) return build(volume, to_world, pool, max_bytes);
-  // A voxel's central difference reads its neighbours: recompute the changed boxes grown by one
-  // voxel, as the disjoint 8³ pieces they touch, one task per piece.
-  constexpr uint32_t kPiece = 8;
-  const v4d::Dims pieces{(dims_.x + kPiece - 1) / kPiece, (dims_.y + kPiece - 1) / kPiece, (dims_.z + kPiece - 1) / kPiece};
-  std::vector<uint8_t> mark(pieces.voxel_count(), 0);
-  for (const VoxelBox& box : changed) mark_touched(box, 1, kPiece, pieces, mark);
-  std::vector<uint64_t> todo;
-  for (uint64_t i = 0; i < mark.size(); ++i) if (mark[i]) todo.push_back(i);
-  pool.parallel_for(todo.size(), [&](size_t i) {
-    const uint32_t px = static_cast<uint32_t>(todo[i] % pieces.x), py = static_cast<uint32_t>((todo[i] / pieces.x) % pieces.y),
-                   pz = static_cast<uint32_t>(todo[i] / (uint64_t{pieces.x} * pieces.y));
-    const uint32_t x0 = px * kPiece, y0 = py * kPiece, z0 = pz * kPiece;
-    const uint32_t x1 = std::min(x0 + kPiece, dims_.x), y1 = std::min(y0 + kPiece, dims_.y), z1 = std::min(z0 + kPiece, dims_.z);
-    for (uint32_t z = z0; z < z1; ++z) compute_rows(volume, z, y0, y1, x0, x1);
-  });
+v4d::Status GradientVolume::invalidate(const v4d::Volume& volume, const std::array<float, 9>& to_world,
+                                       const std::vector<VoxelBox>& changed, uint64_t max_bytes) {
+  if (volume.dims() != dims_ || size_ == 0 || to_world != to_world_) return reset(volume, to_world, max_bytes);
+  // A voxel's central difference reads its neighbours: the changed boxes grown by one voxel.
+  for (const VoxelBox& box : changed) mark_touched(box, 1, kPieceEdge, pieces_, stale_);
   return v4d::Status();
+}
+
+v4d::Status GradientVolume::build(const v4d::Volume& volume, const std::array<float, 9>& to_world, v4d::ThreadPool& pool,
+                                  uint64_t max_bytes) {
+  V4D_RETURN_IF_ERROR(reset(volume, to_world, max_bytes));
+  ensure_all(volume, pool);
+  return v4d::Status();
+}
+
+void GradientVolume::ensure(const v4d::Volume& volume, const std::vector<uint8_t>& cell_class, v4d::ThreadPool& pool) {
+  // The sampled cells dilated by one piece along each axis in turn (x, then y, then z).
+  if (cell_class.size() != stale_.size()) return ensure_all(volume, pool);  // not on this lattice
+  const v4d::Dims g = pieces_;
+  std::vector<uint8_t> wanted(cell_class.size()), along(cell_class.size());
+  for (size_t i = 0; i < cell_class.size(); ++i) wanted[i] = cell_class[i] == kSampleCell;
+  const uint64_t stride[3] = {1, g.x, uint64_t{g.x} * g.y};
+  const uint32_t extent[3] = {g.x, g.y, g.z};
+  for (int a = 0; a < 3; ++a) {
+    for (uint64_t i = 0; i < wanted.size(); ++i) {
+      const uint32_t at = static_cast<uint32_t>((i / stride[a]) % extent[a]);
+      along[i] = wanted[i] | (at > 0 ? wanted[i - stride[a]] : 0) | (at + 1 < extent[a] ? wanted[i + stride[a]] : 0);
+    }
+    std::swap(wanted, along);
+  }
+  compute(volume, wanted, pool);
+}
+
+void GradientVolume::ensure_all(const v4d::Volume& volume, v4d::ThreadPool& pool) {
+  compute(volume, std::vector<uint8_t>(stale_.size(), 1), pool);
+}
+
+uint64_t GradientVolume::computed_pieces() const {
+  return static_cast<uint64_t>(std::count(stale_.begin(), stale_.end(), 0));
+}
+
+// One task per row of pieces (fixed y and z), computing its runs of wanted, stale pieces a voxel
+// row at a time: rows of contiguous memory, as a whole build would write them.
+void GradientVolume::compute(const v4d::Volume& volume, const std::vector<uint8_t>& wanted, v4d::ThreadPool& pool) {
+  const v4d::Dims g = pieces_;
+  std::vector<uint32_t> rows;
+  for (uint32_t r = 0; r < g.y * g.z; ++r) {
+    for (uint32_t x = 0; x < g.x; ++x) {
+      const uint64_t i = uint64_t{r} * g.x + x;
+      if (wanted[i] && stale_[i]) {
+        rows.push_back(r);
+        break;
+      }
+    }
+  }
+  pool.parallel_for(rows.size(), [&](size_t k) {
+    const uint32_t py = rows[k] % g.y, pz = rows[k] / g.y;
+    const uint64_t row = uint64_t{rows[k]} * g.x;
+    const uint32_t y0 = py * kPieceEdge, y1 = std::min(y0 + kPieceEdge, dims_.y);
+    const uint32_t z0 = pz * kPieceEdge, z1 = std::min(z0 + kPieceEdge, dims_.z);
+    for (uint32_t x = 0; x < g.x;) {
+      if (!(wanted[row + x] && stale_[row + x])) {
+        ++x;
+        continue;
+      }
+      uint32_t end = x;
+      while (end < g.x && wanted[row + end] && stale_[row + end]) stale_[row + end++] = 0;
+      const uint32_t x0 = x * kPieceEdge, x1 = std::min(end * kPieceEdge, dims_.x);
+      for (uint32_t z = z0; z < z1; ++z) compute_rows(volume, z, y0, y1, x0, x1);
+      x = end;
+    }
+  });
 }
 
 void GradientVolume::compute_rows(const v4d::Volume& volume, uint32_t z, uint32_t y0, uint32_t y1, uint32_t x0, uint32_t x1) {

@@ -11,6 +11,7 @@
 #include <memory>
 #include <vector>
 
+#include "cell_grid.h"
 #include "float4.h"
 #include "render/brick_frame.h"
 #include "v4d/large_allocation.h"
@@ -21,27 +22,46 @@
 namespace render::internal {
 
 
+// Computed lazily, in 8³ pieces on the cell grid's lattice: a frame computes the pieces its
+// sampled cells can read (ensure), and a changed region only marks its pieces stale. Pieces no
+// sample reads (transparent or constant regions under the frame's TF) are never computed, and a
+// fresh allocation's pages under them are never touched: faulting them in cost more than
+// computing them. Lanes of the packet kernel that are masked off still load corners anywhere
+// along their rays; what they load (zero pages, stale gradients) is dropped.
 class GradientVolume {
  public:
-  // Computes every voxel; kLimitExceeded above max_bytes (16 bytes per voxel).
-  // to_world: J⁻ᵀ, row-major.
+  static constexpr uint32_t kPieceEdge = kCellEdge;
+
+  // Sizes the volume for `volume` (allocating when its voxel count changes) and marks every piece
+  // stale; kLimitExceeded above max_bytes (16 bytes per voxel). to_world: J⁻ᵀ, row-major.
+  v4d::Status reset(const v4d::Volume& volume, const std::array<float, 9>& to_world, uint64_t max_bytes);
+  // After the voxels of `changed` changed: marks stale the pieces whose central differences read
+  // one of them (or resets, when the size or to_world differ).
+  v4d::Status invalidate(const v4d::Volume& volume, const std::array<float, 9>& to_world, const std::vector<VoxelBox>& changed,
+                         uint64_t max_bytes);
+  // Computes the stale pieces a sample of a kSampleCell cell can read (the cell's piece and its
+  // neighbours: corners reach one voxel past the cell, and rounding one more). cell_class: per
+  // cell of the grid on the same lattice, x fastest.
+  void ensure(const v4d::Volume& volume, const std::vector<uint8_t>& cell_class, v4d::ThreadPool& pool);
+  // Computes every stale piece.
+  void ensure_all(const v4d::Volume& volume, v4d::ThreadPool& pool);
+  // reset, then ensure_all.
   v4d::Status build(const v4d::Volume& volume, const std::array<float, 9>& to_world, v4d::ThreadPool& pool, uint64_t max_bytes);
-  // Recomputes the voxels whose value or neighbours lie in `changed`.
-  v4d::Status update(const v4d::Volume& volume, const std::array<float, 9>& to_world, const std::vector<VoxelBox>& changed,
-                     v4d::ThreadPool& pool, uint64_t max_bytes);
+
   const Float4* data() const { return data_.get(); }
   bool empty() const { return size_ == 0; }
+  // Pieces computed so far (for tests and stats).
+  uint64_t computed_pieces() const;
 
  private:
+  void compute(const v4d::Volume& volume, const std::vector<uint8_t>& wanted, v4d::ThreadPool& pool);
   void compute_rows(const v4d::Volume& volume, uint32_t z, uint32_t y0, uint32_t y1, uint32_t x0, uint32_t x1);
   v4d::Dims dims_{0, 0, 0};
+  v4d::Dims pieces_{0, 0, 0};
   std::array<float, 9> to_world_{};
-  // Not a std::vector: every voxel is written by build(), so no zeroing pass first; the
-  // allocation is kept while the volume size stays. On huge pages (v4d/large_allocation.h): a
-  // fresh allocation is first touched by build(), and faulting in 128 MiB as 4 KiB pages cost
-  // more than computing the gradients (the regular ray-caster's 4D cycle, which builds a new
-  // volume per step, went from 480–530 to 260–300 ms per step at 256×256×128; warm frames are
-  // unchanged).
+  std::vector<uint8_t> stale_;  // per piece, x fastest: 1 = not computed for the current voxels
+  // Not a std::vector: no zeroing pass, and the allocation is kept while the volume size stays.
+  // On huge pages (v4d/large_allocation.h).
   struct Free {
     void operator()(Float4* p) const { v4d::free_large(p); }
   };

@@ -470,11 +470,12 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
   } else {
     s.grid.build(volume, pool);
   }
+  // Gradients are computed after prepare() has classified the cells, where this frame samples.
   if (gradients) {
     if (same_volume && s.gradients_valid) {
-      V4D_RETURN_IF_ERROR(s.gradients.update(volume, to_world, frame.changed, pool, gradient_limit()));
+      V4D_RETURN_IF_ERROR(s.gradients.invalidate(volume, to_world, frame.changed, gradient_limit()));
     } else {
-      V4D_RETURN_IF_ERROR(s.gradients.build(volume, to_world, pool, gradient_limit()));
+      V4D_RETURN_IF_ERROR(s.gradients.reset(volume, to_world, gradient_limit()));
     }
   }
   s.gradients_valid = gradients;
@@ -485,6 +486,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
   for (uint8_t d : dirty_block) s.stats.blocks_dirty += d;
 
   V4D_ASSIGN_OR_RETURN(auto prepared, prepare(volume, *frame.info, settings, s.grid, gradients ? &s.gradients : nullptr, s.options.closed_form));
+  if (gradients) s.gradients.ensure(volume, prepared->cell_class, pool);
   prepared->ctx.wide_vectors = s.options.wide_vectors && internal::cpu_runs_avx2_kernel();
   const Prepared& p = *prepared;
   const Camera& camera = settings.camera;

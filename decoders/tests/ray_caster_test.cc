@@ -418,6 +418,30 @@ TEST(RayCaster, ChangedSettingsInvalidateTheKeptPartials) {
   EXPECT_FALSE(caster.last_stats().reused);
 }
 
+// Gradients are computed only where a frame samples: a TF that shows more of the same volume
+// must compute the rest before it samples there, and equal a render from scratch.
+TEST(RayCaster, ATransferFunctionThatShowsMoreComputesTheGradientsItReads) {
+  auto seq = quiet_phantom(v4d::PhantomKind::kVessels, {44, 40, 28}, 1);
+  v4d::Volume volume;
+  ASSERT_TRUE(seq->read_step(0, volume).ok());
+  BrickFrame frame = dense_frame(volume, seq->info());
+  RayCaster caster;
+  const RenderSettings narrow = settings_for("vessels", 2400, 4095, 40);
+  ASSERT_TRUE(caster.render(frame, narrow).ok());
+  frame.all_changed = false;  // the same voxels: the kept grid and gradients stay
+  frame.changed.clear();
+  for (const char* preset : {"vessels", "mri-soft"}) {
+    const RenderSettings wide = settings_for(preset, 0, 4095, 40);
+    auto shown = caster.render(frame, wide);
+    ASSERT_TRUE(shown.ok());
+    RayCaster fresh;
+    auto expected = fresh.render(dense_frame(volume, seq->info()), wide);
+    ASSERT_TRUE(expected.ok());
+    EXPECT_EQ(*shown, *expected) << preset;
+    EXPECT_GT(mean_alpha_weighted_brightness(*shown), mean_alpha_weighted_brightness(*caster.render(frame, narrow))) << preset;
+  }
+}
+
 TEST(RayCaster, RejectsAFrameThatDoesNotMatchItsInfo) {
   v4d::VolumeInfo info;
   info.dims = {8, 8, 8};

@@ -1,0 +1,99 @@
+#include "gradient_volume.h"
+
+#include <cstring>
+
+#include <gtest/gtest.h>
+
+#include "cell_groups.h"
+#include "v4d/phantom.h"
+
+namespace render::internal {
+namespace {
+
+constexpr std::array<float, 9> kToWorld{1, 0, 0, 0, 0.5f, 0, 0, 0, 2};
+
+v4d::Volume phantom_step(uint32_t t) {
+  v4d::PhantomOptions o;
+  o.kind = v4d::PhantomKind::kVessels;
+  o.dims = {37, 30, 21};  // not multiples of 8: partial pieces at the far faces
+  o.steps = 4;
+  auto seq = v4d::make_phantom(o);
+  EXPECT_TRUE(seq.ok());
+  v4d::Volume volume;
+  EXPECT_TRUE((*seq)->read_step(t, volume).ok());
+  return volume;
+}
+
+bool same(const Float4& a, const Float4& b) { return std::memcmp(&a, &b, sizeof(Float4)) == 0; }
+
+// Every voxel that a sample owned by a sampled cell can read (its cell grown by two voxels: the
+// far corner and a rounding margin) matches a volume computed whole, bit for bit.
+void expect_sampled_neighbourhoods_match(const GradientVolume& lazy, const GradientVolume& whole, const v4d::Dims dims,
+                                         const std::vector<uint8_t>& cls, v4d::Dims cells) {
+  for (uint32_t cz = 0; cz < cells.z; ++cz)
+    for (uint32_t cy = 0; cy < cells.y; ++cy)
+      for (uint32_t cx = 0; cx < cells.x; ++cx) {
+        if (cls[(uint64_t{cz} * cells.y + cy) * cells.x + cx] != kSampleCell) continue;
+        const uint32_t c[3] = {cx, cy, cz}, d[3] = {dims.x, dims.y, dims.z};
+        uint32_t lo[3], hi[3];
+        for (int a = 0; a < 3; ++a) {
+          lo[a] = c[a] * 8 >= 2 ? c[a] * 8 - 2 : 0;
+          hi[a] = std::min(c[a] * 8 + 9, d[a] - 1);
+        }
+        for (uint32_t z = lo[2]; z <= hi[2]; ++z)
+          for (uint32_t y = lo[1]; y <= hi[1]; ++y)
+            for (uint32_t x = lo[0]; x <= hi[0]; ++x) {
+              const uint64_t i = (uint64_t{z} * dims.y + y) * dims.x + x;
+              ASSERT_TRUE(same(lazy.data()[i], whole.data()[i])) << "voxel " << x << "," << y << "," << z;
+            }
+      }
+}
+
+TEST(GradientVolume, ComputesWhatSampledCellsReadAndNothingFarFromThem) {
+  const v4d::Volume volume = phantom_step(0);
+  const v4d::Dims cells{5, 4, 3};
+  v4d::ThreadPool pool(2);
+  GradientVolume whole, lazy;
+  ASSERT_TRUE(whole.build(volume, kToWorld, pool, uint64_t{1} << 30).ok());
+  ASSERT_TRUE(lazy.reset(volume, kToWorld, uint64_t{1} << 30).ok());
+  EXPECT_EQ(lazy.computed_pieces(), 0u);
+  std::vector<uint8_t> cls(cells.voxel_count(), kTransparentCell);
+  cls[0] = kSampleCell;                          // a corner
+  cls[(2 * cells.y + 3) * cells.x + 4] = kSampleCell;  // the far corner (partial pieces)
+  cls[(1 * cells.y + 2) * cells.x + 2] = kConstantCell;  // closed form: reads no gradient
+  lazy.ensure(volume, cls, pool);
+  // Each sampled corner cell and its neighbours: 2×2×2 pieces each.
+  EXPECT_EQ(lazy.computed_pieces(), 16u);
+  expect_sampled_neighbourhoods_match(lazy, whole, volume.dims(), cls, cells);
+
+  // More cells sampled (a new TF): the new ones are computed, the old ones kept. The cell's
+  // 3×3×3 pieces share 2 with the first corner's and 4 with the far corner's.
+  cls[(1 * cells.y + 2) * cells.x + 2] = kSampleCell;
+  lazy.ensure(volume, cls, pool);
+  EXPECT_EQ(lazy.computed_pieces(), 16u + 27u - 6u);
+  expect_sampled_neighbourhoods_match(lazy, whole, volume.dims(), cls, cells);
+}
+
+TEST(GradientVolume, ChangedVoxelsMakeTheirPiecesStale) {
+  const v4d::Volume before = phantom_step(0), after = phantom_step(3);
+  const v4d::Dims cells{5, 4, 3};
+  v4d::ThreadPool pool(2);
+  std::vector<uint8_t> cls(cells.voxel_count(), kSampleCell);
+  GradientVolume lazy, whole;
+  ASSERT_TRUE(lazy.reset(before, kToWorld, uint64_t{1} << 30).ok());
+  lazy.ensure(before, cls, pool);
+  EXPECT_EQ(lazy.computed_pieces(), cells.voxel_count());
+  // Everything changed, announced as one box: every piece is recomputed from `after`.
+  ASSERT_TRUE(lazy.invalidate(after, kToWorld, {VoxelBox{{0, 0, 0}, after.dims()}}, uint64_t{1} << 30).ok());
+  EXPECT_EQ(lazy.computed_pieces(), 0u);
+  lazy.ensure(after, cls, pool);
+  ASSERT_TRUE(whole.build(after, kToWorld, pool, uint64_t{1} << 30).ok());
+  expect_sampled_neighbourhoods_match(lazy, whole, after.dims(), cls, cells);
+  // One voxel changed: the pieces holding a voxel within one of it go stale (voxels 7..9, 14..16,
+  // 15..17: pieces 0–1, 1–2, 1–2).
+  ASSERT_TRUE(lazy.invalidate(after, kToWorld, {VoxelBox{{8, 15, 16}, {1, 1, 1}}}, uint64_t{1} << 30).ok());
+  EXPECT_EQ(lazy.computed_pieces(), cells.voxel_count() - 8);
+}
+
+}  // namespace
+}  // namespace render::internal
