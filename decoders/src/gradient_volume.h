@@ -21,7 +21,6 @@
 
 namespace render::internal {
 
-
 // Computed lazily, in 8³ pieces on the cell grid's lattice: a frame computes the pieces its
 // sampled cells can read (ensure), and a changed region only marks its pieces stale. Pieces no
 // sample reads (transparent or constant regions under the frame's TF) are never computed, and a
