@@ -4,6 +4,7 @@
 #include <cmath>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include "dllo/working_tree.h"
 #include "format.h"
@@ -177,7 +178,7 @@ Status Reader::State::read_step() {
         } else {
           c.leaf = std::move(leaves[i]);
         }
-        V4D_RETURN_IF_ERROR(at(tree->apply(c), offsets[i], "octant_key"));
+        V4D_RETURN_IF_ERROR(at(tree->apply(std::move(c)), offsets[i], "octant_key"));
       }
     }
   }

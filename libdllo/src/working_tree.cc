@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <string>
+#include <utility>
 
 namespace dllo {
 
@@ -75,7 +76,9 @@ void WorkingTree::split_ancestor(const OctantKey& key) {
   }
 }
 
-v4d::Status WorkingTree::apply(const Change& change) {
+v4d::Status WorkingTree::apply(const Change& change) { return apply(Change(change)); }
+
+v4d::Status WorkingTree::apply(Change&& change) {
   V4D_RETURN_ERROR_IF(!forest_.contains(change.key), ErrorCode::kCorrupt, "octant key outside the tree");
   if (!change.pseudo_empty) {
     V4D_RETURN_IF_ERROR(check(change.leaf));
@@ -84,7 +87,7 @@ v4d::Status WorkingTree::apply(const Change& change) {
   split_ancestor(change.key);
   const uint64_t o = forest_.order(change.key);
   leaves_.erase(leaves_.lower_bound(o), leaves_.lower_bound(o + forest_.span(change.key.depth)));
-  if (!change.pseudo_empty) leaves_.emplace(o, change.leaf);
+  if (!change.pseudo_empty) leaves_.emplace(o, std::move(change.leaf));
   return v4d::ok_status();
 }
 

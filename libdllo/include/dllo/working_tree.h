@@ -36,6 +36,8 @@ class WorkingTree {
   // inside the node is removed, and the new leaf (if any) is inserted. Rejects a key outside the
   // forest, and a voxel leaf that is not at the minimum size or does not hold its box's voxels.
   v4d::Status apply(const Change& change);
+  // The same, moving the new leaf's voxels into the tree instead of copying them.
+  v4d::Status apply(Change&& change);
 
   // Whether any leaf lies inside the node or covers it from above (precondition: the forest
   // contains the key).
