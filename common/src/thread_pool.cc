@@ -13,8 +13,13 @@ struct ThreadPool::Job {
 };
 
 namespace {
+// Set inside a pool's body (a nested parallel_for runs serially rather than deadlock) and under
+// SerialOnThisThread.
 thread_local bool t_inside_pool_body = false;
 }  // namespace
+
+SerialOnThisThread::SerialOnThisThread() : was_(t_inside_pool_body) { t_inside_pool_body = true; }
+SerialOnThisThread::~SerialOnThisThread() { t_inside_pool_body = was_; }
 
 ThreadPool::ThreadPool(unsigned threads) {
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());

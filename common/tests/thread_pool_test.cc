@@ -3,7 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
+#include <mutex>
 #include <numeric>
+#include <set>
+#include <thread>
 
 namespace v4d {
 namespace {
@@ -56,6 +60,31 @@ TEST(ThreadPool, given_callers_on_several_threads_expect_all_work_done) {
   }
   for (auto& t : callers) t.join();
   EXPECT_EQ(total.load(), 4 * 50 * 16);
+}
+
+// A thread working beside another's parallel_for must not take the pool: under
+// SerialOnThisThread its calls run on itself, and once the guard is gone they use the pool again.
+TEST(ThreadPool, given_serial_guard_expect_calls_on_this_thread_only_while_it_lives) {
+  ThreadPool pool(4);
+  auto threads_used = [&](size_t n) {
+    std::mutex m;
+    std::set<std::thread::id> ids;
+    pool.parallel_for(n, [&](size_t) {
+      std::this_thread::sleep_for(std::chrono::microseconds(500));
+      std::lock_guard lock(m);
+      ids.insert(std::this_thread::get_id());
+    });
+    return ids;
+  };
+  {
+    SerialOnThisThread serial;
+    {
+      SerialOnThisThread nested;
+    }
+    const auto ids = threads_used(64);
+    EXPECT_EQ(ids, std::set<std::thread::id>{std::this_thread::get_id()}) << "a nested guard's end keeps the outer one";
+  }
+  EXPECT_GT(threads_used(64).size(), 1u);
 }
 
 TEST(ThreadPool, default_pool_has_at_least_one_thread) {

@@ -4,6 +4,8 @@
 #include <future>
 #include <optional>
 
+#include "v4d/thread_pool.h"
+
 namespace render {
 namespace {
 
@@ -18,6 +20,12 @@ v4d::Status play(BrickSource& source, Renderer& renderer, const RenderSettings& 
   if (count == 0) return v4d::Status();
   V4D_RETURN_IF_ERROR(source.seek(first));
   auto decode = [&source] { return source.next(); };
+  // A decode beside a render stays on its own thread: had it taken the pool's workers first, the
+  // render's parallel_for would run on one thread for all of its length (thread_pool.h).
+  auto decode_beside = [&source] {
+    v4d::SerialOnThisThread serial;
+    return source.next();
+  };
   std::future<v4d::Result<const BrickFrame*>> pending = std::async(std::launch::deferred, decode);
   // With look-ahead the second step is decoded before the first renders, and is then not
   // overlapped: the first frame cannot overlap the third step's decode, which would end its
@@ -36,7 +44,9 @@ v4d::Status play(BrickSource& source, Renderer& renderer, const RenderSettings& 
     timing.decode_ms = ms_since(start);
     if (!frame.ok()) return frame.status();
     // The source keeps this frame valid through the next decode (brick_source.h).
-    if (i + 1 < count && !ahead) pending = std::async(overlap_decoding ? std::launch::async : std::launch::deferred, decode);
+    if (i + 1 < count && !ahead) {
+      pending = overlap_decoding ? std::async(std::launch::async, decode_beside) : std::async(std::launch::deferred, decode);
+    }
     start = std::chrono::steady_clock::now();
     auto image = renderer.render(**frame, settings);
     timing.render_ms = ms_since(start);

@@ -46,6 +46,22 @@ class ThreadPool {
   bool stop_ = false;
 };
 
+// While one lives, every parallel_for called on this thread (of any pool) runs serially on it.
+// For work that runs beside another thread's parallel_for: 4D playback decodes the next step
+// while the current one renders, and a decode that took the pool first would leave the render's
+// parallel_for to run serially on one thread for as long as it lasts. Results are unchanged
+// (the pool only decides which thread runs each index).
+class SerialOnThisThread {
+ public:
+  SerialOnThisThread();
+  ~SerialOnThisThread();
+  SerialOnThisThread(const SerialOnThisThread&) = delete;
+  SerialOnThisThread& operator=(const SerialOnThisThread&) = delete;
+
+ private:
+  bool was_;
+};
+
 // The process-wide pool used by library code that is not handed one. Its size is fixed at first
 // use: V4D_THREADS from the environment if set (≥ 1), otherwise one per hardware thread.
 ThreadPool& default_thread_pool();
