@@ -33,6 +33,17 @@ std::vector<std::string> TempDir::entries() const {
   return names;
 }
 
+std::unique_ptr<VolumeSequence> make_test_phantom(PhantomKind kind, Dims dims, uint32_t steps, double noise) {
+  PhantomOptions o;
+  o.kind = kind;
+  o.dims = dims;
+  o.steps = steps;
+  o.noise = noise;
+  auto seq = make_phantom(o);
+  EXPECT_TRUE(seq.ok()) << seq.status().to_string();
+  return seq.ok() ? std::move(*seq) : nullptr;
+}
+
 std::unique_ptr<InMemorySequence> make_test_sequence(VoxelType type, Dims dims, uint32_t steps) {
   VolumeInfo info;
   info.dims = dims;

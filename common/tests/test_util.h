@@ -9,6 +9,7 @@
 #include <memory>
 #include <vector>
 
+#include "v4d/phantom.h"
 #include "v4d/volume_sequence.h"
 
 namespace v4d::testing {
@@ -31,6 +32,10 @@ class TempDir {
 // A small sequence with every voxel distinct-ish and a non-trivial geometry: rotated affine,
 // anisotropic spacing, scaling, TR in ms, free-form metadata.
 std::unique_ptr<InMemorySequence> make_test_sequence(VoxelType type, Dims dims, uint32_t steps);
+
+// A built-in phantom (v4d/phantom.h); noise < 0 is the kind's default. Fails the test (and
+// returns nullptr) if the options are refused.
+std::unique_ptr<VolumeSequence> make_test_phantom(PhantomKind kind, Dims dims, uint32_t steps, double noise = -1);
 
 // n bytes, half runs of small values and half pseudo-random: compressible, not trivially.
 std::vector<uint8_t> half_compressible_bytes(size_t n, uint32_t seed);

@@ -5,7 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "cell_groups.h"
-#include "v4d/phantom.h"
+#include "test_util.h"
 
 namespace render::internal {
 namespace {
@@ -13,14 +13,10 @@ namespace {
 constexpr std::array<float, 9> kToWorld{1, 0, 0, 0, 0.5f, 0, 0, 0, 2};
 
 v4d::Volume phantom_step(uint32_t t) {
-  v4d::PhantomOptions o;
-  o.kind = v4d::PhantomKind::kVessels;
-  o.dims = {37, 30, 21};  // not multiples of 8: partial pieces at the far faces
-  o.steps = 4;
-  auto seq = v4d::make_phantom(o);
-  EXPECT_TRUE(seq.ok());
+  // Not multiples of 8: partial pieces at the far faces.
+  auto seq = v4d::testing::make_test_phantom(v4d::PhantomKind::kVessels, {37, 30, 21}, 4);
   v4d::Volume volume;
-  EXPECT_TRUE((*seq)->read_step(t, volume).ok());
+  EXPECT_TRUE(seq->read_step(t, volume).ok());
   return volume;
 }
 

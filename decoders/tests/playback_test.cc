@@ -7,20 +7,13 @@
 #include <gtest/gtest.h>
 
 #include "render/ray_caster.h"
-#include "v4d/phantom.h"
+#include "test_util.h"
 
 namespace render {
 namespace {
 
 std::unique_ptr<BrickSource> phantom_source(v4d::PhantomKind kind, v4d::Dims dims, uint32_t steps, double noise) {
-  v4d::PhantomOptions o;
-  o.kind = kind;
-  o.dims = dims;
-  o.steps = steps;
-  o.noise = noise;
-  auto seq = v4d::make_phantom(o);
-  EXPECT_TRUE(seq.ok());
-  return dense_brick_source(std::move(*seq));
+  return dense_brick_source(v4d::testing::make_test_phantom(kind, dims, steps, noise));
 }
 
 RenderSettings small_settings(const char* preset) {

@@ -5,19 +5,13 @@
 #include <gtest/gtest.h>
 
 #include "render/brick_source.h"
-#include "v4d/phantom.h"
+#include "test_util.h"
 
 namespace render {
 namespace {
 
 std::unique_ptr<v4d::VolumeSequence> phantom(v4d::PhantomKind kind, v4d::Dims dims, uint32_t steps) {
-  v4d::PhantomOptions o;
-  o.kind = kind;
-  o.dims = dims;
-  o.steps = steps;
-  auto seq = v4d::make_phantom(o);
-  EXPECT_TRUE(seq.ok());
-  return std::move(*seq);
+  return v4d::testing::make_test_phantom(kind, dims, steps);
 }
 
 RenderSettings settings_for(const char* preset, double lo, double hi, uint32_t size = 48) {
@@ -258,14 +252,7 @@ PlaybackCount expect_reuse_equals_fresh(BrickSource& source, const RenderSetting
 }
 
 std::unique_ptr<v4d::VolumeSequence> quiet_phantom(v4d::PhantomKind kind, v4d::Dims dims, uint32_t steps) {
-  v4d::PhantomOptions o;
-  o.kind = kind;
-  o.dims = dims;
-  o.steps = steps;
-  o.noise = 0;
-  auto seq = v4d::make_phantom(o);
-  EXPECT_TRUE(seq.ok());
-  return std::move(*seq);
+  return v4d::testing::make_test_phantom(kind, dims, steps, 0);
 }
 
 TEST(RayCaster, ReuseEqualsFreshRenderOnCoherentVessels) {

@@ -4,8 +4,8 @@
 
 #include <cmath>
 
+#include "test_util.h"
 #include "v4d/metrics.h"
-#include "v4d/phantom.h"
 
 namespace dllo {
 namespace {
@@ -15,14 +15,9 @@ using v4d::Volume;
 using v4d::VoxelType;
 
 std::vector<Volume> phantom_steps(v4d::PhantomKind kind, Dims dims, uint32_t steps, double noise = -1) {
-  v4d::PhantomOptions o;
-  o.kind = kind;
-  o.noise = noise;
-  o.dims = dims;
-  o.steps = steps;
-  auto seq = v4d::make_phantom(o);
+  auto seq = v4d::testing::make_test_phantom(kind, dims, steps, noise);
   std::vector<Volume> out(steps);
-  for (uint32_t t = 0; t < steps; ++t) EXPECT_TRUE((*seq)->read_step(t, out[t]).ok());
+  for (uint32_t t = 0; t < steps; ++t) EXPECT_TRUE(seq->read_step(t, out[t]).ok());
   return out;
 }
 
