@@ -3,7 +3,6 @@
 #include <algorithm>
 
 #include "cell_groups.h"
-
 #include "v4d/large_allocation.h"
 
 namespace render::internal {

@@ -236,6 +236,21 @@ struct TileCache {
   std::vector<KeptSegment> segments;  // by pixel, then ordinal
 };
 
+// The voxels, their type and geometry: what the kept grid and gradients were computed from.
+struct VolumeShape {
+  v4d::Dims dims{0, 0, 0};
+  v4d::VoxelType type = v4d::VoxelType::kU8;
+  v4d::Affine affine{};
+  friend bool operator==(const VolumeShape&, const VolumeShape&) = default;
+};
+VolumeShape shape_of(const BrickFrame& frame) { return {frame.volume->dims(), frame.volume->type(), frame.info->voxel_to_world}; }
+
+// Marks the render blocks whose runs can read a voxel of `changed`: a block's runs read voxels up
+// to the stencil's reach beyond it.
+void mark_dirty_blocks(const std::vector<VoxelBox>& changed, uint32_t edge, v4d::Dims blocks, std::vector<uint8_t>& dirty_block) {
+  for (const VoxelBox& box : changed) internal::mark_touched(box, internal::kReach, edge, blocks, dirty_block);
+}
+
 // Pixels whose rays may cross a dirty block: the blocks' projected bounding rectangles.
 void mark_dirty_pixels(const std::vector<uint8_t>& dirty_block, const RayGeometry& geometry, v4d::Dims dims, uint32_t edge,
                        v4d::Dims blocks, uint32_t width, std::vector<uint8_t>& dirty_pixel) {
@@ -259,9 +274,7 @@ void mark_dirty_pixels(const std::vector<uint8_t>& dirty_block, const RayGeometr
 // The part of a frame announced by expect_next that decides whether the frame before keeps partials.
 struct NextFrame {
   bool all_changed;
-  v4d::Dims dims;
-  v4d::VoxelType type;
-  v4d::Affine affine;
+  VolumeShape shape;
   std::vector<VoxelBox> changed;
 };
 
@@ -273,13 +286,11 @@ struct NextFrame {
 struct RayCaster::State {
   RayCasterOptions options;
   RenderStats stats;
-  bool valid = false;           // grid and gradients belong to `settings`, dims, type, affine
+  bool valid = false;           // grid and gradients belong to `settings` and `shape`
   bool partials_valid = false;  // and so do the kept partials
   bool gradients_valid = false;
   RenderSettings settings;
-  v4d::Dims dims{0, 0, 0};
-  v4d::VoxelType type = v4d::VoxelType::kU8;
-  v4d::Affine affine{};
+  VolumeShape shape;
   CellGrid grid;
   internal::GradientVolume gradients;
   v4d::ImageRgbaF image;
@@ -296,9 +307,7 @@ struct RayCaster::State {
   void keep(const RenderSettings& s, const BrickFrame& frame) {
     settings = s;
     settings.pool = nullptr;
-    dims = frame.volume->dims();
-    type = frame.volume->type();
-    affine = frame.info->voxel_to_world;
+    shape = shape_of(frame);
     valid = true;
   }
 };
@@ -313,7 +322,7 @@ void RayCaster::reset() {
 bool RayCaster::wants_lookahead() const { return state_->options.partials && state_->options.reuse; }
 void RayCaster::expect_next(const BrickFrame& next) {
   if (!next.volume || !next.info) return;
-  state_->next = NextFrame{next.all_changed, next.volume->dims(), next.volume->type(), next.info->voxel_to_world, next.changed};
+  state_->next = NextFrame{next.all_changed, shape_of(next), next.changed};
 }
 
 namespace {
@@ -333,11 +342,9 @@ struct BlockLattice {
 // Walks a ray's render blocks front to back, one segment at a time. The first block is the one
 // that owns the first sample's point (spec §1); from there the walk steps across the face the ray
 // leaves by. Where the ray crosses a face is computed once per face, in double as run_end does
-// (the first sample past it): finding each segment's block from its first sample point, as
-// before, computed all three faces for every segment (two divisions wasted) and cost about a
-// third as much as the sampling in a later frame of a playback. Rounding may count a sample
-// within rounding distance of a face to either block, as there; the dirty-block test allows for
-// that (kReach).
+// (the first sample past it), rather than all three faces for every segment: this runs for every
+// segment of every ray cast again. Rounding may count a sample within rounding distance of a face
+// to either block; the dirty-block test allows for that (kReach).
 class BlockWalk {
  public:
   void start(const RayGeometry::Ray& ray, int32_t n, const BlockLattice& lattice) {
@@ -457,8 +464,8 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
   // frame's changes update them (they depend on the voxels and the affine, not on the view).
   // `same`: the settings are the same too, so the changes also say which blocks are dirty.
   const bool gradients = needs_gradients(settings);
-  const bool same_volume = s.valid && !frame.all_changed && s.dims == dims && s.type == volume.type() &&
-                           s.affine == frame.info->voxel_to_world;
+  const VolumeShape shape = shape_of(frame);
+  const bool same_volume = s.valid && !frame.all_changed && s.shape == shape;
   const bool same = same_volume && same_settings(s.settings, settings);
   s.valid = false;
   s.stats = RenderStats{};
@@ -479,10 +486,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
     }
   }
   s.gradients_valid = gradients;
-  if (same) {
-    // A block's runs read voxels up to the stencil's reach beyond it.
-    for (const VoxelBox& box : frame.changed) internal::mark_touched(box, internal::kReach, edge, blocks, dirty_block);
-  }
+  if (same) mark_dirty_blocks(frame.changed, edge, blocks, dirty_block);
   for (uint8_t d : dirty_block) s.stats.blocks_dirty += d;
 
   V4D_ASSIGN_OR_RETURN(auto prepared, prepare(volume, *frame.info, settings, s.grid, gradients ? &s.gradients : nullptr, s.options.closed_form));
@@ -514,11 +518,10 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
   // A frame that renders afresh keeps partials only for the next one; when playback says that
   // frame will be cast again mostly or wholly anyway (expect_next), keeping them is lost work.
   if (use_partials && s.options.reuse && !(same && s.partials_valid) && next) {
-    bool next_coherent = !next->all_changed && next->dims == dims && next->type == volume.type() &&
-                         next->affine == frame.info->voxel_to_world;
+    bool next_coherent = !next->all_changed && next->shape == shape;
     if (next_coherent) {
       std::vector<uint8_t> next_block(blocks.voxel_count(), 0);
-      for (const VoxelBox& box : next->changed) internal::mark_touched(box, internal::kReach, edge, blocks, next_block);
+      mark_dirty_blocks(next->changed, edge, blocks, next_block);
       std::vector<uint8_t> next_pixel(dirty_pixel.size(), 0);
       mark_dirty_pixels(next_block, p.geometry, dims, edge, blocks, width, next_pixel);
       next_coherent = static_cast<uint64_t>(std::count(next_pixel.begin(), next_pixel.end(), 1)) <= pixel_limit;
