@@ -9,10 +9,10 @@
 // over three samples (interpolate n + 2, classify and shade n + 1, composite n), keep the core
 // busy while it runs. The kernel has a baseline (SSE2) and an AVX2 build (see march()).
 //
-// Lanes that are between their runs, in a kept segment, past their ray or terminated are masked
-// off; their corners are still loaded (every clamped sample point has a valid cell), so no lane
-// branches. Limits, checked by can_use(): composite mode (the callers' check) and no
-// gradient-dependent opacity; anything else marches ray by ray.
+// Lanes that are between their runs, before their next segment to sample, past their ray or
+// terminated are masked off; their corners are still loaded (every clamped sample point has a
+// valid cell), so no lane branches. Limits, checked by can_use(): composite mode (the callers'
+// check) and no gradient-dependent opacity; anything else marches ray by ray.
 #ifndef RENDER_SRC_PACKET_MARCH_H_
 #define RENDER_SRC_PACKET_MARCH_H_
 
@@ -131,6 +131,17 @@ class PacketMarcher {
     // Samples composite into the partial (pr, pg, pb, pa): a segment's, or the whole ray's.
     Float4 pr{}, pg{}, pb{}, pa{};
     Partial total[kLanes];  // segments: what the closed segments composite to
+    // The block-wise renderer's step past a segment: keep its partial if it adds, then over.
+    // Returns whether the ray is now opaque (ERT). (`kept` is `blocks`, typed only where there
+    // are segments.)
+    const auto close_segment = [&](auto* kept, int l, const Partial& part) {
+      if (part.a > 0) kept->emit(l, ordinal[l], part);
+      Partial& t = total[l];
+      const float w = 1.0f - t.a;
+      t.r += w * part.r, t.g += w * part.g, t.b += w * part.b, t.a += w * part.a;
+      ++ordinal[l];
+      return t.a >= ert;
+    };
     // Per lane, counted by subtracting the lane masks (−1 where set); a ray has at most 2·10⁶
     // samples (RayGeometry::make), so int32 lanes hold them.
     Int4 samples{}, shaded{};
@@ -149,32 +160,29 @@ class PacketMarcher {
         if (!live[l]) continue;
         if constexpr (kSegments) {
           if (n == segment_end[l]) {
-            if (in_segment[l]) {
-              // The block-wise renderer's step past a segment: keep it if it adds, then over.
-              const Partial part{pr[l], pg[l], pb[l], pa[l]};
-              if (part.a > 0) blocks->emit(l, ordinal[l], part);
-              Partial& t = total[l];
-              const float w = 1.0f - t.a;
-              t.r += w * part.r, t.g += w * part.g, t.b += w * part.b, t.a += w * part.a;
-              ++ordinal[l];
-              if (t.a >= ert) {
-                live[l] = false;
-                blocks->reached(l, ordinal[l]);
-                continue;
+            // Kept segments take no samples: each is closed as soon as the one before it, one
+            // after another up to the next segment to sample, rather than the lane waiting for
+            // the packet to reach each one's end.
+            bool opaque = in_segment[l] && close_segment(blocks, l, Partial{pr[l], pg[l], pb[l], pa[l]});
+            int32_t at = n;
+            while (!opaque && at <= last[l]) {
+              const Segment segment = blocks->begin(l, at, ordinal[l]);
+              if (!segment.kept) {
+                segment_end[l] = segment.end;
+                break;
               }
+              opaque = close_segment(blocks, l, segment.partial);
+              at = segment.end;
             }
-            if (n > last[l]) {
+            if (opaque || at > last[l]) {
               live[l] = false;
               blocks->reached(l, ordinal[l]);
               continue;
             }
-            const Segment segment = blocks->begin(l, n, ordinal[l]);
-            segment_end[l] = segment.end;
             in_segment[l] = true;
-            const Partial part = segment.kept ? segment.partial : Partial{};
-            pr[l] = part.r, pg[l] = part.g, pb[l] = part.b, pa[l] = part.a;
+            pr[l] = pg[l] = pb[l] = pa[l] = 0.0f;
             sampling[l] = false;
-            run_end[l] = segment.kept ? segment.end : n;  // kept: wait for its end
+            run_end[l] = at;  // the segment to sample begins at `at`: its first run is looked up there
           }
         } else if (n > last[l]) {
           live[l] = false;
