@@ -10,7 +10,9 @@ ImageRgba8 to_rgba8(const ImageRgbaF& image) {
   for (size_t i = 0; i < image.pixels.size(); ++i) {
     float v = image.pixels[i];
     v = std::isnan(v) ? 0.0f : (v < 0.0f ? 0.0f : (v > 1.0f ? 1.0f : v));
-    out.pixels[i] = static_cast<uint8_t>(std::lround(v * 255.0f));
+    // std::lround of v·255 (≥ 0): in double, x + 0.5 is exact, and truncation is its floor. Not
+    // a libm call per channel (std::lround is one in the baseline x86-64 build).
+    out.pixels[i] = static_cast<uint8_t>(static_cast<int>(double(v * 255.0f) + 0.5));
   }
   return out;
 }
