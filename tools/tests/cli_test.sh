@@ -205,8 +205,14 @@ PY
     expect_exit 0 "$v4d" demo --out demo --size 32,32,16,3 --image 32
     expect_in 'vessels-1pct.mvd | max-abs 1 %' out
     expect_in 'partial-image reuse' out
+    # It says how much reuse re-cast, and why all of it when the noise changed every block.
+    expect_in 'of the pixels were cast again' out
+    expect_in 'noise can change every block; --noise 0 shows what reuse saves' out
     [[ -s demo/contact_sheet.png && -s demo/vessels-lossless.dllo ]] || fail "demo files missing"
+    expect_exit 0 "$v4d" demo --out demo0 --size 32,32,16,3 --image 32 --noise 0
+    expect_in 'every render block changed' out
     expect_exit 2 "$v4d" demo --image 4
+    expect_exit 2 "$v4d" demo --noise -1
     ;;
   compare_images)
     write_png a.png 40 30 0; write_png a2.png 40 30 0; write_png b.png 40 30 9

@@ -63,7 +63,7 @@ Status decode_and_measure(std::vector<uint8_t> bytes, InMemorySequence& original
 }  // namespace
 
 int run_demo(int argc, char** argv) {
-  auto args = Args::parse(argc, argv, {"--out", "--size", "--phantom", "--image"}, {});
+  auto args = Args::parse(argc, argv, {"--out", "--size", "--phantom", "--image", "--noise"}, {});
   if (!args.ok()) return usage_error(kName, args.status().message());
   if (args->wants_help()) return print_usage(kName);
   if (!args->positional().empty()) return usage_error(kName, "takes no positional arguments");
@@ -81,6 +81,11 @@ int run_demo(int argc, char** argv) {
     if (!list.ok() || list->size() != 4) return usage_error(kName, "--size takes X,Y,Z,T");
     phantom.dims = {(*list)[0], (*list)[1], (*list)[2]};
     phantom.steps = (*list)[3];
+  }
+  if (auto noise = args->value("--noise")) {
+    auto sigma = parse_double(*noise, "--noise");
+    if (!sigma.ok() || !(*sigma >= 0)) return usage_error(kName, "--noise takes a sigma ≥ 0 (a fraction of full scale)");
+    phantom.noise = *sigma;
   }
   uint32_t image_size = 256;
   if (auto s = args->value("--image")) {
@@ -169,10 +174,12 @@ int run_demo(int argc, char** argv) {
   render::RayCaster caster;
   std::vector<ImageRgba8> played;
   double played_ms = 0, first_ms = 0, worst_e_a = 0, inter_e_a = 0;
+  uint64_t recast_later = 0;  // pixels cast again after the first step
   auto status = render::play(*source, caster, settings, 0, original.step_count(),
                              [&](const render::BrickFrame& frame, const ImageRgbaF& image, const render::PlaybackTiming& timing) {
                                played_ms += timing.render_ms + timing.decode_ms;
                                if (frame.step == 0) first_ms = timing.render_ms + timing.decode_ms;
+                               if (frame.step > 0) recast_later += caster.last_stats().pixels_rendered;
                                played.push_back(to_rgba8(image));
                                auto e = image_error(regular[frame.step], played.back());
                                if (e.ok()) worst_e_a = std::max(worst_e_a, e->e_a);
@@ -186,8 +193,19 @@ int run_demo(int argc, char** argv) {
   const uint32_t n = original.step_count();
   std::printf("\nrendering %ux%u, 'vessels' TF, orthographic, shaded:\n", image_size, image_size);
   std::printf("  regular ray-caster on the original: %.0f ms/step\n", regular_ms / n);
-  std::printf("  MVD 1 %% played back with partial-image reuse: %.0f ms/step (first %.0f ms, later %.0f ms)\n", played_ms / n,
-              first_ms, n > 1 ? (played_ms - first_ms) / (n - 1) : 0.0);
+  std::printf("  MVD 1 %% played back with partial-image reuse: %.0f ms/step (first %.0f ms, later %.0f ms), decoding included\n",
+              played_ms / n, first_ms, n > 1 ? (played_ms - first_ms) / (n - 1) : 0.0);
+  if (n > 1) {
+    // Reuse saves only the pixels whose rays cross no changed block. Noise that changes every
+    // block at the bound (as the phantoms' default noise does at the default size) leaves none,
+    // and the cycle is then a whole render plus the decode: say so rather than leave the figure
+    // unexplained.
+    const double recast = 100.0 * double(recast_later) / (double(image_size) * image_size * (n - 1));
+    const char* why = recast < 99.5 ? ""
+                      : phantom.noise != 0 ? ":\n    at this bound the phantom's noise can change every block; --noise 0 shows what reuse saves"
+                                           : ":\n    every render block changed from step to step";
+    std::printf("  after the first step, %.0f %% of the pixels were cast again (rays through changed blocks)%s\n", recast, why);
+  }
   std::printf("  image error E_A against the regular images: at most %.1f (steps differ from each other by %.1f)\n", worst_e_a,
               inter_e_a);
   std::vector<ImageRgba8> sheet = regular;

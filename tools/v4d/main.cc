@@ -137,12 +137,15 @@ constexpr Command kCommands[] = {
      run_render},
     {"demo", "the whole job on a phantom: encode to MVD and DLLO, decode, render; a table and a contact sheet",
      "usage: v4d demo [--out DIR] [--phantom vessels|heart|abdomen] [--size X,Y,Z,T] [--image PIXELS]\n"
+     "                [--noise SIGMA]\n"
      "  Builds the phantom (default vessels, 128,128,64,8), encodes it to MVD and DLLO losslessly and\n"
      "  within 1 % of full scale, decodes every file back and measures it, renders every step (the\n"
      "  original with the regular ray-caster, the 1 % MVD file played back with partial-image reuse)\n"
      "  and prints sizes, ratios, errors and timings.\n"
      "  --out DIR      where the files and contact_sheet.png go (default v4d-demo)\n"
-     "  --image N      rendered image size, N x N pixels (default 256)\n",
+     "  --image N      rendered image size, N x N pixels (default 256)\n"
+     "  --noise SIGMA  the phantom's noise, a fraction of full scale (default its own: v4d phantom);\n"
+     "                 with 0, what does not move stays exactly still, which is where reuse pays\n",
      run_demo},
 };
 
