@@ -391,11 +391,7 @@ class BlockWalk {
       return kNever;
     }
     if (!(t < double(last_))) return kNever;
-    // floor(max(t, n)) + 1 by truncation, as run_end.
-    const double c = std::max(t, double(n_));
-    int64_t m = static_cast<int64_t>(c);
-    if (double(m) > c) --m;
-    return m + 1;
+    return internal::first_sample_past(t, n_);
   }
 
   const BlockLattice* lattice_ = nullptr;

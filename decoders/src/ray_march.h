@@ -59,6 +59,16 @@ inline MarchCounters& operator+=(MarchCounters& to, const MarchCounters& c) {
 // Voxel index along an axis that owns coordinate p (spec §1), as an integer.
 inline int32_t owner(float p) { return static_cast<int32_t>(std::floor(p + 0.5f)); }
 
+// floor(max(t, n)) + 1: the first sample past ray parameter t, and at least the one after n.
+// By truncation: std::floor is a libm call in the baseline x86-64 build (no SSE4.1 round), and
+// this runs at every stop of a run and every face a block walk crosses.
+inline int64_t first_sample_past(double t, int32_t n) {
+  const double c = std::max(t, double(n));
+  int64_t m = static_cast<int64_t>(c);
+  if (double(m) > c) --m;
+  return m + 1;
+}
+
 // The first sample after n (at most limit + 1) that lies beyond the box of owning voxels
 // [lo, hi] per axis, for a ray at sample n inside it: where the ray crosses the box's far faces,
 // computed in floating point. A sample within rounding distance of a face may be counted on
@@ -71,12 +81,7 @@ inline int32_t run_end(const RayGeometry::Ray& ray, int32_t n, const int32_t lo[
     else if (s < 0) t = std::min(t, (lo[a] - 0.5 - double(ray.origin[a])) / s);
   }
   if (!(t < double(limit))) return limit + 1;
-  // floor(max(t, n)) + 1, clamped as floor(t) + 1 would be, by truncation: std::floor is a libm
-  // call in the baseline x86-64 build (no SSE4.1 round), and this runs at every stop of a run.
-  const double c = std::max(t, double(n));
-  int64_t m = static_cast<int64_t>(c);
-  if (double(m) > c) --m;
-  return static_cast<int32_t>(std::min<int64_t>(m + 1, int64_t{limit} + 1));
+  return static_cast<int32_t>(std::min<int64_t>(first_sample_past(t, n), int64_t{limit} + 1));
 }
 
 template <class T>

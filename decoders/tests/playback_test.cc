@@ -69,8 +69,6 @@ TEST(Playback, DoesNotLookAheadForOneStepOrARendererThatDoesNotAsk) {
   EXPECT_EQ(plain.calls, (std::vector<std::string>{"render 0", "render 1", "render 2"}));
 }
 
-// Each step against the same step rendered afresh: reuse is bit-identical, and whole rays stop
-// (ERT) within 1 − ert of where block-wise rendering does (spec/rendering.md).
 // A source whose decode fails at one step, as a damaged file's would.
 class FailingSource final : public BrickSource {
  public:
@@ -113,6 +111,8 @@ struct PlayedStats {
   float worst_reused = 0, worst_whole_rays = 0;
 };
 
+// Each step against the same step rendered afresh: reuse is bit-identical, and whole rays stop
+// (ERT) within 1 − ert of where block-wise rendering does (spec/rendering.md).
 PlayedStats play_and_compare(BrickSource& source, const RenderSettings& s, uint32_t block_edge) {
   RayCasterOptions options;
   options.block_edge = block_edge;
