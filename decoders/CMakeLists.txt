@@ -5,6 +5,7 @@ add_library(v4d_render
   src/playback.cc
   src/cell_grid.cc
   src/cell_groups.cc
+  src/dirty_region.cc
   src/gradient_volume.cc
   src/ray_caster.cc
   src/renderer.cc

@@ -1,5 +1,6 @@
 #include "render/brick_source.h"
 
+#include <algorithm>
 #include <cstring>
 #include <fstream>
 
@@ -9,20 +10,34 @@ namespace {
 using v4d::ErrorCode;
 using v4d::Status;
 
-// Whether a and b differ inside `box`.
-bool box_differs(const v4d::Volume& a, const v4d::Volume& b, const VoxelBox& box) {
+// The smallest box holding every voxel of `box` where a and b differ; extent 0 when none does.
+// Tight boxes matter to reuse: a renderer grows each changed box by its stencil reach, and a
+// whole 8³ piece grown so spills into the render blocks on every side of it.
+VoxelBox differing_bounds(const v4d::Volume& a, const v4d::Volume& b, const VoxelBox& box) {
   const size_t vs = v4d::voxel_size(b.type());
+  uint32_t lo[3] = {UINT32_MAX, UINT32_MAX, UINT32_MAX}, hi[3] = {0, 0, 0};
   for (uint32_t z = box.origin.z; z < box.origin.z + box.extent.z; ++z) {
     for (uint32_t y = box.origin.y; y < box.origin.y + box.extent.y; ++y) {
       const size_t at = static_cast<size_t>(b.index(box.origin.x, y, z)) * vs;
-      if (std::memcmp(a.bytes().data() + at, b.bytes().data() + at, size_t{box.extent.x} * vs) != 0) return true;
+      const uint8_t* pa = a.bytes().data() + at;
+      const uint8_t* pb = b.bytes().data() + at;
+      if (std::memcmp(pa, pb, size_t{box.extent.x} * vs) == 0) continue;
+      uint32_t first = 0, last = box.extent.x - 1;
+      while (std::memcmp(pa + first * vs, pb + first * vs, vs) == 0) ++first;
+      while (std::memcmp(pa + last * vs, pb + last * vs, vs) == 0) --last;
+      const uint32_t row_lo[3] = {box.origin.x + first, y, z}, row_hi[3] = {box.origin.x + last, y, z};
+      for (int axis = 0; axis < 3; ++axis) {
+        lo[axis] = std::min(lo[axis], row_lo[axis]);
+        hi[axis] = std::max(hi[axis], row_hi[axis]);
+      }
     }
   }
-  return false;
+  if (lo[0] == UINT32_MAX) return VoxelBox{box.origin, {0, 0, 0}};
+  return VoxelBox{{lo[0], lo[1], lo[2]}, {hi[0] - lo[0] + 1, hi[1] - lo[1] + 1, hi[2] - lo[2] + 1}};
 }
 
 // The pieces (cubes of `edge` voxels on each box's own grid, clipped to it) of `boxes` where a
-// and b differ.
+// and b differ, each shrunk to the voxels that differ.
 std::vector<VoxelBox> refine_changes(const v4d::Volume& a, const v4d::Volume& b, const std::vector<VoxelBox>& boxes,
                                      uint32_t edge = 8) {
   std::vector<VoxelBox> out;
@@ -32,7 +47,8 @@ std::vector<VoxelBox> refine_changes(const v4d::Volume& a, const v4d::Volume& b,
       for (uint32_t y = o.y; y < o.y + e.y; y += edge)
         for (uint32_t x = o.x; x < o.x + e.x; x += edge) {
           const VoxelBox piece{{x, y, z}, {std::min(edge, o.x + e.x - x), std::min(edge, o.y + e.y - y), std::min(edge, o.z + e.z - z)}};
-          if (box_differs(a, b, piece)) out.push_back(piece);
+          const VoxelBox bounds = differing_bounds(a, b, piece);
+          if (bounds.extent.x != 0) out.push_back(bounds);
         }
   }
   return out;

@@ -27,6 +27,10 @@ void mark_touched(const VoxelBox& box, uint32_t reach, uint32_t edge, v4d::Dims 
         mark[(uint64_t{z} * grid.y + y) * grid.x + x] = 1;
 }
 
+void mark_dependent_cells(const VoxelBox& box, v4d::Dims cells, std::vector<uint8_t>& mark) {
+  mark_touched(box, kSubEdge, kCellEdge, cells, mark);
+}
+
 bool mostly_changed(const std::vector<VoxelBox>& changed, const v4d::Volume& volume) {
   uint64_t voxels = 0;
   for (const VoxelBox& box : changed) voxels += box.extent.voxel_count();
@@ -68,7 +72,7 @@ void CellGrid::update(const v4d::Volume& volume, const std::vector<VoxelBox>& ch
   std::vector<uint8_t> sub_mark(sub_min_.size(), 0), cell_mark(min_.size(), 0);
   for (const VoxelBox& box : changed) {
     mark_touched(box, 0, kSubEdge, subs_, sub_mark);
-    mark_touched(box, kSubEdge, kCellEdge, cells_, cell_mark);
+    mark_dependent_cells(box, cells_, cell_mark);
   }
   std::vector<uint64_t> subs, cells;
   for (uint64_t i = 0; i < sub_mark.size(); ++i) if (sub_mark[i]) subs.push_back(i);

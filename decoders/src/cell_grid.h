@@ -29,6 +29,10 @@ inline constexpr uint32_t kReach = kStencilReach + kAttributionSlack;
 // Marks, in `mark` (x fastest over a grid of `grid` cells of `edge` voxels), every cell that holds
 // a voxel of `box` grown by `reach` voxels on every side. Empty boxes mark nothing.
 void mark_touched(const VoxelBox& box, uint32_t reach, uint32_t edge, v4d::Dims grid, std::vector<uint8_t>& mark);
+// Marks, in `mark` (over a grid of `cells` min–max cells), every cell whose data (min, max, mean,
+// variance, and so its class) depend on a voxel of `box`: a cell reads the voxels within one 4³
+// sub-cell edge of its own (cell_grid.cc), which holds every voxel its samples read (kReach).
+void mark_dependent_cells(const VoxelBox& box, v4d::Dims cells, std::vector<uint8_t>& mark);
 // Whether `changed` covers at least a quarter of the volume's voxels: then one pass over
 // everything beats many small updates.
 bool mostly_changed(const std::vector<VoxelBox>& changed, const v4d::Volume& volume);

@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "cell_grid.h"
+#include "dirty_region.h"
 #include "fused_march.h"
 #include "gradient_volume.h"
 #include "packet_march.h"
@@ -18,6 +19,8 @@ namespace render {
 namespace {
 
 using internal::CellGrid;
+using internal::DirtyRegion;
+using internal::footprint;
 using internal::MarchContext;
 using internal::MarchCounters;
 using internal::Marcher;
@@ -165,23 +168,6 @@ bool same_settings(const RenderSettings& a, const RenderSettings& b) {
          a.background == b.background && a.tau == b.tau;
 }
 
-// The pixels (x0, y0, x1, y1 inclusive; clipped to the image, maybe empty) whose rays can cross the
-// index-space box [lo, hi]: the bounding rectangle of its projected corners, one pixel wider.
-// nullopt when a corner is behind a perspective eye (then any pixel can).
-std::optional<std::array<int64_t, 4>> footprint(const RayGeometry& g, const double lo[3], const double hi[3]) {
-  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-  for (int c = 0; c < 8; ++c) {
-    const auto q = g.project({(c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1], (c & 4) ? hi[2] : lo[2]});
-    if (!q) return std::nullopt;
-    x0 = std::min(x0, (*q)[0]), x1 = std::max(x1, (*q)[0]), y0 = std::min(y0, (*q)[1]), y1 = std::max(y1, (*q)[1]);
-  }
-  const int64_t w = g.camera().width, h = g.camera().height;
-  return std::array<int64_t, 4>{std::max<int64_t>(0, static_cast<int64_t>(std::floor(x0)) - 1),
-                                std::max<int64_t>(0, static_cast<int64_t>(std::floor(y0)) - 1),
-                                std::min<int64_t>(w - 1, static_cast<int64_t>(std::ceil(x1)) + 1),
-                                std::min<int64_t>(h - 1, static_cast<int64_t>(std::ceil(y1)) + 1)};
-}
-
 // Every pixel's ray marched whole (no partials): the regular ray-caster, and the block-wise
 // renderer's fallback when too much changed for reuse to pay.
 void march_whole_image(const Prepared& p, v4d::VoxelType type, const RenderSettings& settings, bool packets, v4d::ThreadPool& pool,
@@ -245,32 +231,6 @@ struct VolumeShape {
 };
 VolumeShape shape_of(const BrickFrame& frame) { return {frame.volume->dims(), frame.volume->type(), frame.info->voxel_to_world}; }
 
-// Marks the render blocks whose runs can read a voxel of `changed`: a block's runs read voxels up
-// to the stencil's reach beyond it.
-void mark_dirty_blocks(const std::vector<VoxelBox>& changed, uint32_t edge, v4d::Dims blocks, std::vector<uint8_t>& dirty_block) {
-  for (const VoxelBox& box : changed) internal::mark_touched(box, internal::kReach, edge, blocks, dirty_block);
-}
-
-// Pixels whose rays may cross a dirty block: the blocks' projected bounding rectangles.
-void mark_dirty_pixels(const std::vector<uint8_t>& dirty_block, const RayGeometry& geometry, v4d::Dims dims, uint32_t edge,
-                       v4d::Dims blocks, uint32_t width, std::vector<uint8_t>& dirty_pixel) {
-  for (uint64_t b = 0; b < dirty_block.size(); ++b) {
-    if (!dirty_block[b]) continue;
-    const uint32_t bx = static_cast<uint32_t>(b % blocks.x), by = static_cast<uint32_t>((b / blocks.x) % blocks.y),
-                   bz = static_cast<uint32_t>(b / (uint64_t{blocks.x} * blocks.y));
-    const double lo[3] = {bx * double(edge) - 0.5, by * double(edge) - 0.5, bz * double(edge) - 0.5};
-    const double hi[3] = {std::min<double>((bx + 1.0) * edge, dims.x) - 0.5, std::min<double>((by + 1.0) * edge, dims.y) - 0.5,
-                          std::min<double>((bz + 1.0) * edge, dims.z) - 0.5};
-    const auto rect = footprint(geometry, lo, hi);
-    if (!rect) {
-      std::fill(dirty_pixel.begin(), dirty_pixel.end(), 1);
-      return;
-    }
-    const auto [px0, py0, px1, py1] = *rect;
-    for (int64_t y = py0; y <= py1; ++y) std::fill_n(dirty_pixel.begin() + y * width + px0, std::max<int64_t>(0, px1 - px0 + 1), 1);
-  }
-}
-
 // The part of a frame announced by expect_next that decides whether the frame before keeps partials.
 struct NextFrame {
   bool all_changed;
@@ -294,6 +254,10 @@ struct RayCaster::State {
   CellGrid grid;
   internal::GradientVolume gradients;
   v4d::ImageRgbaF image;
+  // The last frame's class and closed-form value of every cell: a cell whose either changed
+  // treats its samples otherwise, and its segments are composited again.
+  std::vector<uint8_t> kept_class;
+  std::vector<float> kept_value;
 
   // What the frame after the next one changes (expect_next), for that frame only.
   std::optional<NextFrame> next;
@@ -344,7 +308,7 @@ struct BlockLattice {
 // leaves by. Where the ray crosses a face is computed once per face, in double as run_end does
 // (the first sample past it), rather than all three faces for every segment: this runs for every
 // segment of every ray cast again. Rounding may count a sample within rounding distance of a face
-// to either block; the dirty-block test allows for that (kReach).
+// to either block; the dirty regions allow for that (dirty_region.h).
 class BlockWalk {
  public:
   void start(const RayGeometry::Ray& ray, int32_t n, const BlockLattice& lattice) {
@@ -409,8 +373,8 @@ template <class Packets>
 struct PacketSegments {
   static constexpr uint32_t kLanes = Packets::kLanes;
   PacketSegments(const RayGeometry::Ray* const* packet_rays, const TileCache& old_cache, bool have_old, uint32_t local,
-                 const std::vector<uint8_t>& dirty, const BlockLattice& block_lattice, std::vector<KeptSegment> (&lane_out)[kLanes])
-      : old(old_cache), dirty_block(dirty), lattice(block_lattice), rays(packet_rays), out(lane_out) {
+                 const DirtyRegion& dirty_region, const BlockLattice& block_lattice, std::vector<KeptSegment> (&lane_out)[kLanes])
+      : old(old_cache), dirty(dirty_region), lattice(block_lattice), rays(packet_rays), out(lane_out) {
     for (uint32_t l = 0; l < kLanes; ++l) {
       out[l].clear();
       old_at[l] = have_old ? old.begin[local + l] : 0;
@@ -423,7 +387,7 @@ struct PacketSegments {
     if (ordinal == 0) walk[l].start(*rays[l], n, lattice);
     const auto [block, end] = walk[l].next();
     while (old_at[l] < old_end[l] && old.segments[old_at[l]].ordinal < ordinal) ++old_at[l];
-    if (dirty_block[block] || ordinal >= old_reached[l]) return {end, false, {}};
+    if (ordinal >= old_reached[l] || dirty.segment_dirty(block, *rays[l], n, end - 1)) return {end, false, {}};
     const bool found = old_at[l] < old_end[l] && old.segments[old_at[l]].ordinal == ordinal;
     return {end, true, found ? old.segments[old_at[l]].partial : Partial{}};
   }
@@ -431,7 +395,7 @@ struct PacketSegments {
   void reached(int l, uint32_t segments) { reached_count[l] = segments; }
 
   const TileCache& old;
-  const std::vector<uint8_t>& dirty_block;
+  const DirtyRegion& dirty;
   const BlockLattice& lattice;
   const RayGeometry::Ray* const* rays;
   BlockWalk walk[kLanes];
@@ -466,7 +430,6 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
   s.valid = false;
   s.stats = RenderStats{};
   s.stats.blocks_total = blocks.voxel_count();
-  std::vector<uint8_t> dirty_block(blocks.voxel_count(), same ? 0 : 1);
   V4D_ASSIGN_OR_RETURN(const auto to_world, gradient_to_world(settings, *frame.info));
   if (same_volume) {
     s.grid.update(volume, frame.changed, pool);
@@ -482,19 +445,39 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
     }
   }
   s.gradients_valid = gradients;
-  if (same) mark_dirty_blocks(frame.changed, edge, blocks, dirty_block);
-  for (uint8_t d : dirty_block) s.stats.blocks_dirty += d;
 
   V4D_ASSIGN_OR_RETURN(auto prepared, prepare(volume, *frame.info, settings, s.grid, gradients ? &s.gradients : nullptr, s.options.closed_form));
   if (gradients) s.gradients.ensure(volume, prepared->cell_class, pool);
   prepared->ctx.wide_vectors = s.options.wide_vectors && internal::cpu_runs_avx2_kernel();
   const Prepared& p = *prepared;
+  // Where this frame's samples can differ from the last one's: near its changed voxels, and in
+  // the cells it takes, skips or composites in closed form otherwise (MIP skips cells by their
+  // minimum and maximum: every cell whose minimum or maximum can have changed).
+  DirtyRegion dirty;
+  if (same) {
+    std::vector<uint8_t> cells_changed(p.cell_class.size(), 0);
+    if (settings.mode == RenderMode::kMip) {
+      for (const VoxelBox& box : frame.changed) internal::mark_dependent_cells(box, s.grid.cells(), cells_changed);
+    } else if (s.kept_class.size() == cells_changed.size()) {
+      for (size_t i = 0; i < cells_changed.size(); ++i) {
+        cells_changed[i] = p.cell_class[i] != s.kept_class[i] || p.cell_value[i] != s.kept_value[i];
+      }
+    } else {
+      std::fill(cells_changed.begin(), cells_changed.end(), 1);
+    }
+    dirty.build(frame.changed, cells_changed, dims, edge);
+  } else {
+    dirty.set_all(blocks.voxel_count());
+  }
+  s.kept_class = p.cell_class;
+  s.kept_value = p.cell_value;
+  s.stats.blocks_dirty = dirty.dirty_blocks();
   const Camera& camera = settings.camera;
   const uint32_t width = camera.width, height = camera.height;
   const uint32_t tiles_x = (width + kTile - 1) / kTile;
 
   std::vector<uint8_t> dirty_pixel(size_t{width} * height, same ? 0 : 1);
-  if (same && s.stats.blocks_dirty > 0) mark_dirty_pixels(dirty_block, p.geometry, dims, edge, blocks, width, dirty_pixel);
+  if (same && s.stats.blocks_dirty > 0) dirty.mark_pixels(p.geometry, width, dirty_pixel);
   const uint64_t dirty_pixels = static_cast<uint64_t>(std::count(dirty_pixel.begin(), dirty_pixel.end(), 1));
   // Measured against the pixels the volume covers, not the whole image.
   uint64_t volume_pixels = dirty_pixel.size();
@@ -516,10 +499,11 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
   if (use_partials && s.options.reuse && !(same && s.partials_valid) && next) {
     bool next_coherent = !next->all_changed && next->shape == shape;
     if (next_coherent) {
-      std::vector<uint8_t> next_block(blocks.voxel_count(), 0);
-      mark_dirty_blocks(next->changed, edge, blocks, next_block);
+      // An estimate (the next frame's cells are not classified yet): near its changed voxels.
+      DirtyRegion next_dirty;
+      next_dirty.build(next->changed, {}, dims, edge);
       std::vector<uint8_t> next_pixel(dirty_pixel.size(), 0);
-      mark_dirty_pixels(next_block, p.geometry, dims, edge, blocks, width, next_pixel);
+      next_dirty.mark_pixels(p.geometry, width, next_pixel);
       next_coherent = static_cast<uint64_t>(std::count(next_pixel.begin(), next_pixel.end(), 1)) <= pixel_limit;
     }
     use_partials = next_coherent;
@@ -537,9 +521,9 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
     return s.image;
   }
   if (!incremental) {
-    std::fill(dirty_block.begin(), dirty_block.end(), 1);
+    dirty.set_all(blocks.voxel_count());
     std::fill(dirty_pixel.begin(), dirty_pixel.end(), 1);
-    s.stats.blocks_dirty = dirty_block.size();
+    s.stats.blocks_dirty = blocks.voxel_count();
     s.image = v4d::ImageRgbaF(width, height);
     s.tiles.assign(size_t{tiles_x} * ((height + kTile - 1) / kTile), {});
     s.spare_tiles.resize(s.tiles.size());
@@ -588,7 +572,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
             RayGeometry::Ray rays[kLanes];
             const RayGeometry::Ray* lanes[kLanes];
             for (uint32_t l = 0; l < kLanes; ++l) rays[l] = p.geometry.ray(x + l, y), lanes[l] = &rays[l];
-            PacketSegments<Packets> segments(lanes, old, have_old, local, dirty_block, lattice, lane_out);
+            PacketSegments<Packets> segments(lanes, old, have_old, local, dirty, lattice, lane_out);
             Partial acc[kLanes];
             packet_marcher.composite_segments(lanes, p.ert, segments, acc, count);
             for (uint32_t l = 0; l < kLanes; ++l) {
@@ -621,7 +605,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
             const auto [block, end] = walk.next();
             while (old_at < old_end && old.segments[old_at].ordinal < ordinal) ++old_at;
             Partial part = internal::empty_partial(mode);
-            if (!dirty_block[block] && ordinal < old_reached) {
+            if (ordinal < old_reached && !dirty.segment_dirty(block, ray, n, end - 1)) {
               if (old_at < old_end && old.segments[old_at].ordinal == ordinal) part = old.segments[old_at].partial;
             } else if (mode == RenderMode::kMip) {
               marcher.maximum(ray, n, end - 1, part, count);

@@ -72,7 +72,7 @@ inline int64_t first_sample_past(double t, int32_t n) {
 // The first sample after n (at most limit + 1) that lies beyond the box of owning voxels
 // [lo, hi] per axis, for a ray at sample n inside it: where the ray crosses the box's far faces,
 // computed in floating point. A sample within rounding distance of a face may be counted on
-// either side; the cell grid and the dirty-block test allow for that (kAttributionSlack).
+// either side; the cell grid and the dirty regions allow for that (kAttributionSlack).
 inline int32_t run_end(const RayGeometry::Ray& ray, int32_t n, const int32_t lo[3], const int32_t hi[3], int32_t limit) {
   double t = std::numeric_limits<double>::infinity();
   for (int a = 0; a < 3; ++a) {

@@ -263,9 +263,39 @@ TEST(RayCaster, ReuseEqualsFreshRenderOnCoherentVessels) {
   EXPECT_LT(count.pixels, count.fresh_pixels * 3 / 4);
 }
 
+// Reuse casts again only the segments that pass near a changed voxel, or through a cell whose
+// class or closed-form value changed. With τ > 0 a cell composites at its mean: one changed voxel
+// in a corner changes the whole cell, far beyond the stencil's reach of it, and every ray through
+// the cell must be cast again there.
+TEST(RayCaster, ReuseCastsAgainACellWhoseClosedFormValueChanged) {
+  v4d::VolumeInfo info;
+  info.dims = {32, 32, 32};
+  v4d::Volume first(info.dims, v4d::VoxelType::kU16);
+  auto voxels = first.voxels<uint16_t>();
+  for (size_t i = 0; i < voxels.size(); ++i) voxels[i] = static_cast<uint16_t>(1000 + (i * 7) % 5);
+  v4d::Volume second = first;
+  second.voxels<uint16_t>()[second.index(8, 8, 8)] += 60;
+  RenderSettings s = settings_for("grey", 0, 2000, 48);
+  s.tau = 1e4;
+  for (const uint32_t edge : {8u, 16u, 32u}) {
+    RayCaster playing({edge, true, true, true, 1.0});
+    ASSERT_TRUE(playing.render(dense_frame(first, info), s).ok());
+    BrickFrame next = dense_frame(second, info);
+    next.all_changed = false;
+    next.changed = {VoxelBox{{8, 8, 8}, {1, 1, 1}}};
+    auto played = playing.render(next, s);
+    ASSERT_TRUE(played.ok());
+    EXPECT_TRUE(playing.last_stats().reused);
+    RayCaster fresh({edge, true, true});
+    auto expected = fresh.render(dense_frame(second, info), s);
+    ASSERT_TRUE(expected.ok());
+    EXPECT_EQ(*played, *expected) << "edge " << edge;
+  }
+}
+
 // Reuse walks each ray's render blocks face to face; every direction (rays along an axis, rays
 // stepping backwards on all three, perspective rays fanning out) and partial blocks at the far
-// faces must find the same blocks as the dirty-block test, or a kept partial would go stale.
+// faces must find the blocks the dirty regions were given to, or a kept partial would go stale.
 TEST(RayCaster, ReuseEqualsFreshRenderFromEveryDirection) {
   struct View {
     double azimuth, elevation;

@@ -42,7 +42,8 @@ std::unique_ptr<BrickSource> dense_brick_source(std::unique_ptr<v4d::VolumeSeque
 // An .mvd or .dllo file (by its magic bytes).
 v4d::Result<std::unique_ptr<BrickSource>> open_brick_source(const std::filesystem::path& path);
 
-// The regions (cubes of `edge` voxels on a grid, clipped to the volume) where a and b differ.
+// The regions where a and b differ: of the cubes of `edge` voxels on a grid (clipped to the
+// volume) that hold a difference, each shrunk to the smallest box holding its differing voxels.
 std::vector<VoxelBox> changed_regions(const v4d::Volume& a, const v4d::Volume& b, uint32_t edge = 8);
 
 }  // namespace render

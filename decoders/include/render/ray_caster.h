@@ -10,9 +10,9 @@
 // each ray into the runs of samples each block owns, and each run is composited on its own into a
 // partial pixel, then the partials front to back (the *over* operator, thesis eq. 2.7). Runs inside
 // regions of one value are composited in closed form (eq. 3.5, 3.6). Between frames of one playback
-// (same settings, frame.all_changed false) it keeps the partials and recomputes only the pixels
-// whose rays cross a block that can read a changed voxel, and in those only the dirty blocks' runs:
-// the image is bit-identical to rendering the frame afresh. When more than reuse_limit (60 %) of the pixels
+// (same settings, frame.all_changed false) it keeps the partials and recomputes only the runs that
+// pass within the stencil's reach of a changed voxel or through a cell whose class or closed-form
+// value changed (src/dirty_region.h): the image is bit-identical to rendering the frame afresh. When more than reuse_limit (60 %) of the pixels
 // would have to be cast again, reuse costs more than it saves: the frame is rendered by marching whole
 // rays (equal within rounding) and reuse resumes after a frame that changes less. A frame rendered
 // afresh keeps partials only for the next one: told by playback that the next will be cast again

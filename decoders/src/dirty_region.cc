@@ -1,0 +1,160 @@
+#include "dirty_region.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "cell_grid.h"
+
+namespace render::internal {
+namespace {
+
+// Samples are attributed to cells and blocks by rounding their float positions (ray_march.h), so
+// a sample within rounding distance of a face may be counted on its other side: regions are
+// grown, and given to blocks, by this much more, far more than any rounding.
+constexpr float kMargin = 0.5f;
+
+}  // namespace
+
+std::optional<std::array<int64_t, 4>> footprint(const RayGeometry& g, const double lo[3], const double hi[3]) {
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  for (int c = 0; c < 8; ++c) {
+    const auto q = g.project({(c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1], (c & 4) ? hi[2] : lo[2]});
+    if (!q) return std::nullopt;
+    x0 = std::min(x0, (*q)[0]), x1 = std::max(x1, (*q)[0]), y0 = std::min(y0, (*q)[1]), y1 = std::max(y1, (*q)[1]);
+  }
+  const int64_t w = g.camera().width, h = g.camera().height;
+  return std::array<int64_t, 4>{std::max<int64_t>(0, static_cast<int64_t>(std::floor(x0)) - 1),
+                                std::max<int64_t>(0, static_cast<int64_t>(std::floor(y0)) - 1),
+                                std::min<int64_t>(w - 1, static_cast<int64_t>(std::ceil(x1)) + 1),
+                                std::min<int64_t>(h - 1, static_cast<int64_t>(std::ceil(y1)) + 1)};
+}
+
+void DirtyRegion::set_all(uint64_t block_count) {
+  all_ = true;
+  begin_.assign(block_count + 1, 0);
+  boxes_.clear();
+  regions_.clear();
+}
+
+void DirtyRegion::build(const std::vector<VoxelBox>& changed, const std::vector<uint8_t>& cells_changed, v4d::Dims dims,
+                        uint32_t edge) {
+  all_ = false;
+  dims_ = dims;
+  boxes_.clear();
+  regions_.clear();
+  // Index space: voxel v owns the points [v − 0.5, v + 0.5) per axis (spec/rendering.md §1). A
+  // sample owned by v reads v − 2 .. v + 2 (kStencilReach), one more voxel allows for its owner
+  // by rounding (kAttributionSlack): a changed box [o, o + e) grown by kReach voxels and their
+  // halves.
+  // Boxes that continue one another along x with the same rows (a run of wholly changed pieces)
+  // are one region: their exact union, and far fewer footprints where much changed.
+  std::vector<VoxelBox> runs;
+  for (const VoxelBox& box : changed) {
+    if (box.extent.x == 0 || box.extent.y == 0 || box.extent.z == 0) continue;
+    if (!runs.empty()) {
+      VoxelBox& last = runs.back();
+      if (last.origin.y == box.origin.y && last.origin.z == box.origin.z && last.extent.y == box.extent.y &&
+          last.extent.z == box.extent.z && last.origin.x + last.extent.x == box.origin.x) {
+        last.extent.x += box.extent.x;
+        continue;
+      }
+    }
+    runs.push_back(box);
+  }
+  for (const VoxelBox& box : runs) {
+    const uint32_t o[3] = {box.origin.x, box.origin.y, box.origin.z}, e[3] = {box.extent.x, box.extent.y, box.extent.z};
+    Box b;
+    for (int a = 0; a < 3; ++a) {
+      b.lo[a] = float(o[a]) - float(kReach) - 0.5f;
+      b.hi[a] = float(o[a] + e[a] - 1) + float(kReach) + 0.5f;
+    }
+    regions_.push_back(b);
+  }
+  // Cell c owns the points [8c − 0.5, 8c + 7.5).
+  const auto count_along = [](uint32_t voxels, uint32_t step) { return (voxels + step - 1) / step; };
+  const v4d::Dims cells{count_along(dims.x, kCellEdge), count_along(dims.y, kCellEdge), count_along(dims.z, kCellEdge)};
+  for (uint64_t i = 0; i < cells_changed.size() && i < cells.voxel_count(); ++i) {
+    if (!cells_changed[i]) continue;
+    const uint32_t c[3] = {static_cast<uint32_t>(i % cells.x), static_cast<uint32_t>((i / cells.x) % cells.y),
+                           static_cast<uint32_t>(i / (uint64_t{cells.x} * cells.y))};
+    Box b;
+    for (int a = 0; a < 3; ++a) {
+      b.lo[a] = float(c[a] * kCellEdge) - 0.5f - kMargin;
+      b.hi[a] = float((c[a] + 1) * kCellEdge) - 0.5f + kMargin;
+    }
+    regions_.push_back(b);
+  }
+
+  // Each region goes to every block whose samples (its points, within rounding) it can hold.
+  const v4d::Dims blocks{count_along(dims.x, edge), count_along(dims.y, edge), count_along(dims.z, edge)};
+  const uint32_t count[3] = {blocks.x, blocks.y, blocks.z};
+  const auto block_range = [&](const Box& b, int a) {
+    const auto at = [&](float p) { return std::clamp<int64_t>(static_cast<int64_t>(std::floor((p + 0.5f) / float(edge))), 0, count[a] - 1); };
+    return std::pair<uint32_t, uint32_t>{static_cast<uint32_t>(at(b.lo[a] - kMargin)), static_cast<uint32_t>(at(b.hi[a] + kMargin))};
+  };
+  begin_.assign(blocks.voxel_count() + 1, 0);
+  const auto for_blocks = [&](const Box& b, auto&& visit) {
+    const auto [x0, x1] = block_range(b, 0);
+    const auto [y0, y1] = block_range(b, 1);
+    const auto [z0, z1] = block_range(b, 2);
+    for (uint32_t z = z0; z <= z1; ++z)
+      for (uint32_t y = y0; y <= y1; ++y)
+        for (uint32_t x = x0; x <= x1; ++x) visit((uint64_t{z} * blocks.y + y) * blocks.x + x);
+  };
+  for (const Box& b : regions_) for_blocks(b, [&](uint64_t block) { ++begin_[block + 1]; });
+  for (size_t i = 1; i < begin_.size(); ++i) begin_[i] += begin_[i - 1];
+  std::vector<uint32_t> at(begin_.begin(), begin_.end() - 1);
+  boxes_.resize(begin_.back());
+  for (const Box& b : regions_) for_blocks(b, [&](uint64_t block) { boxes_[at[block]++] = b; });
+}
+
+uint64_t DirtyRegion::dirty_blocks() const {
+  uint64_t n = 0;
+  for (size_t b = 0; b + 1 < begin_.size(); ++b) n += block_dirty(b);
+  return n;
+}
+
+// The segment p0–p1 against each box (slabs): samples lie on it, within rounding.
+bool DirtyRegion::crosses(uint32_t first, uint32_t last, const std::array<float, 3>& p0, const std::array<float, 3>& p1) const {
+  float d[3], inv[3];
+  for (int a = 0; a < 3; ++a) d[a] = p1[a] - p0[a], inv[a] = d[a] != 0 ? 1.0f / d[a] : 0.0f;
+  for (uint32_t i = first; i < last; ++i) {
+    const Box& b = boxes_[i];
+    float t0 = 0, t1 = 1;
+    bool hit = true;
+    for (int a = 0; a < 3 && hit; ++a) {
+      if (d[a] == 0) {
+        hit = p0[a] >= b.lo[a] && p0[a] <= b.hi[a];
+        continue;
+      }
+      float ta = (b.lo[a] - p0[a]) * inv[a], tb = (b.hi[a] - p0[a]) * inv[a];
+      if (ta > tb) std::swap(ta, tb);
+      t0 = std::max(t0, ta), t1 = std::min(t1, tb);
+      hit = t0 <= t1;
+    }
+    if (hit) return true;
+  }
+  return false;
+}
+
+void DirtyRegion::mark_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& dirty_pixel) const {
+  if (all_) {
+    std::fill(dirty_pixel.begin(), dirty_pixel.end(), 1);
+    return;
+  }
+  // Rays are sampled only inside the volume's domain: the regions clipped to it.
+  const double domain[3] = {dims_.x - 0.5, dims_.y - 0.5, dims_.z - 0.5};
+  for (const Box& b : regions_) {
+    double lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) lo[a] = std::max(double(b.lo[a]), -0.5), hi[a] = std::min(double(b.hi[a]), domain[a]);
+    const auto rect = footprint(geometry, lo, hi);
+    if (!rect) {
+      std::fill(dirty_pixel.begin(), dirty_pixel.end(), 1);
+      return;
+    }
+    const auto [px0, py0, px1, py1] = *rect;
+    for (int64_t y = py0; y <= py1; ++y) std::fill_n(dirty_pixel.begin() + y * width + px0, std::max<int64_t>(0, px1 - px0 + 1), 1);
+  }
+}
+
+}  // namespace render::internal

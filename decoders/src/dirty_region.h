@@ -1,0 +1,69 @@
+// What a frame's changes leave to re-render when the partial images of the frame before are
+// reused (ray_caster.cc): the index-space regions where a sample can come out otherwise than in
+// the frame before, per render block those its segments can reach, and the pixels whose rays can
+// cross one.
+//
+// A sample is computed from the voxels within the stencil's reach of it, and taken, skipped or
+// composited in closed form by its min–max cell's class. So a sample can change only near a
+// changed voxel (within kReach) or inside a cell whose class or closed-form value changed, and a
+// segment none of whose samples lies in such a region composites exactly what it did in the
+// frame before: it is reused even inside a block that holds a change. A ray crossing a block
+// beside a thin vessel is cast again only where it passes the vessel, not wherever it crosses the
+// block.
+#ifndef RENDER_SRC_DIRTY_REGION_H_
+#define RENDER_SRC_DIRTY_REGION_H_
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "render/brick_frame.h"
+#include "render/camera.h"
+
+namespace render::internal {
+
+// The pixels (x0, y0, x1, y1 inclusive; clipped to the image, maybe empty) whose rays can cross the
+// index-space box [lo, hi]: the bounding rectangle of its projected corners, one pixel wider.
+// nullopt when a corner is behind a perspective eye (then any pixel can).
+std::optional<std::array<int64_t, 4>> footprint(const RayGeometry& g, const double lo[3], const double hi[3]);
+
+class DirtyRegion {
+ public:
+  // Every segment of every block is dirty (a frame rendered afresh).
+  void set_all(uint64_t block_count);
+  // The regions of `changed` (voxel boxes, each grown by the stencil's reach) and of the cells
+  // marked in `cells_changed` (over the min–max grid of a volume of `dims`; may be empty), for
+  // render blocks of `edge` voxels.
+  void build(const std::vector<VoxelBox>& changed, const std::vector<uint8_t>& cells_changed, v4d::Dims dims, uint32_t edge);
+
+  bool all() const { return all_; }
+  uint64_t dirty_blocks() const;
+  bool block_dirty(uint64_t block) const { return all_ || begin_[block] != begin_[block + 1]; }
+  // Whether a sample of n0..n1 of `ray`, a segment the block walk gave `block`, can lie in a dirty
+  // region (then the segment is composited again).
+  bool segment_dirty(uint64_t block, const RayGeometry::Ray& ray, int32_t n0, int32_t n1) const {
+    if (all_) return true;
+    const uint32_t first = begin_[block], last = begin_[block + 1];
+    if (first == last) return false;
+    return crosses(first, last, RayGeometry::sample_point(ray, n0), RayGeometry::sample_point(ray, n1));
+  }
+  // Sets dirty_pixel (width per row) for every pixel whose ray can cross a dirty region.
+  void mark_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& dirty_pixel) const;
+
+ private:
+  struct Box {
+    float lo[3], hi[3];
+  };
+  bool crosses(uint32_t first, uint32_t last, const std::array<float, 3>& p0, const std::array<float, 3>& p1) const;
+
+  bool all_ = true;
+  v4d::Dims dims_{0, 0, 0};
+  std::vector<uint32_t> begin_;  // per block (+1): its entries in boxes_
+  std::vector<Box> boxes_;       // by block: the regions its samples can fall in
+  std::vector<Box> regions_;     // every region once (for the pixels)
+};
+
+}  // namespace render::internal
+
+#endif  // RENDER_SRC_DIRTY_REGION_H_
