@@ -12,28 +12,61 @@ using v4d::Status;
 
 // The smallest box holding every voxel of `box` where a and b differ; extent 0 when none does.
 // Tight boxes matter to reuse: a renderer grows each changed box by its stencil reach, and a
-// whole 8³ piece grown so spills into the render blocks on every side of it.
+// whole 8³ piece grown so spills into the render blocks on every side of it. Each bound is found
+// by scanning rows from its own side and stopping at the first that differs, so a piece that
+// changed everywhere (noise) costs a few rows, not all of them.
 VoxelBox differing_bounds(const v4d::Volume& a, const v4d::Volume& b, const VoxelBox& box) {
   const size_t vs = v4d::voxel_size(b.type());
-  uint32_t lo[3] = {UINT32_MAX, UINT32_MAX, UINT32_MAX}, hi[3] = {0, 0, 0};
-  for (uint32_t z = box.origin.z; z < box.origin.z + box.extent.z; ++z) {
-    for (uint32_t y = box.origin.y; y < box.origin.y + box.extent.y; ++y) {
-      const size_t at = static_cast<size_t>(b.index(box.origin.x, y, z)) * vs;
-      const uint8_t* pa = a.bytes().data() + at;
-      const uint8_t* pb = b.bytes().data() + at;
-      if (std::memcmp(pa, pb, size_t{box.extent.x} * vs) == 0) continue;
-      uint32_t first = 0, last = box.extent.x - 1;
-      while (std::memcmp(pa + first * vs, pb + first * vs, vs) == 0) ++first;
-      while (std::memcmp(pa + last * vs, pb + last * vs, vs) == 0) --last;
-      const uint32_t row_lo[3] = {box.origin.x + first, y, z}, row_hi[3] = {box.origin.x + last, y, z};
-      for (int axis = 0; axis < 3; ++axis) {
-        lo[axis] = std::min(lo[axis], row_lo[axis]);
-        hi[axis] = std::max(hi[axis], row_hi[axis]);
+  const size_t row_bytes = size_t{box.extent.x} * vs;
+  const auto row = [&](const v4d::Volume& v, uint32_t y, uint32_t z) {
+    return v.bytes().data() + static_cast<size_t>(v.index(box.origin.x, y, z)) * vs;
+  };
+  const auto differs = [&](uint32_t y, uint32_t z) { return std::memcmp(row(a, y, z), row(b, y, z), row_bytes) != 0; };
+  const uint32_t y0 = box.origin.y, y1 = box.origin.y + box.extent.y, z0 = box.origin.z, z1 = box.origin.z + box.extent.z;
+  // z: the first and the last slice with a differing row.
+  uint32_t zlo = z1, zhi = z0;
+  for (uint32_t z = z0; z < z1 && zlo == z1; ++z)
+    for (uint32_t y = y0; y < y1; ++y)
+      if (differs(y, z)) {
+        zlo = z;
+        break;
       }
+  if (zlo == z1) return VoxelBox{box.origin, {0, 0, 0}};
+  for (uint32_t z = z1; z-- > zlo && zhi == z0;)
+    for (uint32_t y = y0; y < y1; ++y)
+      if (differs(y, z)) {
+        zhi = z;
+        break;
+      }
+  zhi = std::max(zhi, zlo);
+  // y: likewise, over those slices.
+  const auto any_in_row_y = [&](uint32_t y) {
+    for (uint32_t z = zlo; z <= zhi; ++z)
+      if (differs(y, z)) return true;
+    return false;
+  };
+  uint32_t ylo = y0, yhi = y1 - 1;
+  while (!any_in_row_y(ylo)) ++ylo;
+  while (!any_in_row_y(yhi)) --yhi;
+  // x: the first and last differing voxel of the rows between, until they span the piece.
+  uint32_t xlo = box.extent.x, xhi = 0;
+  for (uint32_t z = zlo; z <= zhi; ++z)
+    for (uint32_t y = ylo; y <= yhi && (xlo > 0 || xhi + 1 < box.extent.x); ++y) {
+      const uint8_t* pa = row(a, y, z);
+      const uint8_t* pb = row(b, y, z);
+      for (uint32_t x = 0; x < xlo; ++x)
+        if (std::memcmp(pa + x * vs, pb + x * vs, vs) != 0) {
+          xlo = x;
+          break;
+        }
+      for (uint32_t x = box.extent.x; x-- > xhi + 1;)
+        if (std::memcmp(pa + x * vs, pb + x * vs, vs) != 0) {
+          xhi = x;
+          break;
+        }
     }
-  }
-  if (lo[0] == UINT32_MAX) return VoxelBox{box.origin, {0, 0, 0}};
-  return VoxelBox{{lo[0], lo[1], lo[2]}, {hi[0] - lo[0] + 1, hi[1] - lo[1] + 1, hi[2] - lo[2] + 1}};
+  xhi = std::max(xhi, xlo);
+  return VoxelBox{{box.origin.x + xlo, ylo, zlo}, {xhi - xlo + 1, yhi - ylo + 1, zhi - zlo + 1}};
 }
 
 // The pieces (cubes of `edge` voxels on each box's own grid, clipped to it) of `boxes` where a

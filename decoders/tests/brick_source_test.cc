@@ -87,6 +87,25 @@ TEST(BrickSource, DenseFramesFindChangesByComparison) {
   expect_frames_consistent(*source);
 }
 
+// Each changed region is its 8³ piece shrunk to the voxels that differ: a renderer grows every
+// region by its stencil, so a loose box would make it cast again what did not change.
+TEST(BrickSource, ChangedRegionsAreTightAroundTheDifferingVoxels) {
+  const v4d::Dims dims{20, 17, 12};
+  v4d::Volume a(dims, v4d::VoxelType::kU16);
+  for (size_t i = 0; i < a.voxel_count(); ++i) a.voxels<uint16_t>()[i] = static_cast<uint16_t>(i % 997);
+  v4d::Volume b = a;
+  EXPECT_TRUE(changed_regions(a, b).empty());
+  b.voxels<uint16_t>()[b.index(5, 6, 3)] += 1;  // alone in piece (0, 0, 0)
+  b.voxels<uint16_t>()[b.index(9, 15, 2)] += 1;  // two voxels of piece (1, 1, 0)
+  b.voxels<uint16_t>()[b.index(14, 9, 7)] += 1;
+  for (uint32_t z = 8; z < 12; ++z)  // all of the clipped piece (2, 2, 1)
+    for (uint32_t y = 16; y < 17; ++y)
+      for (uint32_t x = 16; x < 20; ++x) b.voxels<uint16_t>()[b.index(x, y, z)] += 1;
+  const std::vector<VoxelBox> expected = {VoxelBox{{5, 6, 3}, {1, 1, 1}}, VoxelBox{{9, 9, 2}, {6, 7, 6}},
+                                          VoxelBox{{16, 16, 8}, {4, 1, 4}}};
+  EXPECT_EQ(changed_regions(a, b), expected);
+}
+
 TEST(BrickSource, SeekRestartsTracking) {
   auto source = dense_brick_source(vessels(4));
   ASSERT_TRUE(source->next().ok());
