@@ -12,6 +12,9 @@ namespace {
 // a sample within rounding distance of a face may be counted on its other side: regions are
 // grown, and given to blocks, by this much more, far more than any rounding.
 constexpr float kMargin = 0.5f;
+// How far a sample point may lie from the straight line between its segment's end points: a few
+// float roundings of coordinates below 2¹⁶ (RayGeometry::make caps rays at 2·10⁶ samples).
+constexpr float kLineSlack = 1.0f / 64;
 
 }  // namespace
 
@@ -42,10 +45,12 @@ void DirtyRegion::build(const std::vector<VoxelBox>& changed, const std::vector<
   dims_ = dims;
   boxes_.clear();
   regions_.clear();
-  // Index space: voxel v owns the points [v − 0.5, v + 0.5) per axis (spec/rendering.md §1). A
-  // sample owned by v reads v − 2 .. v + 2 (kStencilReach), one more voxel allows for its owner
-  // by rounding (kAttributionSlack): a changed box [o, o + e) grown by kReach voxels and their
-  // halves.
+  // Index space: voxel v owns the points [v − 0.5, v + 0.5) per axis (spec/rendering.md §1), and
+  // a sample owned by v reads v − 2 .. v + 2 (kStencilReach; clamped to the volume, which the
+  // owner is too): a changed box [o, o + e) grown by kStencilReach voxels and a half. The sample
+  // points are the float expression the kernel evaluates (RayGeometry::sample_point), so which
+  // voxels a sample reads does not depend on the block or cell it is counted in; the points
+  // between a segment's ends stray from the line between them by rounding only (kLineSlack).
   // Boxes that continue one another along x with the same rows (a run of wholly changed pieces)
   // are one region: their exact union, and far fewer footprints where much changed.
   std::vector<VoxelBox> runs;
@@ -65,8 +70,8 @@ void DirtyRegion::build(const std::vector<VoxelBox>& changed, const std::vector<
     const uint32_t o[3] = {box.origin.x, box.origin.y, box.origin.z}, e[3] = {box.extent.x, box.extent.y, box.extent.z};
     Box b;
     for (int a = 0; a < 3; ++a) {
-      b.lo[a] = float(o[a]) - float(kReach) - 0.5f;
-      b.hi[a] = float(o[a] + e[a] - 1) + float(kReach) + 0.5f;
+      b.lo[a] = float(o[a]) - float(kStencilReach) - 0.5f - kLineSlack;
+      b.hi[a] = float(o[a] + e[a] - 1) + float(kStencilReach) + 0.5f + kLineSlack;
     }
     regions_.push_back(b);
   }

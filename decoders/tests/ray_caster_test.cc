@@ -277,7 +277,7 @@ TEST(RayCaster, ReuseCastsAgainACellWhoseClosedFormValueChanged) {
   second.voxels<uint16_t>()[second.index(8, 8, 8)] += 60;
   RenderSettings s = settings_for("grey", 0, 2000, 48);
   s.tau = 1e4;
-  for (const uint32_t edge : {8u, 16u, 32u}) {
+  for (const uint32_t edge : {8u, 16u, 24u, 32u}) {
     RayCaster playing({edge, true, true, true, 1.0});
     ASSERT_TRUE(playing.render(dense_frame(first, info), s).ok());
     BrickFrame next = dense_frame(second, info);

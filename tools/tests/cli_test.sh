@@ -209,8 +209,8 @@ PY
     expect_in 'of the pixels were cast again' out
     expect_in 'noise can change every block; --noise 0 shows what reuse saves' out
     [[ -s demo/contact_sheet.png && -s demo/vessels-lossless.dllo ]] || fail "demo files missing"
-    expect_exit 0 "$v4d" demo --out demo0 --size 32,32,16,3 --image 32 --noise 0
-    expect_in 'every render block changed' out
+    expect_exit 0 "$v4d" demo --out demo0 --size 16,16,8,3 --image 16 --noise 0
+    expect_in 'every ray passed near a change' out
     expect_exit 2 "$v4d" demo --image 4
     expect_exit 2 "$v4d" demo --noise -1
     ;;

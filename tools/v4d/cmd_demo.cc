@@ -196,15 +196,15 @@ int run_demo(int argc, char** argv) {
   std::printf("  MVD 1 %% played back with partial-image reuse: %.0f ms/step (first %.0f ms, later %.0f ms), decoding included\n",
               played_ms / n, first_ms, n > 1 ? (played_ms - first_ms) / (n - 1) : 0.0);
   if (n > 1) {
-    // Reuse saves only the pixels whose rays cross no changed block. Noise that changes every
-    // block at the bound (as the phantoms' default noise does at the default size) leaves none,
-    // and the cycle is then a whole render plus the decode: say so rather than leave the figure
+    // Reuse saves only the pixels whose rays pass near no change. Noise that changes every block
+    // at the bound (as the phantoms' default noise does at the default size) leaves none, and the
+    // cycle is then a whole render plus the decode: say so rather than leave the figure
     // unexplained.
     const double recast = 100.0 * double(recast_later) / (double(image_size) * image_size * (n - 1));
     const char* why = recast < 99.5 ? ""
                       : phantom.noise != 0 ? ":\n    at this bound the phantom's noise can change every block; --noise 0 shows what reuse saves"
-                                           : ":\n    every render block changed from step to step";
-    std::printf("  after the first step, %.0f %% of the pixels were cast again (rays through changed blocks)%s\n", recast, why);
+                                           : ":\n    every ray passed near a change from step to step";
+    std::printf("  after the first step, %.0f %% of the pixels were cast again (rays passing near a change)%s\n", recast, why);
   }
   std::printf("  image error E_A against the regular images: at most %.1f (steps differ from each other by %.1f)\n", worst_e_a,
               inter_e_a);
