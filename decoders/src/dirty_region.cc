@@ -53,7 +53,8 @@ void DirtyRegion::build(const std::vector<VoxelBox>& changed, const std::vector<
   // between a segment's ends stray from the line between them by rounding only (kLineSlack).
   // Boxes that continue one another along x with the same rows (a run of wholly changed pieces)
   // are one region: their exact union, and far fewer footprints where much changed.
-  std::vector<VoxelBox> runs;
+  std::vector<VoxelBox>& runs = runs_;
+  runs.clear();
   for (const VoxelBox& box : changed) {
     if (box.extent.x == 0 || box.extent.y == 0 || box.extent.z == 0) continue;
     if (!runs.empty()) {
@@ -108,9 +109,11 @@ void DirtyRegion::build(const std::vector<VoxelBox>& changed, const std::vector<
   };
   for (const Box& b : regions_) for_blocks(b, [&](uint64_t block) { ++begin_[block + 1]; });
   for (size_t i = 1; i < begin_.size(); ++i) begin_[i] += begin_[i - 1];
-  std::vector<uint32_t> at(begin_.begin(), begin_.end() - 1);
   boxes_.resize(begin_.back());
-  for (const Box& b : regions_) for_blocks(b, [&](uint64_t block) { boxes_[at[block]++] = b; });
+  // Each block's entries fill from its begin, which moves to the next block's; then back.
+  for (const Box& b : regions_) for_blocks(b, [&](uint64_t block) { boxes_[begin_[block]++] = b; });
+  for (size_t i = begin_.size() - 1; i > 0; --i) begin_[i] = begin_[i - 1];
+  begin_[0] = 0;
 }
 
 uint64_t DirtyRegion::dirty_blocks() const {

@@ -62,6 +62,7 @@ class DirtyRegion {
   std::vector<uint32_t> begin_;  // per block (+1): its entries in boxes_
   std::vector<Box> boxes_;       // by block: the regions its samples can fall in
   std::vector<Box> regions_;     // every region once (for the pixels)
+  std::vector<VoxelBox> runs_;   // build's merged boxes (kept for their memory)
 };
 
 }  // namespace render::internal

@@ -258,6 +258,10 @@ struct RayCaster::State {
   // treats its samples otherwise, and its segments are composited again.
   std::vector<uint8_t> kept_class;
   std::vector<float> kept_value;
+  // A frame's dirty regions and changed cells: kept so that a frame allocates (and faults in) no
+  // new memory for them.
+  DirtyRegion dirty;
+  std::vector<uint8_t> cells_changed;
 
   // What the frame after the next one changes (expect_next), for that frame only.
   std::optional<NextFrame> next;
@@ -453,9 +457,10 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
   // Where this frame's samples can differ from the last one's: near its changed voxels, and in
   // the cells it takes, skips or composites in closed form otherwise (MIP skips cells by their
   // minimum and maximum: every cell whose minimum or maximum can have changed).
-  DirtyRegion dirty;
+  DirtyRegion& dirty = s.dirty;
   if (same) {
-    std::vector<uint8_t> cells_changed(p.cell_class.size(), 0);
+    std::vector<uint8_t>& cells_changed = s.cells_changed;
+    cells_changed.assign(p.cell_class.size(), 0);
     if (settings.mode == RenderMode::kMip) {
       for (const VoxelBox& box : frame.changed) internal::mark_dependent_cells(box, s.grid.cells(), cells_changed);
     } else if (s.kept_class.size() == cells_changed.size()) {
