@@ -1,0 +1,130 @@
+#include "dirty_region.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "cell_grid.h"
+
+namespace render::internal {
+namespace {
+
+// A segment to test: samples n0..n1 of the ray origin + n·step, in `block`, and whether it is dirty.
+struct SegmentCase {
+  const char* what;
+  uint64_t block;
+  std::array<float, 3> origin, step;
+  int32_t n0, n1;
+  bool dirty;
+};
+
+void expect_segments(const DirtyRegion& dirty, std::initializer_list<SegmentCase> cases) {
+  for (const SegmentCase& c : cases) {
+    RayGeometry::Ray r{};
+    r.origin = c.origin;
+    r.step = c.step;
+    r.first = 0;
+    r.last = 1000;
+    EXPECT_EQ(dirty.segment_dirty(c.block, r, c.n0, c.n1), c.dirty) << c.what;
+  }
+}
+
+// A changed voxel is read by the samples owned by voxels within 2 of it: a segment whose line
+// passes within 2½ voxels of it is dirty, one that passes farther is not, and blocks its
+// region cannot reach hold nothing.
+TEST(DirtyRegion, ASegmentIsDirtyWhereItsSamplesCanReadAChangedVoxel) {
+  const v4d::Dims dims{32, 32, 32};
+  DirtyRegion dirty;
+  dirty.build({VoxelBox{{10, 10, 10}, {1, 1, 1}}}, {}, dims, 16);
+  EXPECT_FALSE(dirty.all());
+  EXPECT_EQ(dirty.dirty_blocks(), 1u);  // x, y, z 7.5 .. 12.5 lie in block 0 only
+  EXPECT_TRUE(dirty.block_dirty(0));
+  EXPECT_FALSE(dirty.block_dirty(1));
+  expect_segments(dirty, {
+      {"along x, 2.4 voxels beside it", 0, {0, 10, 12.4f}, {1, 0, 0}, 0, 15, true},
+      {"along x, 2.6 voxels beside it", 0, {0, 10, 12.6f}, {1, 0, 0}, 0, 15, false},
+      {"stopping at x = 7, half a voxel short", 0, {0, 10, 10}, {1, 0, 0}, 0, 7, false},
+      {"stopping at x = 8", 0, {0, 10, 10}, {1, 0, 0}, 0, 8, true},
+      {"diagonal through it", 0, {0, 0, 0}, {0.5f, 0.5f, 0.5f}, 0, 31, true},
+      {"diagonal beside it", 0, {0, 6, 0}, {0.5f, 0.5f, 0.5f}, 0, 31, false},
+      {"in block 1, which has no region", 1, {0, 10, 10}, {1, 0, 0}, 16, 31, false},
+  });
+}
+
+// A cell whose class or closed-form value changed is dirty as a whole (grown by half a voxel),
+// wherever the changed voxels are; it goes to the blocks whose samples it can hold.
+TEST(DirtyRegion, ACellWhoseClassChangedIsDirtyWhole) {
+  const v4d::Dims dims{32, 32, 32};
+  const v4d::Dims cells{4, 4, 4};
+  std::vector<uint8_t> changed_cells(cells.voxel_count(), 0);
+  changed_cells[(uint64_t{1} * cells.y + 1) * cells.x + 3] = 1;  // cell (3, 1, 1): points x 23.5 .. 31.5
+  DirtyRegion dirty;
+  dirty.build({}, changed_cells, dims, 16);
+  // Blocks of 2×2×2: the cell lies in block (1, 0, 0) and touches the faces it shares with
+  // (1, 1, 0), (1, 0, 1) and (1, 1, 1) (y, z 7 .. 16 grown), whose samples by rounding it can hold.
+  EXPECT_FALSE(dirty.block_dirty(0));
+  EXPECT_TRUE(dirty.block_dirty(1));
+  EXPECT_EQ(dirty.dirty_blocks(), 4u);
+  expect_segments(dirty, {
+      {"along x through the cell", 1, {0, 12, 12}, {1, 0, 0}, 16, 31, true},
+      {"along x, stopping at x = 22", 1, {0, 12, 12}, {1, 0, 0}, 16, 22, false},
+      {"along x, above the cell", 1, {0, 20, 12}, {1, 0, 0}, 16, 31, false},
+      {"along z, within half a voxel of its far face", 1, {31, 15.9f, 0}, {0, 0, 1}, 0, 31, true},
+      {"along z, past that", 1, {31, 16.1f, 0}, {0, 0, 1}, 0, 31, false},
+  });
+}
+
+TEST(DirtyRegion, AllMarksEverything) {
+  DirtyRegion dirty;
+  dirty.set_all(8);
+  EXPECT_TRUE(dirty.all());
+  EXPECT_EQ(dirty.dirty_blocks(), 8u);
+  expect_segments(dirty, {{"anywhere", 5, {0, 0, 0}, {1, 0, 0}, 0, 1, true}});
+}
+
+// Every pixel with a sample that reads a changed voxel (by brute force over its samples) is
+// among the marked pixels, for orthographic and perspective views.
+TEST(DirtyRegion, MarkedPixelsHoldEveryRayThatReadsAChange) {
+  v4d::VolumeInfo info;
+  info.dims = {40, 36, 24};
+  const std::vector<VoxelBox> changed = {VoxelBox{{5, 30, 3}, {2, 4, 1}}, VoxelBox{{33, 8, 17}, {3, 1, 6}}};
+  for (const Projection projection : {Projection::kOrthographic, Projection::kPerspective}) {
+    Camera camera;
+    camera.width = 64, camera.height = 56;
+    camera.azimuth = 37, camera.elevation = -23;
+    camera.projection = projection;
+    auto geometry = RayGeometry::make(camera, info);
+    ASSERT_TRUE(geometry.ok());
+    DirtyRegion dirty;
+    dirty.build(changed, {}, info.dims, 8);
+    std::vector<uint8_t> marked(size_t{camera.width} * camera.height, 0);
+    dirty.mark_pixels(*geometry, camera.width, marked);
+    uint32_t reading = 0;
+    for (uint32_t y = 0; y < camera.height; ++y)
+      for (uint32_t x = 0; x < camera.width; ++x) {
+        const RayGeometry::Ray ray = geometry->ray(x, y);
+        bool reads = false;
+        for (int32_t n = ray.first; n <= ray.last && !reads; ++n) {
+          const auto p = RayGeometry::sample_point(ray, n);
+          for (const VoxelBox& b : changed) {
+            const uint32_t o[3] = {b.origin.x, b.origin.y, b.origin.z}, e[3] = {b.extent.x, b.extent.y, b.extent.z};
+            bool near = true;
+            for (int a = 0; a < 3; ++a) {
+              const int32_t owner = static_cast<int32_t>(std::floor(p[a] + 0.5f));
+              near = near && owner >= int32_t(o[a]) - int32_t(kStencilReach) && owner <= int32_t(o[a] + e[a] - 1 + kStencilReach);
+            }
+            reads = reads || near;
+          }
+        }
+        reading += reads;
+        if (reads) {
+          EXPECT_TRUE(marked[size_t{y} * camera.width + x]) << "pixel " << x << "," << y;
+        }
+      }
+    EXPECT_GT(reading, 0u);
+    EXPECT_LT(std::count(marked.begin(), marked.end(), 1), static_cast<long>(marked.size() / 2));
+  }
+}
+
+}  // namespace
+}  // namespace render::internal
