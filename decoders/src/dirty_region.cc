@@ -43,6 +43,7 @@ void DirtyRegion::build(const std::vector<VoxelBox>& changed, const std::vector<
                         uint32_t edge) {
   all_ = false;
   dims_ = dims;
+  edge_ = edge;
   boxes_.clear();
   regions_.clear();
   // Index space: voxel v owns the points [v − 0.5, v + 0.5) per axis (spec/rendering.md §1), and
@@ -145,23 +146,44 @@ bool DirtyRegion::crosses(uint32_t first, uint32_t last, const std::array<float,
   return false;
 }
 
+// Rays are sampled only inside the volume's domain: boxes are clipped to it.
+void DirtyRegion::mark_footprint(const RayGeometry& geometry, uint32_t width, const double lo[3], const double hi[3],
+                                 std::vector<uint8_t>& pixels) const {
+  const double domain[3] = {dims_.x - 0.5, dims_.y - 0.5, dims_.z - 0.5};
+  double clipped_lo[3], clipped_hi[3];
+  for (int a = 0; a < 3; ++a) clipped_lo[a] = std::max(lo[a], -0.5), clipped_hi[a] = std::min(hi[a], domain[a]);
+  const auto rect = footprint(geometry, clipped_lo, clipped_hi);
+  if (!rect) {
+    std::fill(pixels.begin(), pixels.end(), 1);
+    return;
+  }
+  const auto [px0, py0, px1, py1] = *rect;
+  for (int64_t y = py0; y <= py1; ++y) std::fill_n(pixels.begin() + y * width + px0, std::max<int64_t>(0, px1 - px0 + 1), 1);
+}
+
 void DirtyRegion::mark_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& dirty_pixel) const {
   if (all_) {
     std::fill(dirty_pixel.begin(), dirty_pixel.end(), 1);
     return;
   }
-  // Rays are sampled only inside the volume's domain: the regions clipped to it.
-  const double domain[3] = {dims_.x - 0.5, dims_.y - 0.5, dims_.z - 0.5};
   for (const Box& b : regions_) {
+    const double lo[3] = {b.lo[0], b.lo[1], b.lo[2]}, hi[3] = {b.hi[0], b.hi[1], b.hi[2]};
+    mark_footprint(geometry, width, lo, hi, dirty_pixel);
+  }
+}
+
+void DirtyRegion::mark_block_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& pixels) const {
+  if (all_) {
+    std::fill(pixels.begin(), pixels.end(), 1);
+    return;
+  }
+  const v4d::Dims blocks{(dims_.x + edge_ - 1) / edge_, (dims_.y + edge_ - 1) / edge_, (dims_.z + edge_ - 1) / edge_};
+  for (uint64_t b = 0; b + 1 < begin_.size(); ++b) {
+    if (!block_dirty(b)) continue;
+    const uint64_t c[3] = {b % blocks.x, (b / blocks.x) % blocks.y, b / (uint64_t{blocks.x} * blocks.y)};
     double lo[3], hi[3];
-    for (int a = 0; a < 3; ++a) lo[a] = std::max(double(b.lo[a]), -0.5), hi[a] = std::min(double(b.hi[a]), domain[a]);
-    const auto rect = footprint(geometry, lo, hi);
-    if (!rect) {
-      std::fill(dirty_pixel.begin(), dirty_pixel.end(), 1);
-      return;
-    }
-    const auto [px0, py0, px1, py1] = *rect;
-    for (int64_t y = py0; y <= py1; ++y) std::fill_n(dirty_pixel.begin() + y * width + px0, std::max<int64_t>(0, px1 - px0 + 1), 1);
+    for (int a = 0; a < 3; ++a) lo[a] = double(c[a] * edge_) - 0.5, hi[a] = double((c[a] + 1) * edge_) - 0.5;
+    mark_footprint(geometry, width, lo, hi, pixels);
   }
 }
 

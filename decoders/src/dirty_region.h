@@ -50,15 +50,21 @@ class DirtyRegion {
   }
   // Sets dirty_pixel (width per row) for every pixel whose ray can cross a dirty region.
   void mark_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& dirty_pixel) const;
+  // The same for every pixel whose ray can cross a block with a region: what decides whether
+  // reuse pays (ray_caster.cc).
+  void mark_block_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& pixels) const;
 
  private:
   struct Box {
     float lo[3], hi[3];
   };
   bool crosses(uint32_t first, uint32_t last, const std::array<float, 3>& p0, const std::array<float, 3>& p1) const;
+  // Sets `pixels` in the footprint of the index-space box [lo, hi] clipped to the volume's domain.
+  void mark_footprint(const RayGeometry& geometry, uint32_t width, const double lo[3], const double hi[3], std::vector<uint8_t>& pixels) const;
 
   bool all_ = true;
   v4d::Dims dims_{0, 0, 0};
+  uint32_t edge_ = 0;
   std::vector<uint32_t> begin_;  // per block (+1): its entries in boxes_
   std::vector<Box> boxes_;       // by block: the regions its samples can fall in
   std::vector<Box> regions_;     // every region once (for the pixels)

@@ -495,9 +495,17 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
   // Differential rendering loses once most rays must be cast again (each walks its whole run
   // list): then march the rays whole, keep no partials, and start keeping them again once a frame
   // changes little. A frame rendered afresh keeps them, unless playback announced a next frame
-  // that will not reuse them.
+  // that will not reuse them. The share is that of the pixels whose rays cross a block with a
+  // region, not of those near a region: where noise changes every piece, the regions hug the
+  // changed body and its pixels are fewer than the limit, yet every segment of theirs is sampled
+  // again, which costs more than marching them whole (the default demo: 64 against 50 ms a step).
   const uint64_t pixel_limit = static_cast<uint64_t>(s.options.reuse_limit * double(volume_pixels));
-  const bool coherent = !same || dirty_pixels <= pixel_limit;
+  const auto block_pixels = [&](const DirtyRegion& region) {
+    std::vector<uint8_t> pixels(size_t{width} * height, 0);
+    region.mark_block_pixels(p.geometry, width, pixels);
+    return static_cast<uint64_t>(std::count(pixels.begin(), pixels.end(), 1));
+  };
+  const bool coherent = !same || dirty_pixels == 0 || block_pixels(dirty) <= pixel_limit;
   bool use_partials = s.options.partials && (coherent || !s.options.reuse);
   // A frame that renders afresh keeps partials only for the next one; when playback says that
   // frame will be cast again mostly or wholly anyway (expect_next), keeping them is lost work.
@@ -507,9 +515,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
       // An estimate (the next frame's cells are not classified yet): near its changed voxels.
       DirtyRegion next_dirty;
       next_dirty.build(next->changed, {}, dims, edge);
-      std::vector<uint8_t> next_pixel(dirty_pixel.size(), 0);
-      next_dirty.mark_pixels(p.geometry, width, next_pixel);
-      next_coherent = static_cast<uint64_t>(std::count(next_pixel.begin(), next_pixel.end(), 1)) <= pixel_limit;
+      next_coherent = block_pixels(next_dirty) <= pixel_limit;
     }
     use_partials = next_coherent;
   }

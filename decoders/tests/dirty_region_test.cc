@@ -83,7 +83,8 @@ TEST(DirtyRegion, AllMarksEverything) {
 }
 
 // Every pixel with a sample that reads a changed voxel (by brute force over its samples) is
-// among the marked pixels, for orthographic and perspective views.
+// among the marked pixels, for orthographic and perspective views, and so among those whose rays
+// cross a block with a region.
 TEST(DirtyRegion, MarkedPixelsHoldEveryRayThatReadsAChange) {
   v4d::VolumeInfo info;
   info.dims = {40, 36, 24};
@@ -123,6 +124,15 @@ TEST(DirtyRegion, MarkedPixelsHoldEveryRayThatReadsAChange) {
       }
     EXPECT_GT(reading, 0u);
     EXPECT_LT(std::count(marked.begin(), marked.end(), 1), static_cast<long>(marked.size() / 2));
+    // The pixels through blocks with a region (what decides whether reuse pays) hold them all.
+    std::vector<uint8_t> through_blocks(marked.size(), 0);
+    dirty.mark_block_pixels(*geometry, camera.width, through_blocks);
+    for (size_t i = 0; i < marked.size(); ++i) {
+      if (marked[i]) {
+        EXPECT_TRUE(through_blocks[i]) << "pixel " << i;
+      }
+    }
+    EXPECT_GT(std::count(through_blocks.begin(), through_blocks.end(), 1), std::count(marked.begin(), marked.end(), 1));
   }
 }
 

@@ -406,12 +406,20 @@ TEST(RayCaster, BlockWisePacketsEqualPixelByPixel) {
 }
 
 // Noise everywhere changes every ray: reuse would lose, so the renderer marches whole rays.
+// Noise changes every voxel of the abdomen, and every voxel inside the vessels phantom's head
+// (whose background stays 0): there the changes hug the head, whose rays are fewer than
+// reuse_limit of the volume's pixels, yet every segment of theirs would be sampled again. Both
+// fall back to whole rays. ERT off: whole rays then equal block-wise rays within rounding (with
+// it, they stop at other samples, within its bound).
 TEST(RayCaster, LowCoherenceFallsBackToWholeRays) {
-  auto source = dense_brick_source(phantom(v4d::PhantomKind::kAbdomen, {40, 40, 20}, 4));
-  RenderSettings s = settings_for("mri-soft", 0, 4095, 48);
-  const PlaybackCount count = expect_reuse_equals_fresh(*source, s, RayCasterOptions{}.reuse_limit);
-  EXPECT_EQ(count.whole_ray_frames, 3u);
-  EXPECT_EQ(count.reused_frames, 0u);
+  for (const v4d::PhantomKind kind : {v4d::PhantomKind::kAbdomen, v4d::PhantomKind::kVessels}) {
+    auto source = dense_brick_source(phantom(kind, {96, 96, 48}, 4));
+    RenderSettings s = settings_for("mri-soft", 0, 4095, 48);
+    s.ert_threshold = 1.0;
+    const PlaybackCount count = expect_reuse_equals_fresh(*source, s, RayCasterOptions{}.reuse_limit);
+    EXPECT_EQ(count.whole_ray_frames, 3u) << int(kind);
+    EXPECT_EQ(count.reused_frames, 0u) << int(kind);
+  }
 }
 
 TEST(RayCaster, ChangedSettingsInvalidateTheKeptPartials) {

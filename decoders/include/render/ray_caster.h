@@ -9,12 +9,14 @@
 // RayCaster renders brick frames block-wise: the volume is cut into render blocks (32³ by default),
 // each ray into the runs of samples each block owns, and each run is composited on its own into a
 // partial pixel, then the partials front to back (the *over* operator, thesis eq. 2.7). Runs inside
-// regions of one value are composited in closed form (eq. 3.5, 3.6). Between frames of one playback
-// (same settings, frame.all_changed false) it keeps the partials and recomputes only the runs that
-// pass within the stencil's reach of a changed voxel or through a cell whose class or closed-form
-// value changed (src/dirty_region.h): the image is bit-identical to rendering the frame afresh. When more than reuse_limit (60 %) of the pixels
-// would have to be cast again, reuse costs more than it saves: the frame is rendered by marching whole
-// rays (equal within rounding) and reuse resumes after a frame that changes less. A frame rendered
+// regions of one value are composited in closed form (eq. 3.5, 3.6). Between frames of one
+// playback (same settings, frame.all_changed false) it keeps the partials and recomputes only the
+// runs that pass within the stencil's reach of a changed voxel or through a cell whose class or
+// closed-form value changed (src/dirty_region.h): the image is bit-identical to rendering the
+// frame afresh. When more than reuse_limit (60 %) of the pixels the volume covers cross a block
+// with a change, reuse costs more than it saves: the frame is rendered by marching whole rays
+// (equal within rounding with ERT off; with ERT, whole and block-wise rays stop at different
+// samples, within its bound) and reuse resumes after a frame that changes less. A frame rendered
 // afresh keeps partials only for the next one: told by playback that the next will be cast again
 // beyond that share (expect_next), it marches whole rays and keeps none.
 //
@@ -44,8 +46,8 @@ struct RayCasterOptions {
   bool partials = true;
   bool reuse = true;         // keep partial images between frames
   bool closed_form = true;   // composite runs through constant regions in closed form
-  // Reuse only while at most this share of the pixels the volume covers must be cast again
-  // (above it, whole rays are faster); 1 = always reuse.
+  // Reuse only while at most this share of the pixels the volume covers have rays through a
+  // block with a change (above it, whole rays are faster); 1 = always reuse.
   double reuse_limit = 0.6;
   // Four neighbouring pixels are cast together in SSE lanes (whole rays, and block-wise pixels
   // cast again) where the settings allow it: composite mode, no gradient-dependent opacity.
