@@ -93,7 +93,8 @@ void DirtyRegion::build(const std::vector<VoxelBox>& changed, const std::vector<
   }
 
   // Each region goes to every block whose samples (its points, within rounding) it can hold.
-  const v4d::Dims blocks{count_along(dims.x, edge), count_along(dims.y, edge), count_along(dims.z, edge)};
+  blocks_ = {count_along(dims.x, edge), count_along(dims.y, edge), count_along(dims.z, edge)};
+  const v4d::Dims& blocks = blocks_;
   const uint32_t count[3] = {blocks.x, blocks.y, blocks.z};
   const auto block_range = [&](const Box& b, int a) {
     const auto at = [&](float p) { return std::clamp<int64_t>(static_cast<int64_t>(std::floor((p + 0.5f) / float(edge))), 0, count[a] - 1); };
@@ -177,10 +178,9 @@ void DirtyRegion::mark_block_pixels(const RayGeometry& geometry, uint32_t width,
     std::fill(pixels.begin(), pixels.end(), 1);
     return;
   }
-  const v4d::Dims blocks{(dims_.x + edge_ - 1) / edge_, (dims_.y + edge_ - 1) / edge_, (dims_.z + edge_ - 1) / edge_};
   for (uint64_t b = 0; b + 1 < begin_.size(); ++b) {
     if (!block_dirty(b)) continue;
-    const uint64_t c[3] = {b % blocks.x, (b / blocks.x) % blocks.y, b / (uint64_t{blocks.x} * blocks.y)};
+    const uint64_t c[3] = {b % blocks_.x, (b / blocks_.x) % blocks_.y, b / (uint64_t{blocks_.x} * blocks_.y)};
     double lo[3], hi[3];
     for (int a = 0; a < 3; ++a) lo[a] = double(c[a] * edge_) - 0.5, hi[a] = double((c[a] + 1) * edge_) - 0.5;
     mark_footprint(geometry, width, lo, hi, pixels);

@@ -5,11 +5,11 @@
 //
 // A sample is computed from the voxels within the stencil's reach of it, and taken, skipped or
 // composited in closed form by its min–max cell's class. So a sample can change only near a
-// changed voxel (within kReach) or inside a cell whose class or closed-form value changed, and a
-// segment none of whose samples lies in such a region composites exactly what it did in the
-// frame before: it is reused even inside a block that holds a change. A ray crossing a block
-// beside a thin vessel is cast again only where it passes the vessel, not wherever it crosses the
-// block.
+// changed voxel (within kStencilReach and a half) or inside a cell whose class or closed-form
+// value changed, and a segment none of whose samples lies in such a region composites exactly
+// what it did in the frame before: it is reused even inside a block that holds a change. A ray
+// crossing a block beside a thin vessel is cast again only where it passes the vessel, not
+// wherever it crosses the block.
 #ifndef RENDER_SRC_DIRTY_REGION_H_
 #define RENDER_SRC_DIRTY_REGION_H_
 
@@ -63,7 +63,7 @@ class DirtyRegion {
   void mark_footprint(const RayGeometry& geometry, uint32_t width, const double lo[3], const double hi[3], std::vector<uint8_t>& pixels) const;
 
   bool all_ = true;
-  v4d::Dims dims_{0, 0, 0};
+  v4d::Dims dims_{0, 0, 0}, blocks_{0, 0, 0};
   uint32_t edge_ = 0;
   std::vector<uint32_t> begin_;  // per block (+1): its entries in boxes_
   std::vector<Box> boxes_;       // by block: the regions its samples can fall in
