@@ -220,6 +220,9 @@ int run_render(int argc, char** argv) {
   ProgressBar bar("render");
   double total_render_ms = 0, first_render_ms = 0, total_decode_ms = 0;
   uint64_t pixels_cast = 0, samples = 0, shaded = 0;
+  // The first step's share on its own: it renders afresh, and an average over all steps would
+  // hide what a later step costs.
+  uint64_t first_pixels_cast = 0, first_samples = 0;
   render::RenderStats regular_stats;
   uint32_t done = 0;
   // Cycle times: from the start of playback (or the previous step's end) to each step's image,
@@ -241,6 +244,7 @@ int run_render(int argc, char** argv) {
       samples += caster->last_stats().samples;
       shaded += caster->last_stats().shaded_samples;
     }
+    if (done == 0) first_pixels_cast = pixels_cast, first_samples = samples;
     if (out) {
       V4D_ASSIGN_OR_RETURN(auto path, frame_path(*out, frame.step, range->count));
       if (done == 0 && path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
@@ -372,8 +376,16 @@ int run_render(int argc, char** argv) {
                  done > 1 ? (total_render_ms - first_render_ms) / (done - 1) : 0.0, total_decode_ms / done);
     std::fprintf(stderr, ", cycle %.1f ms/step (first %.1f ms, later %.1f ms)", total_cycle_ms / done, first_cycle_ms,
                  done > 1 ? (total_cycle_ms - first_cycle_ms) / (done - 1) : 0.0);
-    if (!regular && pixels_cast > 0) std::fprintf(stderr, ", %.0f%% of pixels re-cast", 100.0 * pixels_cast / pixels);
-    if (samples > 0) std::fprintf(stderr, ", %.2f M samples/step (%.2f M shaded)", samples / 1e6 / done, shaded / 1e6 / done);
+    const double step_pixels = double(settings.camera.width) * settings.camera.height;
+    if (!regular && pixels_cast > 0) {
+      std::fprintf(stderr, ", %.0f%% of pixels re-cast", 100.0 * pixels_cast / pixels);
+      if (done > 1) std::fprintf(stderr, " (later %.0f%%)", 100.0 * (pixels_cast - first_pixels_cast) / (step_pixels * (done - 1)));
+    }
+    if (samples > 0) {
+      std::fprintf(stderr, ", %.2f M samples/step", samples / 1e6 / done);
+      if (done > 1) std::fprintf(stderr, " (first %.2f M, later %.2f M)", first_samples / 1e6, (samples - first_samples) / 1e6 / (done - 1));
+      std::fprintf(stderr, ", %.2f M shaded/step", shaded / 1e6 / done);
+    }
     std::fprintf(stderr, "\n");
   }
   return kExitOk;
