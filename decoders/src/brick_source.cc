@@ -151,7 +151,20 @@ class MvdSource final : public SourceBase {
   }
   v4d::Status decode_next(v4d::Volume& volume, BrickFrame& frame, bool& tracked) override {
     V4D_ASSIGN_OR_RETURN(const mvd::StepFrame* step, reader_->next());
-    V4D_RETURN_IF_ERROR(reader_->reconstruct(volume));
+    // The source decodes into its two volumes in turn: `volume` holds the step before last,
+    // whose table is kept, so within a GOV only the blocks that differ since are rewritten.
+    Held* slot = nullptr;
+    for (Held& h : held_) {
+      if (h.volume == &volume) slot = &h;
+    }
+    const bool have = slot != nullptr;
+    if (!slot) slot = held_[0].volume ? &held_[1] : &held_[0];
+    Held& held = *slot;
+    held.volume = nullptr;  // until the reconstruct below succeeds
+    V4D_RETURN_IF_ERROR(have ? reader_->reconstruct_over(volume, held.table, held.gov) : reader_->reconstruct(volume));
+    held.volume = &volume;
+    held.gov = step->gov;
+    held.table.assign(step->table.begin(), step->table.end());
     frame.step = step->step;
     frame.background = 0;
     // Within a GOV the table says which blocks changed; a new GOV renumbers its KeyBlocks.
@@ -171,8 +184,15 @@ class MvdSource final : public SourceBase {
   }
 
  private:
+  // What each of SourceBase's volumes holds: the step reconstructed into it last.
+  struct Held {
+    const v4d::Volume* volume = nullptr;
+    uint32_t gov = 0;
+    std::vector<uint32_t> table;
+  };
   std::unique_ptr<mvd::Reader> reader_;
   uint32_t last_gov_ = UINT32_MAX;
+  Held held_[2];
 };
 
 class DlloSource final : public SourceBase {

@@ -430,11 +430,16 @@ inline void copy_row(uint8_t* dst, const uint8_t* src, size_t n) {
 }
 }  // namespace
 
-Status Reader::reconstruct(v4d::Volume& out) const {
+Status Reader::reconstruct(v4d::Volume& out) const { return reconstruct_over(out, {}, 0); }
+
+Status Reader::reconstruct_over(v4d::Volume& out, std::span<const uint32_t> held, uint32_t held_gov) const {
   const State& s = *state_;
   V4D_RETURN_ERROR_IF(!s.have_frame || s.gov < 0, ErrorCode::kInvalidArgument, "no step decoded yet");
   const v4d::VolumeInfo& info = s.info.volume;
-  out.reshape(info.dims, info.type);
+  // KeyBlock indices name the same voxels only within one GOV (spec/mvd.md: numbered per GOV).
+  const bool over = out.dims() == info.dims && out.type() == info.type && held.size() == s.grid->block_count() &&
+                    held_gov == static_cast<uint64_t>(s.gov);
+  if (!over) out.reshape(info.dims, info.type);
   const size_t vs = s.voxel_size;
   uint8_t* dst = out.bytes().data();
   const v4d::Dims d = info.dims;
@@ -467,7 +472,9 @@ Status Reader::reconstruct(v4d::Volume& out) const {
   // One thread: the copy is bound by memory, not by the core, and rows of KeyBlocks decoded on
   // the other core would cross between the cores' caches. Measured on 2 cores: 18 % faster
   // decoding of a 128×96×24 series than with the thread pool, and no slower at 256×256×64.
-  for (size_t b = 0; b < s.grid->block_count(); ++b) copy_block(b);
+  for (size_t b = 0; b < s.grid->block_count(); ++b) {
+    if (!over || held[b] != s.table[b]) copy_block(b);
+  }
   return v4d::ok_status();
 }
 

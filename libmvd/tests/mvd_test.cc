@@ -230,6 +230,69 @@ TEST(Mvd, given_random_seeks_expect_the_same_steps_as_a_linear_decode) {
   EXPECT_EQ(reader->seek(11).code(), ErrorCode::kNotFound);
 }
 
+// Two volumes decoded into in turn, each holding the step before last, as a streaming renderer
+// keeps them: rewriting only the blocks whose KeyBlock differs gives reconstruct()'s bytes, within
+// a GOV and across GOV boundaries (where it must rewrite everything), also after a seek back.
+TEST(Mvd, given_a_volume_holding_an_earlier_step_expect_reconstruct_over_to_equal_reconstruct) {
+  const auto steps = phantom_steps(v4d::PhantomKind::kVessels, VoxelType::kU16, {32, 32, 16}, 11, 0.0);
+  auto seq = as_sequence(steps);
+  auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kMaxAbs, 20, {8, 8, 8}, 4));
+  ASSERT_TRUE(bytes.ok());
+  auto reader = open_bytes(*bytes);
+  auto linear = decode_all(*open_bytes(*bytes));
+  ASSERT_EQ(linear.size(), steps.size());
+  struct Held {
+    Volume volume;
+    std::vector<uint32_t> table;
+    uint32_t gov = UINT32_MAX;
+  } held[2];
+  uint32_t skipped = 0;
+  const auto decode_into = [&](Held& h) {
+    auto frame = reader->next();
+    ASSERT_TRUE(frame.ok());
+    // A voxel of a block whose KeyBlock is the same as the held step's is not written again:
+    // marked here, it stays marked (then it is put back); any other block is rewritten whole.
+    std::vector<uint8_t> same(reader->block_count(), 0);
+    if (h.gov == (*frame)->gov) {
+      for (uint64_t b = 0; b < same.size(); ++b) same[b] = h.table[b] == (*frame)->table[b];
+    }
+    constexpr uint16_t kMark = 7777;
+    const auto corner = [&](Volume& v, uint64_t b) -> uint16_t& {
+      const Dims o = reader->block_origin(b);
+      return v.voxels<uint16_t>()[v.index(o.x, o.y, o.z)];
+    };
+    if (h.volume.voxel_count() != 0) {
+      for (uint64_t b = 0; b < same.size(); ++b) corner(h.volume, b) = kMark;
+    }
+    ASSERT_TRUE(reader->reconstruct_over(h.volume, h.table, h.gov).ok());
+    Volume want = linear[(*frame)->step];
+    for (uint64_t b = 0; b < same.size(); ++b) {
+      EXPECT_EQ(corner(h.volume, b), same[b] ? kMark : corner(want, b)) << "block " << b;
+      skipped += same[b];
+      corner(h.volume, b) = corner(want, b);
+    }
+    EXPECT_TRUE(h.volume == linear[(*frame)->step]) << "step " << (*frame)->step;
+    h.table.assign((*frame)->table.begin(), (*frame)->table.end());
+    h.gov = (*frame)->gov;
+  };
+  for (uint32_t t = 0; t < steps.size(); ++t) decode_into(held[t % 2]);
+  EXPECT_GT(skipped, 0u);
+  // Back to a step of the first GOV: both volumes now hold steps of the last one.
+  ASSERT_TRUE(reader->seek(1).ok());
+  decode_into(held[0]);
+  decode_into(held[1]);
+  // A table of the wrong size, or a volume of other dims, is not taken for this file's.
+  ASSERT_TRUE(reader->seek(2).ok());
+  ASSERT_TRUE(reader->next().ok());
+  Volume v = steps[0];
+  const std::vector<uint32_t> short_table(3, 0);
+  ASSERT_TRUE(reader->reconstruct_over(v, short_table, 0).ok());
+  EXPECT_TRUE(v == linear[2]);
+  Volume other(Dims{4, 4, 4}, VoxelType::kU16);
+  ASSERT_TRUE(reader->reconstruct_over(other, held[0].table, 0).ok());
+  EXPECT_TRUE(other == linear[2]);
+}
+
 TEST(Mvd, given_block_api_expect_changed_flags_and_keyblock_views_consistent) {
   const auto steps = phantom_steps(v4d::PhantomKind::kVessels, VoxelType::kU16, {32, 32, 16}, 4, 0.0);
   auto seq = as_sequence(steps);

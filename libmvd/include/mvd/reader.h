@@ -113,6 +113,13 @@ class Reader {
   v4d::Result<KeyBlockView> keyblock(uint32_t index) const;
   // The dense volume of the step last returned by next().
   v4d::Status reconstruct(v4d::Volume& out) const;
+  // The same, where `out` already holds the volume of an earlier step of this step's GOV whose
+  // table was `held` (that step's StepFrame::table, copied): only the locations whose KeyBlock
+  // differs are written, and the result is byte for byte reconstruct()'s. A streaming renderer
+  // that keeps two volumes (decoding one while it renders the other) rewrites a few blocks per
+  // step instead of the whole volume. Where `out` is not of this file's dims and type, `held` is
+  // not one entry per location, or held_gov is not this step's GOV, it is reconstruct().
+  v4d::Status reconstruct_over(v4d::Volume& out, std::span<const uint32_t> held, uint32_t held_gov) const;
 
   size_t live_keyblocks() const;  // KeyBlocks held now
   uint64_t live_bytes() const;    // bytes of their voxels
