@@ -32,6 +32,7 @@ v4d::Status play(BrickSource& source, Renderer& renderer, const RenderSettings& 
   // validity (brick_source.h).
   std::optional<v4d::Result<const BrickFrame*>> ahead;
   const bool lookahead = count > 1 && renderer.wants_lookahead();
+  v4d::ImageRgbaF image;  // every step renders into this memory (Renderer::render_into)
   for (uint32_t i = 0; i < count; ++i) {
     PlaybackTiming timing;
     auto start = std::chrono::steady_clock::now();
@@ -48,13 +49,13 @@ v4d::Status play(BrickSource& source, Renderer& renderer, const RenderSettings& 
       pending = overlap_decoding ? std::async(std::launch::async, decode_beside) : std::async(std::launch::deferred, decode);
     }
     start = std::chrono::steady_clock::now();
-    auto image = renderer.render(**frame, settings);
+    auto rendered = renderer.render_into(**frame, settings, image);
     timing.render_ms = ms_since(start);
-    if (!image.ok()) {
+    if (!rendered.ok()) {
       if (pending.valid()) pending.wait();
-      return image.status();
+      return rendered;
     }
-    auto status = sink(**frame, *image, timing);
+    auto status = sink(**frame, image, timing);
     if (!status.ok()) {
       if (pending.valid()) pending.wait();
       return status;

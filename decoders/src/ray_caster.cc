@@ -411,6 +411,17 @@ struct PacketSegments {
 }  // namespace
 
 v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const RenderSettings& settings) {
+  V4D_ASSIGN_OR_RETURN(const v4d::ImageRgbaF* image, render_kept(frame, settings));
+  return *image;
+}
+
+v4d::Status RayCaster::render_into(const BrickFrame& frame, const RenderSettings& settings, v4d::ImageRgbaF& out) {
+  V4D_ASSIGN_OR_RETURN(const v4d::ImageRgbaF* image, render_kept(frame, settings));
+  out = *image;  // into out's memory where it is large enough
+  return v4d::Status();
+}
+
+v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& frame, const RenderSettings& settings) {
   State& s = *state_;
   const std::optional<NextFrame> next = std::exchange(s.next, std::nullopt);
   const uint32_t edge = s.options.block_edge;
@@ -529,7 +540,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
     s.stats.pixels_rendered = dirty_pixel.size();
     s.stats.whole_rays = s.options.partials;
     s.keep(settings, frame);
-    return s.image;
+    return &s.image;
   }
   if (!incremental) {
     dirty.set_all(blocks.voxel_count());
@@ -652,7 +663,7 @@ v4d::Result<v4d::ImageRgbaF> RayCaster::render(const BrickFrame& frame, const Re
   s.stats.reused = incremental;
   s.keep(settings, frame);
   s.partials_valid = true;
-  return s.image;
+  return &s.image;
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -23,6 +23,11 @@ Registry& registry() {
 
 }  // namespace
 
+v4d::Status Renderer::render_into(const BrickFrame& frame, const RenderSettings& settings, v4d::ImageRgbaF& out) {
+  V4D_ASSIGN_OR_RETURN(out, render(frame, settings));
+  return v4d::Status();
+}
+
 BrickFrame dense_frame(const v4d::Volume& volume, const v4d::VolumeInfo& info) {
   BrickFrame frame;
   frame.info = &info;

@@ -157,5 +157,27 @@ TEST(Playback, CoherentFirstFrameKeepsPartialsForTheNext) {
   EXPECT_EQ(played.worst_reused, 0.0f);
 }
 
+// Every step goes into one image (Renderer::render_into): its memory is not allocated again
+// per step, and each step's pixels are the ray-caster's render() of it.
+TEST(Playback, RendersEveryStepIntoOneImage) {
+  auto source = phantom_source(v4d::PhantomKind::kVessels, {32, 32, 16}, 4, 0);
+  RayCaster caster, reference;
+  const RenderSettings s = small_settings("vessels");
+  std::vector<const float*> memory;
+  const auto status = play(*source, caster, s, 0, 4, [&](const BrickFrame& frame, const v4d::ImageRgbaF& image, const PlaybackTiming&) {
+    memory.push_back(image.pixels.data());
+    auto expected = reference.render(frame, s);
+    EXPECT_TRUE(expected.ok());
+    EXPECT_TRUE(image == *expected) << "step " << frame.step;
+    return v4d::Status();
+  });
+  ASSERT_TRUE(status.ok()) << status.to_string();
+  ASSERT_EQ(memory.size(), 4u);
+  for (const float* m : memory) EXPECT_EQ(m, memory[0]);
+  // A renderer with only render() plays through the default render_into.
+  RecordingRenderer plain(false);
+  EXPECT_EQ(played_steps(*source, plain, 0, 2), (std::vector<uint32_t>{0, 1}));
+}
+
 }  // namespace
 }  // namespace render

@@ -74,6 +74,8 @@ class RayCaster final : public Renderer {
   ~RayCaster() override;
   std::string_view name() const override { return "raycast"; }
   v4d::Result<v4d::ImageRgbaF> render(const BrickFrame& frame, const RenderSettings& settings) override;
+  // Copies the kept image into `out` (the caster keeps its own for the next frame's reuse).
+  v4d::Status render_into(const BrickFrame& frame, const RenderSettings& settings, v4d::ImageRgbaF& out) override;
   // Looks ahead when it keeps partials between frames: a first frame whose successor will be cast
   // again mostly anyway (above reuse_limit) marches whole rays and keeps nothing.
   bool wants_lookahead() const override;
@@ -83,6 +85,9 @@ class RayCaster final : public Renderer {
   void reset();
 
  private:
+  // Renders into the kept image and returns it.
+  v4d::Result<const v4d::ImageRgbaF*> render_kept(const BrickFrame& frame, const RenderSettings& settings);
+
   struct State;
   std::unique_ptr<State> state_;
 };

@@ -42,6 +42,10 @@ class Renderer {
   // Renders one step. A stateful renderer may reuse what it kept from the previous call when the
   // frame says what changed and the settings are the same.
   virtual v4d::Result<v4d::ImageRgbaF> render(const BrickFrame& frame, const RenderSettings& settings) = 0;
+  // The same into `out`, whose memory a renderer may reuse: 4D playback renders every step into
+  // one image, where a fresh image per step would be faulted in page by page (4 MiB at 512²).
+  // The default moves render()'s image into it.
+  virtual v4d::Status render_into(const BrickFrame& frame, const RenderSettings& settings, v4d::ImageRgbaF& out);
   // The dense path: one plain volume. The default wraps it in a frame with one brick.
   virtual v4d::Result<v4d::ImageRgbaF> render_volume(const v4d::Volume& volume, const v4d::VolumeInfo& info,
                                                      const RenderSettings& settings);
