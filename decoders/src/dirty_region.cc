@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "cell_grid.h"
+#include "float4.h"
 
 namespace render::internal {
 namespace {
@@ -35,7 +36,7 @@ std::optional<std::array<int64_t, 4>> footprint(const RayGeometry& g, const doub
 void DirtyRegion::set_all(uint64_t block_count) {
   all_ = true;
   begin_.assign(block_count + 1, 0);
-  boxes_.clear();
+  groups_.clear();
   regions_.clear();
 }
 
@@ -44,7 +45,7 @@ void DirtyRegion::build(const std::vector<VoxelBox>& changed, const std::vector<
   all_ = false;
   dims_ = dims;
   edge_ = edge;
-  boxes_.clear();
+  groups_.clear();
   regions_.clear();
   // Index space: voxel v owns the points [v − 0.5, v + 0.5) per axis (spec/rendering.md §1), and
   // a sample owned by v reads v − 2 .. v + 2 (kStencilReach; clamped to the volume, which the
@@ -109,13 +110,23 @@ void DirtyRegion::build(const std::vector<VoxelBox>& changed, const std::vector<
       for (uint32_t y = y0; y <= y1; ++y)
         for (uint32_t x = x0; x <= x1; ++x) visit((uint64_t{z} * blocks.y + y) * blocks.x + x);
   };
-  for (const Box& b : regions_) for_blocks(b, [&](uint64_t block) { ++begin_[block + 1]; });
-  for (size_t i = 1; i < begin_.size(); ++i) begin_[i] += begin_[i - 1];
-  boxes_.resize(begin_.back());
-  // Each block's entries fill from its begin, which moves to the next block's; then back.
-  for (const Box& b : regions_) for_blocks(b, [&](uint64_t block) { boxes_[begin_[block]++] = b; });
-  for (size_t i = begin_.size() - 1; i > 0; --i) begin_[i] = begin_[i - 1];
-  begin_[0] = 0;
+  // Per block, its boxes in groups of kGroup (the last one padded with boxes no segment meets).
+  std::vector<uint32_t>& filled = filled_;
+  filled.assign(blocks.voxel_count(), 0);
+  for (const Box& b : regions_) for_blocks(b, [&](uint64_t block) { ++filled[block]; });
+  for (size_t i = 0; i < filled.size(); ++i) begin_[i + 1] = begin_[i] + (filled[i] + kGroup - 1) / kGroup;
+  BoxGroup never;
+  for (int a = 0; a < 3; ++a)
+    for (int l = 0; l < kGroup; ++l) never.lo[a][l] = never.hi[a][l] = kNowhere;
+  groups_.assign(begin_.back(), never);
+  std::fill(filled.begin(), filled.end(), 0);
+  for (const Box& b : regions_) {
+    for_blocks(b, [&](uint64_t block) {
+      const uint32_t k = filled[block]++;
+      BoxGroup& g = groups_[begin_[block] + k / kGroup];
+      for (int a = 0; a < 3; ++a) g.lo[a][k % kGroup] = b.lo[a], g.hi[a][k % kGroup] = b.hi[a];
+    });
+  }
 }
 
 uint64_t DirtyRegion::dirty_blocks() const {
@@ -124,25 +135,41 @@ uint64_t DirtyRegion::dirty_blocks() const {
   return n;
 }
 
-// The segment p0–p1 against each box (slabs): samples lie on it, within rounding.
+// The segment p0–p1 against each box (slabs), a group of boxes at a time: samples lie on it,
+// within rounding. An axis along which the segment does not move (or by less than rounding could
+// matter: the boxes are grown by far more, kLineSlack) tests p0 against the slab; the others clip
+// the segment's parameter range [0, 1] by the slab's. Padding boxes lie at kNowhere, past every
+// segment, so they never meet one.
 bool DirtyRegion::crosses(uint32_t first, uint32_t last, const std::array<float, 3>& p0, const std::array<float, 3>& p1) const {
-  float d[3], inv[3];
-  for (int a = 0; a < 3; ++a) d[a] = p1[a] - p0[a], inv[a] = d[a] != 0 ? 1.0f / d[a] : 0.0f;
+  Float4 origin[3], inv[3];
+  bool moves[3];
+  for (int a = 0; a < 3; ++a) {
+    const float d = p1[a] - p0[a];
+    moves[a] = std::fabs(d) > 1e-20f;
+    origin[a] = Float4{} + p0[a];
+    inv[a] = Float4{} + (moves[a] ? 1.0f / d : 0.0f);
+  }
+  const Float4 zero{}, one = Float4{} + 1.0f;
   for (uint32_t i = first; i < last; ++i) {
-    const Box& b = boxes_[i];
-    float t0 = 0, t1 = 1;
-    bool hit = true;
-    for (int a = 0; a < 3 && hit; ++a) {
-      if (d[a] == 0) {
-        hit = p0[a] >= b.lo[a] && p0[a] <= b.hi[a];
+    const BoxGroup& g = groups_[i];
+    Float4 t0 = zero, t1 = one;
+    Int4 inside = ~Int4{};
+    for (int a = 0; a < 3; ++a) {
+      const Float4 lo = *reinterpret_cast<const Float4*>(g.lo[a]), hi = *reinterpret_cast<const Float4*>(g.hi[a]);
+      if (!moves[a]) {
+        inside &= (origin[a] >= lo) & (origin[a] <= hi);
         continue;
       }
-      float ta = (b.lo[a] - p0[a]) * inv[a], tb = (b.hi[a] - p0[a]) * inv[a];
-      if (ta > tb) std::swap(ta, tb);
-      t0 = std::max(t0, ta), t1 = std::min(t1, tb);
-      hit = t0 <= t1;
+      const Float4 ta = (lo - origin[a]) * inv[a], tb = (hi - origin[a]) * inv[a];
+      const Int4 swap = ta > tb;
+      const Float4 near = select4(swap, tb, ta), far = select4(swap, ta, tb);
+      t0 = select4(near > t0, near, t0);
+      t1 = select4(far < t1, far, t1);
     }
-    if (hit) return true;
+    inside &= t0 <= t1;
+    for (int l = 0; l < kGroup; ++l) {
+      if (inside[l]) return true;
+    }
   }
   return false;
 }

@@ -58,6 +58,12 @@ class DirtyRegion {
   struct Box {
     float lo[3], hi[3];
   };
+  // kGroup boxes, axis by axis, for crosses() to test together in SSE lanes.
+  static constexpr int kGroup = 4;
+  struct alignas(16) BoxGroup {
+    float lo[3][kGroup], hi[3][kGroup];
+  };
+  static constexpr float kNowhere = 1e30f;  // where padding boxes lie
   bool crosses(uint32_t first, uint32_t last, const std::array<float, 3>& p0, const std::array<float, 3>& p1) const;
   // Sets `pixels` in the footprint of the index-space box [lo, hi] clipped to the volume's domain.
   void mark_footprint(const RayGeometry& geometry, uint32_t width, const double lo[3], const double hi[3], std::vector<uint8_t>& pixels) const;
@@ -65,8 +71,9 @@ class DirtyRegion {
   bool all_ = true;
   v4d::Dims dims_{0, 0, 0}, blocks_{0, 0, 0};
   uint32_t edge_ = 0;
-  std::vector<uint32_t> begin_;  // per block (+1): its entries in boxes_
-  std::vector<Box> boxes_;       // by block: the regions its samples can fall in
+  std::vector<uint32_t> begin_;     // per block (+1): its groups in groups_
+  std::vector<BoxGroup> groups_;    // by block: the regions its samples can fall in
+  std::vector<uint32_t> filled_;    // build's count of boxes per block (kept for its memory)
   std::vector<Box> regions_;     // every region once (for the pixels)
   std::vector<VoxelBox> runs_;   // build's merged boxes (kept for their memory)
 };
