@@ -74,6 +74,35 @@ TEST(DirtyRegion, ACellWhoseClassChangedIsDirtyWhole) {
   });
 }
 
+// A block holding many regions tests them in groups (dirty_region.cc): each region counts,
+// wherever it falls among them, and the padding of the last group meets no segment.
+TEST(DirtyRegion, EveryRegionOfABlockCounts) {
+  const v4d::Dims dims{32, 32, 32};
+  // Seven changed voxels along the diagonal of block 0, 2 apart in z: seven regions, two groups.
+  std::vector<VoxelBox> changed;
+  for (uint32_t k = 0; k < 7; ++k) changed.push_back(VoxelBox{{3 + k, 3 + k, 1 + 2 * k}, {1, 1, 1}});
+  DirtyRegion dirty;
+  dirty.build(changed, {}, dims, 16);
+  for (uint32_t k = 0; k < 7; ++k) {
+    const float x = 3.0f + k, y = 3.0f + k;
+    // Along z beside voxel k only (2.4 from it in x; the others are ≥ 1 more away in x and y).
+    RayGeometry::Ray r{};
+    r.origin = {x + 2.4f, y - 2.4f, 0};
+    r.step = {0, 0, 1};
+    r.first = 0, r.last = 1000;
+    EXPECT_TRUE(dirty.segment_dirty(0, r, 0, 15)) << "region " << k;
+    r.origin = {x + 2.6f, y - 2.6f, 0};
+    EXPECT_FALSE(dirty.segment_dirty(0, r, 0, 15)) << "beside region " << k;
+    // A one-sample segment (no direction at all) inside region k, and one outside all of them.
+    r.origin = {x, y, 1.0f + 2 * k};
+    EXPECT_TRUE(dirty.segment_dirty(0, r, 0, 0)) << "at region " << k;
+  }
+  RayGeometry::Ray far{};
+  far.origin = {15, 0, 0}, far.step = {0.01f, 0.5f, 0.5f}, far.first = 0, far.last = 1000;
+  EXPECT_FALSE(dirty.segment_dirty(0, far, 0, 15));  // x = 15: at least 6 from every region
+  EXPECT_FALSE(dirty.segment_dirty(0, far, 0, 0));
+}
+
 TEST(DirtyRegion, AllMarksEverything) {
   DirtyRegion dirty;
   dirty.set_all(8);
