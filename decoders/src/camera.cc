@@ -123,6 +123,13 @@ std::optional<std::array<double, 2>> RayGeometry::project(const Vec3& p) const {
   return std::array<double, 2>{dot(r, right_) / depth / tan_step_ + half_w, half_h - dot(r, up_) / depth / tan_step_};
 }
 
+double RayGeometry::sample_index(const Vec3& p) const {
+  const Vec3 w = add(mat_apply(jac_, p), translation_);
+  if (camera_.projection == Projection::kOrthographic) return dot(sub(w, centre_), forward_) / delta_;
+  const Vec3 r = sub(w, eye_);
+  return std::sqrt(dot(r, r)) / delta_;
+}
+
 RayGeometry::Ray RayGeometry::ray(uint32_t x, uint32_t y) const {
   const double a = (x + 0.5 - camera_.width / 2.0), b = (camera_.height / 2.0 - y - 0.5);
   Vec3 origin_world, direction;

@@ -48,8 +48,12 @@ class DirtyRegion {
     if (first == last) return false;
     return crosses(first, last, RayGeometry::sample_point(ray, n0), RayGeometry::sample_point(ray, n1));
   }
-  // Sets dirty_pixel (width per row) for every pixel whose ray can cross a dirty region.
-  void mark_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& dirty_pixel) const;
+  // Sets dirty_pixel (width per row) for every pixel whose ray can cross a dirty region. With
+  // last_sample (one per pixel, filled with INT32_MIN by the caller), also raises each such
+  // pixel's entry to a sample index past which its ray meets no region: a segment that starts
+  // beyond it is clean, whatever block it is in.
+  void mark_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& dirty_pixel,
+                   std::vector<int32_t>* last_sample = nullptr) const;
   // The same for every pixel whose ray can cross a block with a region: what decides whether
   // reuse pays (ray_caster.cc).
   void mark_block_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& pixels) const;
@@ -66,7 +70,8 @@ class DirtyRegion {
   static constexpr float kNowhere = 1e30f;  // where padding boxes lie
   bool crosses(uint32_t first, uint32_t last, const std::array<float, 3>& p0, const std::array<float, 3>& p1) const;
   // Sets `pixels` in the footprint of the index-space box [lo, hi] clipped to the volume's domain.
-  void mark_footprint(const RayGeometry& geometry, uint32_t width, const double lo[3], const double hi[3], std::vector<uint8_t>& pixels) const;
+  void mark_footprint(const RayGeometry& geometry, uint32_t width, const double lo[3], const double hi[3], std::vector<uint8_t>& pixels,
+                      std::vector<int32_t>* last_sample) const;
 
   bool all_ = true;
   v4d::Dims dims_{0, 0, 0}, blocks_{0, 0, 0};

@@ -64,10 +64,11 @@ class PacketMarcher {
   // crosses render-block faces; each segment composites from empty into its partial (stopping
   // once the partial reaches ert), which `blocks` keeps, and the partials composite with the over
   // operator into acc[lane] (stopping once that reaches ert). `blocks` says for each segment where
-  // it ends and whether a kept partial stands for it:
-  //   Segment begin(int lane, int32_t n, uint32_t ordinal);  // {end, kept, partial}
+  // it ends, whether a kept partial stands for it, and its ordinal (the one asked for; a kept
+  // segment may skip ahead to a later one, when those between add nothing):
+  //   Segment begin(int lane, int32_t n, uint32_t ordinal);  // {end, kept, ordinal, partial}
   //   void emit(int lane, uint32_t ordinal, const Partial&);  // a segment that adds something
-  //   void reached(int lane, uint32_t segments);              // the ray is done
+  //   void reached(int lane, uint32_t segments, bool ended);  // the ray is done: at its end, or ERT
   template <class Blocks>
   void composite_segments(const RayGeometry::Ray* const rays[kLanes], float ert, Blocks& blocks, Partial acc[kLanes],
                           MarchCounters& count) const {
@@ -76,6 +77,7 @@ class PacketMarcher {
   struct Segment {
     int32_t end;       // the first sample past the segment
     bool kept;         // `partial` stands for the segment: nothing to sample
+    uint32_t ordinal;  // the segment's position along the ray
     Partial partial;
   };
 
@@ -122,7 +124,7 @@ class PacketMarcher {
       segment_end[l] = kSegments ? r.first : std::numeric_limits<int32_t>::max();
       if (live[l]) n = std::min(n, r.first);
       if constexpr (kSegments) {
-        if (!live[l]) blocks->reached(l, 0);
+        if (!live[l]) blocks->reached(l, 0, true);
       }
       ox[l] = r.origin[0], oy[l] = r.origin[1], oz[l] = r.origin[2];
       sx[l] = r.step[0], sy[l] = r.step[1], sz[l] = r.step[2];
@@ -171,12 +173,13 @@ class PacketMarcher {
                 segment_end[l] = segment.end;
                 break;
               }
+              ordinal[l] = segment.ordinal;
               opaque = close_segment(blocks, l, segment.partial);
               at = segment.end;
             }
             if (opaque || at > last[l]) {
               live[l] = false;
-              blocks->reached(l, ordinal[l]);
+              blocks->reached(l, ordinal[l], !opaque);
               continue;
             }
             in_segment[l] = true;

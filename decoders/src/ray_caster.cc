@@ -218,9 +218,14 @@ struct KeptSegment {
 };
 struct TileCache {
   std::vector<uint32_t> begin;        // per pixel (+1): its segments
-  std::vector<uint32_t> reached;      // per pixel: segments walked (ERT may stop early)
+  std::vector<uint32_t> reached;      // per pixel: segments walked (ERT may stop early), | kRayEnded
   std::vector<KeptSegment> segments;  // by pixel, then ordinal
 };
+// In TileCache::reached: the ray was walked to its end (not stopped by ERT), so that its kept
+// segments past the last one that can change are all there is (the tail, PacketSegments).
+constexpr uint32_t kRayEnded = 1u << 31;
+constexpr uint32_t reached_segments(uint32_t reached) { return reached & ~kRayEnded; }
+constexpr uint32_t reached_value(uint32_t segments, bool ended) { return segments | (ended ? kRayEnded : 0); }
 
 // The voxels, their type and geometry: what the kept grid and gradients were computed from.
 struct VolumeShape {
@@ -262,6 +267,7 @@ struct RayCaster::State {
   // new memory for them.
   DirtyRegion dirty;
   std::vector<uint8_t> cells_changed;
+  std::vector<int32_t> last_sample;  // per pixel (DirtyRegion::mark_pixels)
 
   // What the frame after the next one changes (expect_next), for that frame only.
   std::optional<NextFrame> next;
@@ -369,6 +375,18 @@ class BlockWalk {
   int64_t exit_[3] = {};
 };
 
+// A pixel's tail: once its ray has passed the last sample that can meet a dirty region
+// (DirtyRegion::mark_pixels' last_sample), every later segment is kept, and if the last frame
+// walked the ray to its end, the kept segments left in its list are all that those composite:
+// the others added nothing. They are closed from the list as they stand, in order, without
+// walking the blocks in between: the same operations on the same partials as walking them.
+// In a later 4D frame about half of the segments a dirty pixel walks lie past its last dirty one.
+struct Tail {
+  int32_t from = std::numeric_limits<int32_t>::max();  // segments that start here or later are clean
+  bool ended = false;                                  // the last frame walked the ray to its end
+  bool applies(int32_t n, uint32_t ordinal, uint32_t old_segments) const { return ended && n >= from && ordinal < old_segments; }
+};
+
 // What a packet of four re-cast pixels (tile-local indices local..local + 3) needs to walk its
 // segments: which blocks are dirty, the pixels' kept partials from the last frame, and where the
 // new ones go (PacketMarcher::composite_segments): `out`, per lane, emptied here (the caller keeps
@@ -377,26 +395,42 @@ template <class Packets>
 struct PacketSegments {
   static constexpr uint32_t kLanes = Packets::kLanes;
   PacketSegments(const RayGeometry::Ray* const* packet_rays, const TileCache& old_cache, bool have_old, uint32_t local,
-                 const DirtyRegion& dirty_region, const BlockLattice& block_lattice, std::vector<KeptSegment> (&lane_out)[kLanes])
+                 const DirtyRegion& dirty_region, const BlockLattice& block_lattice, const Tail (&lane_tails)[kLanes],
+                 std::vector<KeptSegment> (&lane_out)[kLanes])
       : old(old_cache), dirty(dirty_region), lattice(block_lattice), rays(packet_rays), out(lane_out) {
     for (uint32_t l = 0; l < kLanes; ++l) {
       out[l].clear();
       old_at[l] = have_old ? old.begin[local + l] : 0;
       old_end[l] = have_old ? old.begin[local + l + 1] : 0;
-      old_reached[l] = have_old ? old.reached[local + l] : 0;
+      old_reached[l] = have_old ? reached_segments(old.reached[local + l]) : 0;
+      tail[l] = lane_tails[l];
     }
   }
   // Called for a lane's segments in order, each at the sample where the one before ended.
   typename Packets::Segment begin(int l, int32_t n, uint32_t ordinal) {
+    if (in_tail[l] || tail[l].applies(n, ordinal, old_reached[l])) return tail_segment(l, n, ordinal);
     if (ordinal == 0) walk[l].start(*rays[l], n, lattice);
     const auto [block, end] = walk[l].next();
     while (old_at[l] < old_end[l] && old.segments[old_at[l]].ordinal < ordinal) ++old_at[l];
-    if (ordinal >= old_reached[l] || dirty.segment_dirty(block, *rays[l], n, end - 1)) return {end, false, {}};
+    if (ordinal >= old_reached[l] || dirty.segment_dirty(block, *rays[l], n, end - 1)) return {end, false, ordinal, {}};
     const bool found = old_at[l] < old_end[l] && old.segments[old_at[l]].ordinal == ordinal;
-    return {end, true, found ? old.segments[old_at[l]].partial : Partial{}};
+    return {end, true, ordinal, found ? old.segments[old_at[l]].partial : Partial{}};
   }
   void emit(int l, uint32_t ordinal, const Partial& part) { out[l].push_back({ordinal, part}); }
-  void reached(int l, uint32_t segments) { reached_count[l] = segments; }
+  void reached(int l, uint32_t segments, bool ended) {
+    // A tail closed to its end reached every segment the last frame did.
+    reached_count[l] = reached_value(in_tail[l] && ended ? old_reached[l] : segments, ended);
+  }
+
+  // The next kept segment of the tail: each but the last ends one sample on (a lane's segments
+  // each hold a sample, so the tail's fit before the ray's end), the last at the ray's end.
+  typename Packets::Segment tail_segment(int l, int32_t n, uint32_t ordinal) {
+    in_tail[l] = true;
+    while (old_at[l] < old_end[l] && old.segments[old_at[l]].ordinal < ordinal) ++old_at[l];
+    if (old_at[l] == old_end[l]) return {rays[l]->last + 1, true, ordinal, {}};  // nothing left adds
+    const KeptSegment& k = old.segments[old_at[l]++];
+    return {old_at[l] == old_end[l] ? rays[l]->last + 1 : n + 1, true, k.ordinal, k.partial};
+  }
 
   const TileCache& old;
   const DirtyRegion& dirty;
@@ -404,6 +438,8 @@ struct PacketSegments {
   const RayGeometry::Ray* const* rays;
   BlockWalk walk[kLanes];
   uint32_t old_at[kLanes], old_end[kLanes], old_reached[kLanes];
+  Tail tail[kLanes];
+  bool in_tail[kLanes] = {};
   std::vector<KeptSegment> (&out)[kLanes];
   uint32_t reached_count[kLanes] = {};
 };
@@ -493,7 +529,8 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
   const uint32_t tiles_x = (width + kTile - 1) / kTile;
 
   std::vector<uint8_t> dirty_pixel(size_t{width} * height, same ? 0 : 1);
-  if (same && s.stats.blocks_dirty > 0) dirty.mark_pixels(p.geometry, width, dirty_pixel);
+  s.last_sample.assign(dirty_pixel.size(), std::numeric_limits<int32_t>::min());
+  if (same && s.stats.blocks_dirty > 0) dirty.mark_pixels(p.geometry, width, dirty_pixel, &s.last_sample);
   const uint64_t dirty_pixels = static_cast<uint64_t>(std::count(dirty_pixel.begin(), dirty_pixel.end(), 1));
   // Measured against the pixels the volume covers, not the whole image.
   uint64_t volume_pixels = dirty_pixel.size();
@@ -554,6 +591,8 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
   std::vector<uint64_t> rendered(s.tiles.size(), 0);
   const BlockLattice lattice{edge, blocks, {int32_t(dims.x) - 1, int32_t(dims.y) - 1, int32_t(dims.z) - 1}};
   const RenderMode mode = settings.mode;
+  // Tails need the kept partials of a frame that composites (MIP keeps maxima, not partials).
+  const bool tails = incremental && mode == RenderMode::kComposite;
 
   v4d::visit_voxel_type(volume.type(), [&](auto tag) {
     using T = decltype(tag);
@@ -584,6 +623,15 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
       fresh.segments.reserve(old.segments.size());
       fresh.begin.push_back(0);
       const bool have_old = !old.begin.empty();
+      // A pixel's tail (Tail), where this frame reuses and composites.
+      const auto tail_of = [&](uint32_t px, uint32_t py, uint32_t at) {
+        Tail tail;
+        if (!tails || !have_old || !(old.reached[at] & kRayEnded)) return tail;
+        const int32_t last = s.last_sample[size_t{py} * width + px];
+        tail.from = last == std::numeric_limits<int32_t>::max() ? last : last + 1;
+        tail.ended = true;
+        return tail;
+      };
       std::vector<KeptSegment> lane_out[kLanes];  // a packet's new segments, per lane
       uint32_t local = 0;
       for (uint32_t y = y0; y < y1; ++y) {
@@ -594,7 +642,9 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
             RayGeometry::Ray rays[kLanes];
             const RayGeometry::Ray* lanes[kLanes];
             for (uint32_t l = 0; l < kLanes; ++l) rays[l] = p.geometry.ray(x + l, y), lanes[l] = &rays[l];
-            PacketSegments<Packets> segments(lanes, old, have_old, local, dirty, lattice, lane_out);
+            Tail lane_tails[kLanes];
+            for (uint32_t l = 0; l < kLanes; ++l) lane_tails[l] = tail_of(x + l, y, local + l);
+            PacketSegments<Packets> segments(lanes, old, have_old, local, dirty, lattice, lane_tails, lane_out);
             Partial acc[kLanes];
             packet_marcher.composite_segments(lanes, p.ert, segments, acc, count);
             for (uint32_t l = 0; l < kLanes; ++l) {
@@ -619,11 +669,29 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
           Partial acc = internal::empty_partial(mode);
           uint32_t old_at = have_old ? old.begin[local] : 0;
           const uint32_t old_end = have_old ? old.begin[local + 1] : 0;
-          const uint32_t old_reached = have_old ? old.reached[local] : 0;
+          const uint32_t old_reached = have_old ? reached_segments(old.reached[local]) : 0;
+          const Tail tail = tail_of(x, y, local);
           uint32_t ordinal = 0;
+          bool ended = true;  // walked to the ray's end, not stopped by ERT
           BlockWalk walk;
           if (ray.first <= ray.last) walk.start(ray, ray.first, lattice);
           for (int32_t n = ray.first; n <= ray.last; ++ordinal) {
+            if (tail.applies(n, ordinal, old_reached)) {
+              // The kept segments left in the list, as PacketSegments closes a tail.
+              while (old_at < old_end && old.segments[old_at].ordinal < ordinal) ++old_at;
+              ordinal = old_reached;
+              for (; old_at < old_end; ++old_at) {
+                const KeptSegment k = old.segments[old_at];
+                fresh.segments.push_back(k);
+                const float w = 1.0f - acc.a;
+                acc.r += w * k.partial.r, acc.g += w * k.partial.g, acc.b += w * k.partial.b, acc.a += w * k.partial.a;
+                if (acc.a >= p.ert) {
+                  ordinal = k.ordinal + 1, ended = false;
+                  break;
+                }
+              }
+              break;
+            }
             const auto [block, end] = walk.next();
             while (old_at < old_end && old.segments[old_at].ordinal < ordinal) ++old_at;
             Partial part = internal::empty_partial(mode);
@@ -643,12 +711,12 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
               const float w = 1.0f - acc.a;
               acc.r += w * part.r, acc.g += w * part.g, acc.b += w * part.b, acc.a += w * part.a;
               if (acc.a >= p.ert) {
-                ++ordinal;
+                ++ordinal, ended = false;
                 break;
               }
             }
           }
-          fresh.reached.push_back(ordinal);
+          fresh.reached.push_back(reached_value(ordinal, ended));
           fresh.begin.push_back(static_cast<uint32_t>(fresh.segments.size()));
           finish_pixel(p, mode, acc, ray.first <= ray.last, s.image.at(x, y));
         }

@@ -1,6 +1,7 @@
 #include "dirty_region.h"
 
 #include <cmath>
+#include <limits>
 
 #include <gtest/gtest.h>
 
@@ -113,7 +114,7 @@ TEST(DirtyRegion, AllMarksEverything) {
 
 // Every pixel with a sample that reads a changed voxel (by brute force over its samples) is
 // among the marked pixels, for orthographic and perspective views, and so among those whose rays
-// cross a block with a region.
+// cross a block with a region; its last_sample is at or past every such sample.
 TEST(DirtyRegion, MarkedPixelsHoldEveryRayThatReadsAChange) {
   v4d::VolumeInfo info;
   info.dims = {40, 36, 24};
@@ -128,13 +129,18 @@ TEST(DirtyRegion, MarkedPixelsHoldEveryRayThatReadsAChange) {
     DirtyRegion dirty;
     dirty.build(changed, {}, info.dims, 8);
     std::vector<uint8_t> marked(size_t{camera.width} * camera.height, 0);
-    dirty.mark_pixels(*geometry, camera.width, marked);
-    uint32_t reading = 0;
+    std::vector<int32_t> last_sample(marked.size(), std::numeric_limits<int32_t>::min());
+    dirty.mark_pixels(*geometry, camera.width, marked, &last_sample);
+    std::vector<uint8_t> marked_alone(marked.size(), 0);
+    dirty.mark_pixels(*geometry, camera.width, marked_alone);
+    EXPECT_EQ(marked, marked_alone);
+    uint32_t reading = 0, tails = 0;
     for (uint32_t y = 0; y < camera.height; ++y)
       for (uint32_t x = 0; x < camera.width; ++x) {
         const RayGeometry::Ray ray = geometry->ray(x, y);
         bool reads = false;
-        for (int32_t n = ray.first; n <= ray.last && !reads; ++n) {
+        int32_t last_read = std::numeric_limits<int32_t>::min();
+        for (int32_t n = ray.first; n <= ray.last; ++n) {
           const auto p = RayGeometry::sample_point(ray, n);
           for (const VoxelBox& b : changed) {
             const uint32_t o[3] = {b.origin.x, b.origin.y, b.origin.z}, e[3] = {b.extent.x, b.extent.y, b.extent.z};
@@ -144,14 +150,20 @@ TEST(DirtyRegion, MarkedPixelsHoldEveryRayThatReadsAChange) {
               near = near && owner >= int32_t(o[a]) - int32_t(kStencilReach) && owner <= int32_t(o[a] + e[a] - 1 + kStencilReach);
             }
             reads = reads || near;
+            if (near) last_read = n;
           }
         }
         reading += reads;
         if (reads) {
-          EXPECT_TRUE(marked[size_t{y} * camera.width + x]) << "pixel " << x << "," << y;
+          const size_t at = size_t{y} * camera.width + x;
+          EXPECT_TRUE(marked[at]) << "pixel " << x << "," << y;
+          // No sample past last_sample reads a change.
+          EXPECT_GE(last_sample[at], last_read) << "pixel " << x << "," << y;
+          tails += last_sample[at] < ray.last;
         }
       }
     EXPECT_GT(reading, 0u);
+    EXPECT_GT(tails, reading / 4);  // and rays go on past it: tails exist
     EXPECT_LT(std::count(marked.begin(), marked.end(), 1), static_cast<long>(marked.size() / 2));
     // The pixels through blocks with a region (what decides whether reuse pays) hold them all.
     std::vector<uint8_t> through_blocks(marked.size(), 0);

@@ -52,6 +52,10 @@ class RayGeometry {
   // Where index-space point p lands on the image, in continuous pixel coordinates (pixel (x, y)
   // covers [x, x + 1) × [y, y + 1)); nullopt when p is not in front of a perspective eye.
   std::optional<std::array<double, 2>> project(const Vec3& p) const;
+  // The ray parameter, in samples, at which a ray through index-space point p meets it:
+  // orthographic rays at p's depth from the image plane, perspective ones at its distance from
+  // the eye (exact arithmetic; sample points differ from it by float rounding).
+  double sample_index(const Vec3& p) const;
 
   // Index-space point of sample n of `ray`: the one expression every code path uses, so that
   // block-wise and monolithic rendering take bit-identical sample points.
