@@ -203,10 +203,35 @@ class DlloSource final : public SourceBase {
   uint32_t step_count() const override { return reader_->info().step_count; }
 
  protected:
-  v4d::Status seek_format(uint32_t t) override { return reader_->seek(t); }
+  v4d::Status seek_format(uint32_t t) override {
+    forget();
+    return reader_->seek(t);
+  }
   v4d::Status decode_next(v4d::Volume& volume, BrickFrame& frame, bool& tracked) override {
-    V4D_ASSIGN_OR_RETURN(const dllo::StepFrame* step, reader_->next());
-    V4D_RETURN_IF_ERROR(reader_->reconstruct(volume));
+    auto decoded = reader_->next();
+    if (!decoded.ok()) {
+      forget();
+      return decoded.status();
+    }
+    const dllo::StepFrame* step = *decoded;
+    // The source decodes into its two volumes in turn: `volume` holds the step before last. When
+    // that step and the two after it are one chain of deltas, only the octants the last two
+    // changed are rewritten.
+    const bool delta = step->kind == dllo::StepKind::kDelta;
+    const bool over = delta && previous_delta_ && held_ == &volume;
+    if (over) {
+      since_.assign(previous_changed_.begin(), previous_changed_.end());
+      since_.insert(since_.end(), step->changed.begin(), step->changed.end());
+    }
+    held_ = nullptr;  // until the reconstruct below succeeds
+    if (auto status = over ? reader_->reconstruct_over(volume, since_) : reader_->reconstruct(volume); !status.ok()) {
+      forget();
+      return status;
+    }
+    held_ = last_volume_;  // the other volume still holds the step decoded before this one
+    last_volume_ = &volume;
+    previous_delta_ = delta;
+    previous_changed_.assign(step->changed.begin(), step->changed.end());
     frame.step = step->step;
     frame.background = reader_->info().background;
     const dllo::Forest& forest = reader_->forest();
@@ -234,7 +259,15 @@ class DlloSource final : public SourceBase {
   }
 
  private:
+  void forget() { held_ = last_volume_ = nullptr, previous_delta_ = false; }
+
   std::unique_ptr<dllo::Reader> reader_;
+  // The volume the next decode should go into, when it holds the step before the last one
+  // decoded (held_), and the last decode's volume, whether it was a delta and what it changed.
+  const v4d::Volume* held_ = nullptr;
+  const v4d::Volume* last_volume_ = nullptr;
+  bool previous_delta_ = false;
+  std::vector<dllo::OctantKey> previous_changed_, since_;
 };
 
 class DenseSource final : public SourceBase {

@@ -287,6 +287,16 @@ Status Reader::reconstruct(v4d::Volume& out) const {
   return state_->tree->reconstruct(out);
 }
 
+Status Reader::reconstruct_over(v4d::Volume& out, std::span<const OctantKey> changed) const {
+  V4D_RETURN_ERROR_IF(!state_->have_step, ErrorCode::kInvalidArgument, "no step decoded yet");
+  const WorkingTree& tree = *state_->tree;
+  bool over = out.dims() == tree.forest().dims() && out.type() == tree.type();
+  for (size_t i = 0; i < changed.size() && over; ++i) over = tree.forest().contains(changed[i]);
+  if (!over) return tree.reconstruct(out);
+  tree.reconstruct_over(out, changed);
+  return v4d::ok_status();
+}
+
 v4d::Result<VerifyReport> verify(const std::filesystem::path& path, const ReaderOptions& options) {
   V4D_ASSIGN_OR_RETURN(auto reader, Reader::open(path, options));
   return v4d::verify_govs<VerifyReport>(*reader);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <iterator>
 #include <string>
 #include <utility>
 
@@ -100,6 +101,29 @@ v4d::Status WorkingTree::reconstruct(v4d::Volume& out) const {
   });
   for (const auto& [order, leaf] : leaves_) paint_leaf(forest_, leaf, out);
   return v4d::ok_status();
+}
+
+void WorkingTree::reconstruct_over(v4d::Volume& out, std::span<const OctantKey> changed) const {
+  for (const OctantKey& key : changed) {
+    const Box box = forest_.box(key);
+    v4d::visit_voxel_type(type_, [&](auto tag) {
+      using T = decltype(tag);
+      T* all = out.voxels<T>().data();
+      const T background = static_cast<T>(background_);
+      for_each_row(out.dims(), box, [&](uint64_t i) {
+        std::fill(all + i, all + i + box.extent.x, background);
+        return true;
+      });
+    });
+    const uint64_t o = forest_.order(key);
+    const auto inside = leaves_.lower_bound(o);
+    // A leaf before the node's first order that reaches into it covers it from above.
+    if (inside != leaves_.begin()) {
+      const auto& [order, leaf] = *std::prev(inside);
+      if (order + forest_.span(leaf.key.depth) > o) paint_leaf(forest_, leaf, out);
+    }
+    for (auto it = inside; it != leaves_.end() && it->first < o + forest_.span(key.depth); ++it) paint_leaf(forest_, it->second, out);
+  }
 }
 
 namespace {

@@ -1,6 +1,7 @@
 // DLLO files end to end: encoder → bytes → reader, bounds, seeking, damage, hostile bytes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -205,6 +206,89 @@ TEST(DlloFile, given_seek_expect_the_same_volumes_as_sequential_decoding) {
     ASSERT_TRUE(reader->reconstruct(v).ok());
     EXPECT_TRUE(v == sequential[t]) << "step " << t;
   }
+}
+
+// Two volumes decoded into in turn, each holding the step before last, as a streaming renderer
+// keeps them: within a chain of deltas, rewriting only the octants the last two steps changed
+// gives reconstruct()'s bytes, and leaves every other voxel untouched.
+TEST(DlloFile, given_a_volume_holding_the_step_before_last_expect_reconstruct_over_to_equal_reconstruct) {
+  // A textured box that moves across an empty background (the octants it leaves are removed,
+  // pseudo-empty), beside one that stays.
+  const Dims dims{48, 36, 20};
+  v4d::VolumeInfo info;
+  info.dims = dims;
+  info.type = VoxelType::kU16;
+  std::vector<Volume> steps;
+  for (uint32_t t = 0; t < 12; ++t) {
+    Volume v(dims, VoxelType::kU16);
+    auto x = v.voxels<uint16_t>();
+    for (uint32_t z = 2; z < 12; ++z)
+      for (uint32_t y = 4; y < 14; ++y) {
+        for (uint32_t i = 3 * t; i < 3 * t + 9; ++i) x[v.index(i, y, z)] = static_cast<uint16_t>(500 + 7 * i + 3 * y + z);
+        for (uint32_t i = 36; i < 44; ++i) x[v.index(i, y + 18, z)] = static_cast<uint16_t>(900 + i * y);
+      }
+    // An octant that is textured and changing, then (from step 8) one value: a coarse leaf then
+    // covers the fine octants the step before changed.
+    for (uint32_t z = 8; z < 16; ++z)
+      for (uint32_t y = 16; y < 24; ++y)
+        for (uint32_t i = 16; i < 24; ++i) x[v.index(i, y, z)] = static_cast<uint16_t>(t >= 8 ? 1000 : 1000 + (i * y + z * t) % 97);
+    steps.push_back(std::move(v));
+  }
+  auto seq = v4d::InMemorySequence::create(info, steps);
+  ASSERT_TRUE(seq.ok());
+  auto bytes = encode_to_memory(**seq, options_for(ErrorMode::kLossless, 0, 6));
+  ASSERT_TRUE(bytes.ok());
+  const auto sequential = decode_all(*open_bytes(*bytes));
+  ASSERT_EQ(sequential.size(), 12u);
+  auto reader = open_bytes(*bytes);
+  Volume held[2];
+  std::vector<OctantKey> previous;
+  bool previous_delta = false;
+  uint32_t over = 0, removals = 0;
+  for (uint32_t t = 0; t < 12; ++t) {
+    auto f = reader->next();
+    ASSERT_TRUE(f.ok());
+    Volume& v = held[t % 2];
+    const bool delta = (*f)->kind == StepKind::kDelta;
+    if (t >= 2 && delta && previous_delta) {
+      // In either order: this step's octants first or last (a leaf of this step may cover one of
+      // the last step's from above, and it must still be painted over the background).
+      std::vector<OctantKey> since = previous;
+      since.insert(t % 2 ? since.end() : since.begin(), (*f)->changed.begin(), (*f)->changed.end());
+      // Every voxel outside those octants is left as it was: a mark there stays.
+      std::vector<uint8_t> inside(v.voxel_count(), 0);
+      for (const OctantKey& key : since) {
+        for_each_row(v.dims(), reader->forest().box(key), [&](uint64_t i) {
+          std::fill_n(inside.begin() + static_cast<std::ptrdiff_t>(i), reader->forest().box(key).extent.x, 1);
+          return true;
+        });
+      }
+      const auto outside = std::find(inside.begin(), inside.end(), 0);
+      ASSERT_NE(outside, inside.end());
+      const size_t mark = static_cast<size_t>(outside - inside.begin());
+      v.voxels<uint16_t>()[mark] = 7777;
+      ASSERT_TRUE(reader->reconstruct_over(v, since).ok());
+      EXPECT_EQ(v.voxels<uint16_t>()[mark], 7777) << "step " << t;
+      v.voxels<uint16_t>()[mark] = sequential[t].voxels<uint16_t>()[mark];
+      ++over;
+      removals += (*f)->pseudo_empty;
+    } else {
+      ASSERT_TRUE(reader->reconstruct(v).ok());
+    }
+    EXPECT_TRUE(v == sequential[t]) << "step " << t;
+    previous.assign((*f)->changed.begin(), (*f)->changed.end());
+    previous_delta = delta;
+  }
+  EXPECT_GE(over, 4u);
+  EXPECT_GT(removals, 0u);  // pseudo-empty octants were rewritten to the background
+  // A volume of other dims, or a key outside the forest, is not taken for this file's.
+  Volume other(Dims{4, 4, 4}, VoxelType::kU16);
+  ASSERT_TRUE(reader->reconstruct_over(other, previous).ok());
+  EXPECT_TRUE(other == sequential[11]);
+  Volume again = sequential[0];
+  const OctantKey outside_forest{1000, 0, 0, 0, 0};  // no such root
+  ASSERT_TRUE(reader->reconstruct_over(again, std::span<const OctantKey>(&outside_forest, 1)).ok());
+  EXPECT_TRUE(again == sequential[11]);
 }
 
 TEST(DlloFile, given_tiny_leaves_on_a_volume_near_the_limit_expect_the_tree_refused_not_a_memory_bomb) {

@@ -144,5 +144,35 @@ TEST(WorkingTree, given_a_change_below_a_leaf_expect_the_leaf_split_around_it) {
   EXPECT_EQ(tree.leaves().size(), 7u + 7u) << "root → 7 children + 7 grandchildren";
 }
 
+// reconstruct_over rewrites the changed nodes in any order: here a homogeneous leaf put at a
+// node after a change below it covers that change's node from above, and rewriting the finer
+// node last must not leave its background there.
+TEST(WorkingTree, given_changes_in_either_order_expect_reconstruct_over_to_equal_reconstruct) {
+  auto f = Forest::make({8, 8, 8}, 3, 1);
+  WorkingTree tree(*f, VoxelType::kU8, 0);
+  Leaf root;
+  root.key = {0, 0, 0, 0, 0};
+  root.value = 9;
+  ASSERT_TRUE(tree.reset({root}).ok());
+  Volume held;
+  ASSERT_TRUE(tree.reconstruct(held).ok());
+  Change fine;  // a corner removed
+  fine.key = {0, 2, 3, 3, 3};
+  fine.pseudo_empty = true;
+  Change coarse;  // then its whole octant one value
+  coarse.key = {0, 1, 1, 1, 1};
+  coarse.leaf.key = coarse.key;
+  coarse.leaf.value = 5;
+  ASSERT_TRUE(tree.apply(fine).ok());
+  ASSERT_TRUE(tree.apply(coarse).ok());
+  Volume expected;
+  ASSERT_TRUE(tree.reconstruct(expected).ok());
+  for (const auto& keys : {std::vector<OctantKey>{fine.key, coarse.key}, std::vector<OctantKey>{coarse.key, fine.key}}) {
+    Volume v = held;
+    tree.reconstruct_over(v, keys);
+    EXPECT_TRUE(v == expected);
+  }
+}
+
 }  // namespace
 }  // namespace dllo

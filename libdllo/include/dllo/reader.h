@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <span>
 #include <memory>
 #include <vector>
 
@@ -78,6 +79,13 @@ class Reader {
   const std::map<uint64_t, Leaf>& leaves() const;
   // The dense volume of that step.
   v4d::Status reconstruct(v4d::Volume& out) const;
+  // The same, where `out` holds the volume of an earlier step of the same key frame's chain and
+  // `changed` names every octant replaced or removed since (the StepFrame::changed of each step
+  // after it, up to this one): only those octants are rewritten, and the result is byte for byte
+  // reconstruct()'s. A streaming renderer that keeps two volumes rewrites a few octants per step
+  // instead of the whole volume. Where `out` is not of the file's dims and type, or a key is not
+  // in the forest, it is reconstruct().
+  v4d::Status reconstruct_over(v4d::Volume& out, std::span<const OctantKey> changed) const;
 
  private:
   struct State;

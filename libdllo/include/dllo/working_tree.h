@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <map>
+#include <span>
 #include <vector>
 
 #include "dllo/forest.h"
@@ -45,6 +46,12 @@ class WorkingTree {
   // Leaves by Forest::order.
   const std::map<uint64_t, Leaf>& leaves() const { return leaves_; }
   v4d::Status reconstruct(v4d::Volume& out) const;
+  // Rewrites only the nodes `changed` in `out`, which holds the volume of an earlier state of
+  // this tree: every voxel that differs from it must lie in one of them (the changes applied
+  // since, in any order). Each node is filled with the background and painted with the leaves
+  // inside it and the one covering it from above. Precondition: out is of the forest's dims and
+  // the tree's type, and the forest contains every key.
+  void reconstruct_over(v4d::Volume& out, std::span<const OctantKey> changed) const;
   const Forest& forest() const { return forest_; }
   v4d::VoxelType type() const { return type_; }
   double background() const { return background_; }
