@@ -753,6 +753,13 @@ v4d::Result<v4d::ImageRgbaF> RegularRayCaster::render(const v4d::Volume& volume,
   return image;
 }
 
+v4d::Status RegularRayCaster::render_into(const v4d::Volume& volume, const v4d::VolumeInfo& info, const RenderSettings& settings,
+                                          v4d::ImageRgbaF& out, RenderStats* stats) {
+  V4D_RETURN_IF_ERROR(caster_.render_into(dense_frame(volume, info), settings, out));
+  if (stats) *stats = caster_.last_stats();
+  return v4d::Status();
+}
+
 v4d::Result<v4d::ImageRgbaF> render_fused(const v4d::Volume& first, const v4d::Volume& second, const v4d::VolumeInfo& info,
                                           const RenderSettings& settings, const Fusion& fusion, RenderStats* stats) {
   V4D_RETURN_IF_ERROR(check_volume(first, info));

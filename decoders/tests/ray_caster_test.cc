@@ -215,6 +215,28 @@ TEST(RayCaster, EarlyRayTerminationStaysWithinItsBound) {
   EXPECT_LE(max_channel_difference(*regular, *blockwise), 0.1f + 1e-5f);
 }
 
+// The regular baseline plays a series into one image: each step's pixels are render_regular's,
+// in the same memory.
+TEST(RayCaster, RegularRayCasterRendersEveryStepIntoOneImage) {
+  auto seq = phantom(v4d::PhantomKind::kVessels, {32, 32, 16}, 3);
+  const RenderSettings s = settings_for("vessels", 0, 4095);
+  RegularRayCaster regular;
+  v4d::ImageRgbaF image;
+  const float* memory = nullptr;
+  for (uint32_t t = 0; t < 3; ++t) {
+    v4d::Volume volume;
+    ASSERT_TRUE(seq->read_step(t, volume).ok());
+    RenderStats stats;
+    ASSERT_TRUE(regular.render_into(volume, seq->info(), s, image, &stats).ok());
+    auto alone = render_regular(volume, seq->info(), s);
+    ASSERT_TRUE(alone.ok());
+    EXPECT_TRUE(image == *alone) << "step " << t;
+    EXPECT_GT(stats.samples, 0u);
+    if (t == 0) memory = image.pixels.data();
+    EXPECT_EQ(image.pixels.data(), memory);
+  }
+}
+
 // 4D playback: reusing the partials of unchanged blocks gives the very same image as rendering
 // each frame afresh, and renders fewer pixels on a coherent series. Where too much changed the
 // renderer marches whole rays instead, equal within rounding.

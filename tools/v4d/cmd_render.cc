@@ -345,6 +345,7 @@ int run_render(int argc, char** argv) {
   } else if (regular) {
     // The baseline: every step decoded to a dense volume and ray cast whole, from scratch.
     render::RegularRayCaster regular_caster;
+    ImageRgbaF image;  // every step into this memory, as reuse's playback renders
     status = (*source)->seek(range->first);
     for (uint32_t i = 0; status.ok() && i < range->count; ++i) {
       auto start = std::chrono::steady_clock::now();
@@ -356,9 +357,9 @@ int run_render(int argc, char** argv) {
       render::PlaybackTiming timing;
       timing.decode_ms = ms_since(start);
       start = std::chrono::steady_clock::now();
-      auto image = regular_caster.render(*(*frame)->volume, info, settings, &regular_stats);
+      status = regular_caster.render_into(*(*frame)->volume, info, settings, image, &regular_stats);
       timing.render_ms = ms_since(start);
-      status = image.ok() ? sink(**frame, *image, timing) : image.status();
+      if (status.ok()) status = sink(**frame, image, timing);
     }
   } else {
     status = render::play(**source, *renderer, settings, range->first, range->count, sink);

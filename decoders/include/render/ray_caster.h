@@ -105,6 +105,10 @@ class RegularRayCaster {
   RegularRayCaster();
   v4d::Result<v4d::ImageRgbaF> render(const v4d::Volume& volume, const v4d::VolumeInfo& info, const RenderSettings& settings,
                                       RenderStats* stats = nullptr);
+  // The same into `out`, whose memory is reused (Renderer::render_into): a series played into one
+  // image is not faulted in afresh every step, as reuse's playback is not.
+  v4d::Status render_into(const v4d::Volume& volume, const v4d::VolumeInfo& info, const RenderSettings& settings,
+                          v4d::ImageRgbaF& out, RenderStats* stats = nullptr);
 
  private:
   RayCaster caster_;
