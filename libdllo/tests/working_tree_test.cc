@@ -124,13 +124,19 @@ TEST(WorkingTree, given_hostile_changes_expect_errors) {
   EXPECT_EQ(tree.reset({parent, child}).code(), v4d::ErrorCode::kCorrupt) << "overlapping octants";
 }
 
-TEST(WorkingTree, given_a_change_below_a_leaf_expect_the_leaf_split_around_it) {
+// An 8³ volume's working tree that is one leaf of value 9, background 0.
+WorkingTree one_leaf_tree() {
   auto f = Forest::make({8, 8, 8}, 3, 1);
   WorkingTree tree(*f, VoxelType::kU8, 0);
   Leaf root;
   root.key = {0, 0, 0, 0, 0};
   root.value = 9;
-  ASSERT_TRUE(tree.reset({root}).ok());
+  EXPECT_TRUE(tree.reset({root}).ok());
+  return tree;
+}
+
+TEST(WorkingTree, given_a_change_below_a_leaf_expect_the_leaf_split_around_it) {
+  WorkingTree tree = one_leaf_tree();
   Change c;
   c.key = {0, 2, 3, 3, 3};
   c.pseudo_empty = true;
@@ -148,12 +154,7 @@ TEST(WorkingTree, given_a_change_below_a_leaf_expect_the_leaf_split_around_it) {
 // node after a change below it covers that change's node from above, and rewriting the finer
 // node last must not leave its background there.
 TEST(WorkingTree, given_changes_in_either_order_expect_reconstruct_over_to_equal_reconstruct) {
-  auto f = Forest::make({8, 8, 8}, 3, 1);
-  WorkingTree tree(*f, VoxelType::kU8, 0);
-  Leaf root;
-  root.key = {0, 0, 0, 0, 0};
-  root.value = 9;
-  ASSERT_TRUE(tree.reset({root}).ok());
+  WorkingTree tree = one_leaf_tree();
   Volume held;
   ASSERT_TRUE(tree.reconstruct(held).ok());
   Change fine;  // a corner removed
