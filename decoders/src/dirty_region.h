@@ -76,11 +76,11 @@ class DirtyRegion {
   bool all_ = true;
   v4d::Dims dims_{0, 0, 0}, blocks_{0, 0, 0};
   uint32_t edge_ = 0;
-  std::vector<uint32_t> begin_;     // per block (+1): its groups in groups_
-  std::vector<BoxGroup> groups_;    // by block: the regions its samples can fall in
-  std::vector<uint32_t> filled_;    // build's count of boxes per block (kept for its memory)
-  std::vector<Box> regions_;     // every region once (for the pixels)
-  std::vector<VoxelBox> runs_;   // build's merged boxes (kept for their memory)
+  std::vector<uint32_t> begin_;   // per block (+1): its groups in groups_
+  std::vector<BoxGroup> groups_;  // by block: the regions its samples can fall in
+  std::vector<uint32_t> filled_;  // build's count of boxes per block (kept for its memory)
+  std::vector<Box> regions_;      // every region once (for the pixels)
+  std::vector<VoxelBox> runs_;    // build's merged boxes (kept for their memory)
 };
 
 }  // namespace render::internal

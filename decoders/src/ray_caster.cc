@@ -529,8 +529,10 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
   const uint32_t tiles_x = (width + kTile - 1) / kTile;
 
   std::vector<uint8_t> dirty_pixel(size_t{width} * height, same ? 0 : 1);
-  s.last_sample.assign(dirty_pixel.size(), std::numeric_limits<int32_t>::min());
-  if (same && s.stats.blocks_dirty > 0) dirty.mark_pixels(p.geometry, width, dirty_pixel, &s.last_sample);
+  if (same && s.stats.blocks_dirty > 0) {
+    s.last_sample.assign(dirty_pixel.size(), std::numeric_limits<int32_t>::min());  // read only for dirty pixels
+    dirty.mark_pixels(p.geometry, width, dirty_pixel, &s.last_sample);
+  }
   const uint64_t dirty_pixels = static_cast<uint64_t>(std::count(dirty_pixel.begin(), dirty_pixel.end(), 1));
   // Measured against the pixels the volume covers, not the whole image.
   uint64_t volume_pixels = dirty_pixel.size();
@@ -673,6 +675,12 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
           const Tail tail = tail_of(x, y, local);
           uint32_t ordinal = 0;
           bool ended = true;  // walked to the ray's end, not stopped by ERT
+          // Composites a segment's partial over acc; whether the ray is now opaque (ERT).
+          const auto over = [&](const Partial& part) {
+            const float w = 1.0f - acc.a;
+            acc.r += w * part.r, acc.g += w * part.g, acc.b += w * part.b, acc.a += w * part.a;
+            return acc.a >= p.ert;
+          };
           BlockWalk walk;
           if (ray.first <= ray.last) walk.start(ray, ray.first, lattice);
           for (int32_t n = ray.first; n <= ray.last; ++ordinal) {
@@ -683,9 +691,7 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
               for (; old_at < old_end; ++old_at) {
                 const KeptSegment k = old.segments[old_at];
                 fresh.segments.push_back(k);
-                const float w = 1.0f - acc.a;
-                acc.r += w * k.partial.r, acc.g += w * k.partial.g, acc.b += w * k.partial.b, acc.a += w * k.partial.a;
-                if (acc.a >= p.ert) {
+                if (over(k.partial)) {
                   ordinal = k.ordinal + 1, ended = false;
                   break;
                 }
@@ -707,13 +713,9 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
             n = end;
             if (mode == RenderMode::kMip) {
               acc.r = std::max(acc.r, part.r);
-            } else {
-              const float w = 1.0f - acc.a;
-              acc.r += w * part.r, acc.g += w * part.g, acc.b += w * part.b, acc.a += w * part.a;
-              if (acc.a >= p.ert) {
-                ++ordinal, ended = false;
-                break;
-              }
+            } else if (over(part)) {
+              ++ordinal, ended = false;
+              break;
             }
           }
           fresh.reached.push_back(reached_value(ordinal, ended));

@@ -8,8 +8,8 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
-#include <span>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "dllo/forest.h"
