@@ -24,15 +24,50 @@ v4d::Status GradientVolume::reset(const v4d::Volume& volume, const std::array<fl
     data_.reset(static_cast<Float4*>(memory));
     size_ = voxels;
   }
-  stale_.assign(pieces_.voxel_count(), 1);
+  state_.assign(pieces_.voxel_count(), kStale);
+  patch_.resize(pieces_.voxel_count());
+  patched_.clear();
   return v4d::Status();
 }
 
 v4d::Status GradientVolume::invalidate(const v4d::Volume& volume, const std::array<float, 9>& to_world,
                                        const std::vector<VoxelBox>& changed, uint64_t max_bytes) {
   if (volume.dims() != dims_ || size_ == 0 || to_world != to_world_) return reset(volume, to_world, max_bytes);
-  // A voxel's central difference reads its neighbours: the changed boxes grown by one voxel.
-  for (const VoxelBox& box : changed) mark_touched(box, 1, kPieceEdge, pieces_, stale_);
+  const uint32_t d[3] = {dims_.x, dims_.y, dims_.z};
+  for (const VoxelBox& box : changed) {
+    const uint32_t o[3] = {box.origin.x, box.origin.y, box.origin.z}, e[3] = {box.extent.x, box.extent.y, box.extent.z};
+    if (e[0] == 0 || e[1] == 0 || e[2] == 0) continue;
+    // The box grown by one voxel, within the volume: [lo, hi) per axis, and its pieces.
+    uint32_t lo[3], hi[3], p0[3], p1[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(o[a] > 0 ? o[a] - 1 : 0, d[a]);
+      hi[a] = static_cast<uint32_t>(std::min<uint64_t>(uint64_t{o[a]} + e[a] + 1, d[a]));
+      p0[a] = lo[a] / kPieceEdge;
+      p1[a] = hi[a] > lo[a] ? (hi[a] - 1) / kPieceEdge : 0;
+    }
+    if (hi[0] <= lo[0] || hi[1] <= lo[1] || hi[2] <= lo[2]) continue;
+    for (uint32_t pz = p0[2]; pz <= p1[2]; ++pz)
+      for (uint32_t py = p0[1]; py <= p1[1]; ++py)
+        for (uint32_t px = p0[0]; px <= p1[0]; ++px) {
+          const uint64_t i = (uint64_t{pz} * pieces_.y + py) * pieces_.x + px;
+          if (state_[i] == kStale) continue;  // computed whole when a sample can read it
+          const uint32_t p[3] = {px, py, pz};
+          uint32_t in_lo[3], in_hi[3];
+          for (int a = 0; a < 3; ++a) {
+            in_lo[a] = std::max(lo[a], p[a] * kPieceEdge);
+            in_hi[a] = std::min(hi[a], std::min(p[a] * kPieceEdge + kPieceEdge, d[a]));
+          }
+          Patch& patch = patch_[i];
+          if (state_[i] == kComputed) {
+            state_[i] = kPatched;
+            patched_.push_back(i);
+            patch = {{in_lo[0], in_lo[1], in_lo[2]}, {in_hi[0], in_hi[1], in_hi[2]}};
+          } else {  // the bounding box of both
+            patch.lo = {std::min(patch.lo.x, in_lo[0]), std::min(patch.lo.y, in_lo[1]), std::min(patch.lo.z, in_lo[2])};
+            patch.hi = {std::max(patch.hi.x, in_hi[0]), std::max(patch.hi.y, in_hi[1]), std::max(patch.hi.z, in_hi[2])};
+          }
+        }
+  }
   return v4d::Status();
 }
 
@@ -45,7 +80,7 @@ v4d::Status GradientVolume::build(const v4d::Volume& volume, const std::array<fl
 
 void GradientVolume::ensure(const v4d::Volume& volume, const std::vector<uint8_t>& cell_class, v4d::ThreadPool& pool) {
   // The sampled cells dilated by one piece along each axis in turn (x, then y, then z).
-  if (cell_class.size() != stale_.size()) return ensure_all(volume, pool);  // not on this lattice
+  if (cell_class.size() != state_.size()) return ensure_all(volume, pool);  // not on this lattice
   const v4d::Dims g = pieces_;
   std::vector<uint8_t> wanted(cell_class.size()), along(cell_class.size());
   for (size_t i = 0; i < cell_class.size(); ++i) wanted[i] = cell_class[i] == kSampleCell;
@@ -58,15 +93,39 @@ void GradientVolume::ensure(const v4d::Volume& volume, const std::vector<uint8_t
     }
     std::swap(wanted, along);
   }
+  apply_patches(volume, wanted, pool);
   compute(volume, wanted, pool);
 }
 
 void GradientVolume::ensure_all(const v4d::Volume& volume, v4d::ThreadPool& pool) {
-  compute(volume, std::vector<uint8_t>(stale_.size(), 1), pool);
+  const std::vector<uint8_t> all(state_.size(), 1);
+  apply_patches(volume, all, pool);
+  compute(volume, all, pool);
 }
 
 uint64_t GradientVolume::computed_pieces() const {
-  return static_cast<uint64_t>(std::count(stale_.begin(), stale_.end(), 0));
+  return static_cast<uint64_t>(state_.size() - std::count(state_.begin(), state_.end(), kStale));
+}
+
+// A patch that no sample of this frame can read is dropped and its piece goes stale: computing
+// it now could be wasted, and a stale piece is computed whole if a later frame samples it.
+void GradientVolume::apply_patches(const v4d::Volume& volume, const std::vector<uint8_t>& wanted, v4d::ThreadPool& pool) {
+  std::vector<uint64_t> now;
+  now.reserve(patched_.size());
+  for (uint64_t i : patched_) {
+    if (wanted[i]) {
+      now.push_back(i);
+    } else {
+      state_[i] = kStale;
+    }
+  }
+  patched_.clear();
+  pool.parallel_for(now.size(), [&](size_t k) {
+    const uint64_t i = now[k];
+    const Patch& patch = patch_[i];
+    for (uint32_t z = patch.lo.z; z < patch.hi.z; ++z) compute_rows(volume, z, patch.lo.y, patch.hi.y, patch.lo.x, patch.hi.x);
+    state_[i] = kComputed;
+  });
 }
 
 // One task per row of pieces (fixed y and z), computing its runs of wanted, stale pieces a voxel
@@ -77,7 +136,7 @@ void GradientVolume::compute(const v4d::Volume& volume, const std::vector<uint8_
   for (uint32_t r = 0; r < g.y * g.z; ++r) {
     for (uint32_t x = 0; x < g.x; ++x) {
       const uint64_t i = uint64_t{r} * g.x + x;
-      if (wanted[i] && stale_[i]) {
+      if (wanted[i] && state_[i] == kStale) {
         rows.push_back(r);
         break;
       }
@@ -89,12 +148,12 @@ void GradientVolume::compute(const v4d::Volume& volume, const std::vector<uint8_
     const uint32_t y0 = py * kPieceEdge, y1 = std::min(y0 + kPieceEdge, dims_.y);
     const uint32_t z0 = pz * kPieceEdge, z1 = std::min(z0 + kPieceEdge, dims_.z);
     for (uint32_t x = 0; x < g.x;) {
-      if (!(wanted[row + x] && stale_[row + x])) {
+      if (!(wanted[row + x] && state_[row + x] == kStale)) {
         ++x;
         continue;
       }
       uint32_t end = x;
-      while (end < g.x && wanted[row + end] && stale_[row + end]) stale_[row + end++] = 0;
+      while (end < g.x && wanted[row + end] && state_[row + end] == kStale) state_[row + end++] = kComputed;
       const uint32_t x0 = x * kPieceEdge, x1 = std::min(end * kPieceEdge, dims_.x);
       for (uint32_t z = z0; z < z1; ++z) compute_rows(volume, z, y0, y1, x0, x1);
       x = end;

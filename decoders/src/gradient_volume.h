@@ -34,15 +34,20 @@ class GradientVolume {
   // Sizes the volume for `volume` (allocating when its voxel count changes) and marks every piece
   // stale; kLimitExceeded above max_bytes (16 bytes per voxel). to_world: J⁻ᵀ, row-major.
   v4d::Status reset(const v4d::Volume& volume, const std::array<float, 9>& to_world, uint64_t max_bytes);
-  // After the voxels of `changed` changed: marks stale the pieces whose central differences read
-  // one of them (or resets, when the size or to_world differ).
+  // After the voxels of `changed` changed (or resets, when the size or to_world differ). A voxel's
+  // central difference reads its neighbours, so each box grown by one voxel is what must be
+  // computed again: a computed piece it overlaps is patched over that overlap by the next
+  // ensure (when a sample can read it then; otherwise it goes stale), not computed whole. An
+  // 8³ box of changes is 10³ voxels to compute again, not the 27 pieces (13,824 voxels) it
+  // touches.
   v4d::Status invalidate(const v4d::Volume& volume, const std::array<float, 9>& to_world, const std::vector<VoxelBox>& changed,
                          uint64_t max_bytes);
   // Computes the stale pieces a sample of a kSampleCell cell can read (the cell's piece and its
-  // neighbours: corners reach one voxel past the cell, and rounding one more). cell_class: per
-  // cell of the grid on the same lattice, x fastest.
+  // neighbours: corners reach one voxel past the cell, and rounding one more), and applies the
+  // pending patches of those pieces. cell_class: per cell of the grid on the same lattice, x
+  // fastest.
   void ensure(const v4d::Volume& volume, const std::vector<uint8_t>& cell_class, v4d::ThreadPool& pool);
-  // Computes every stale piece.
+  // Computes every stale piece and applies every pending patch.
   void ensure_all(const v4d::Volume& volume, v4d::ThreadPool& pool);
   // reset, then ensure_all.
   v4d::Status build(const v4d::Volume& volume, const std::array<float, 9>& to_world, v4d::ThreadPool& pool, uint64_t max_bytes);
@@ -53,12 +58,20 @@ class GradientVolume {
   uint64_t computed_pieces() const;
 
  private:
+  // Per piece: its state, and where it has a pending patch (kPatched) the voxels to compute again.
+  enum PieceState : uint8_t { kComputed = 0, kStale = 1, kPatched = 2 };
+  struct Patch {
+    v4d::Dims lo, hi;  // voxels [lo, hi) per axis, inside the piece
+  };
+  void apply_patches(const v4d::Volume& volume, const std::vector<uint8_t>& wanted, v4d::ThreadPool& pool);
   void compute(const v4d::Volume& volume, const std::vector<uint8_t>& wanted, v4d::ThreadPool& pool);
   void compute_rows(const v4d::Volume& volume, uint32_t z, uint32_t y0, uint32_t y1, uint32_t x0, uint32_t x1);
   v4d::Dims dims_{0, 0, 0};
   v4d::Dims pieces_{0, 0, 0};
   std::array<float, 9> to_world_{};
-  std::vector<uint8_t> stale_;  // per piece, x fastest: 1 = not computed for the current voxels
+  std::vector<uint8_t> state_;  // PieceState per piece, x fastest
+  std::vector<Patch> patch_;    // per piece, where kPatched
+  std::vector<uint64_t> patched_;  // the kPatched pieces, in the order they were first patched
   // Not a std::vector: no zeroing pass, and the allocation is kept while the volume size stays.
   // On huge pages (v4d/large_allocation.h).
   struct Free {

@@ -70,7 +70,7 @@ TEST(GradientVolume, ComputesWhatSampledCellsReadAndNothingFarFromThem) {
   expect_sampled_neighbourhoods_match(lazy, whole, volume.dims(), cls, cells);
 }
 
-TEST(GradientVolume, ChangedVoxelsMakeTheirPiecesStale) {
+TEST(GradientVolume, ChangedVoxelsMakeTheirPiecesStaleOnceEverythingChanged) {
   const v4d::Volume before = phantom_step(0), after = phantom_step(3);
   const v4d::Dims cells{5, 4, 3};
   v4d::ThreadPool pool(2);
@@ -79,16 +79,61 @@ TEST(GradientVolume, ChangedVoxelsMakeTheirPiecesStale) {
   ASSERT_TRUE(lazy.reset(before, kToWorld, uint64_t{1} << 30).ok());
   lazy.ensure(before, cls, pool);
   EXPECT_EQ(lazy.computed_pieces(), cells.voxel_count());
-  // Everything changed, announced as one box: every piece is recomputed from `after`.
+  // Everything changed, announced as one box: every piece is computed again from `after`.
   ASSERT_TRUE(lazy.invalidate(after, kToWorld, {VoxelBox{{0, 0, 0}, after.dims()}}, uint64_t{1} << 30).ok());
-  EXPECT_EQ(lazy.computed_pieces(), 0u);
   lazy.ensure(after, cls, pool);
   ASSERT_TRUE(whole.build(after, kToWorld, pool, uint64_t{1} << 30).ok());
   expect_sampled_neighbourhoods_match(lazy, whole, after.dims(), cls, cells);
-  // One voxel changed: the pieces holding a voxel within one of it go stale (voxels 7..9, 14..16,
-  // 15..17: pieces 0–1, 1–2, 1–2).
-  ASSERT_TRUE(lazy.invalidate(after, kToWorld, {VoxelBox{{8, 15, 16}, {1, 1, 1}}}, uint64_t{1} << 30).ok());
+}
+
+// Changes patch the computed pieces over the changed voxels grown by one (bit for bit what a
+// build of the new voxels holds), and only where this frame samples; a patch no sample reads
+// leaves its piece stale, to be computed whole when one does.
+TEST(GradientVolume, ChangedVoxelsArePatchedWhereSampledAndGoStaleElsewhere) {
+  const v4d::Volume before = phantom_step(0);
+  ASSERT_EQ(before.type(), v4d::VoxelType::kU16);
+  const v4d::Dims cells{5, 4, 3};
+  v4d::ThreadPool pool(2);
+  const std::vector<uint8_t> all(cells.voxel_count(), kSampleCell);
+  GradientVolume lazy, whole;
+  ASSERT_TRUE(lazy.reset(before, kToWorld, uint64_t{1} << 30).ok());
+  lazy.ensure(before, all, pool);
+
+  // One voxel inside a piece, and a box across piece faces near the far corner (dims 37×30×21).
+  v4d::Volume after = before;
+  auto set = [&](v4d::Volume& v, const VoxelBox& box, uint16_t value) {
+    auto voxels = v.voxels<uint16_t>();
+    for (uint32_t z = box.origin.z; z < box.origin.z + box.extent.z; ++z)
+      for (uint32_t y = box.origin.y; y < box.origin.y + box.extent.y; ++y)
+        for (uint32_t x = box.origin.x; x < box.origin.x + box.extent.x; ++x)
+          voxels[(uint64_t{z} * v.dims().y + y) * v.dims().x + x] = value;
+  };
+  const VoxelBox one{{8, 15, 16}, {1, 1, 1}}, far{{30, 22, 14}, {5, 3, 4}};
+  set(after, one, 4000);
+  set(after, far, 9000);
+  ASSERT_TRUE(lazy.invalidate(after, kToWorld, {one, far}, uint64_t{1} << 30).ok());
+  EXPECT_EQ(lazy.computed_pieces(), cells.voxel_count()) << "patched, not stale";
+  lazy.ensure(after, all, pool);
+  ASSERT_TRUE(whole.build(after, kToWorld, pool, uint64_t{1} << 30).ok());
+  for (uint64_t i = 0; i < after.voxel_count(); ++i) ASSERT_TRUE(same(lazy.data()[i], whole.data()[i])) << "voxel " << i;
+
+  // Only the first corner cell sampled now: the far box's pieces (voxels 29..35, 21..25, 13..18:
+  // pieces 3–4, 2–3, 1–2) are far from it and go stale; what the cell reads is patched.
+  v4d::Volume again = after;
+  set(again, far, 100);
+  const VoxelBox corner{{2, 3, 4}, {2, 2, 2}};
+  set(again, corner, 7000);
+  std::vector<uint8_t> cls(cells.voxel_count(), kTransparentCell);
+  cls[0] = kSampleCell;
+  ASSERT_TRUE(lazy.invalidate(again, kToWorld, {far, corner}, uint64_t{1} << 30).ok());
+  lazy.ensure(again, cls, pool);
   EXPECT_EQ(lazy.computed_pieces(), cells.voxel_count() - 8);
+  ASSERT_TRUE(whole.build(again, kToWorld, pool, uint64_t{1} << 30).ok());
+  expect_sampled_neighbourhoods_match(lazy, whole, again.dims(), cls, cells);
+  // Sampled again later, the stale pieces are computed whole from the voxels then.
+  lazy.ensure(again, all, pool);
+  EXPECT_EQ(lazy.computed_pieces(), cells.voxel_count());
+  for (uint64_t i = 0; i < again.voxel_count(); ++i) ASSERT_TRUE(same(lazy.data()[i], whole.data()[i])) << "voxel " << i;
 }
 
 }  // namespace
