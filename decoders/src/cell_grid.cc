@@ -46,14 +46,14 @@ void CellGrid::build(const v4d::Volume& volume, v4d::ThreadPool& pool) {
   dims_ = volume.dims();
   cells_ = {count_along(dims_.x, kCellShift), count_along(dims_.y, kCellShift), count_along(dims_.z, kCellShift)};
   subs_ = {count_along(dims_.x, kSubShift), count_along(dims_.y, kSubShift), count_along(dims_.z, kSubShift)};
-  sub_min_.assign(subs_.voxel_count(), 0);
-  sub_max_.assign(subs_.voxel_count(), 0);
-  sub_sum_.assign(subs_.voxel_count(), 0);
-  sub_sum_sq_.assign(subs_.voxel_count(), 0);
-  min_.assign(cells_.voxel_count(), 0);
-  max_.assign(cells_.voxel_count(), 0);
-  mean_.assign(cells_.voxel_count(), 0);
-  variance_.assign(cells_.voxel_count(), 0);
+  sub_min_.resize(subs_.voxel_count());
+  sub_max_.resize(subs_.voxel_count());
+  sub_sum_.resize(subs_.voxel_count());
+  sub_sum_sq_.resize(subs_.voxel_count());
+  min_.resize(cells_.voxel_count());
+  max_.resize(cells_.voxel_count());
+  mean_.resize(cells_.voxel_count());
+  variance_.resize(cells_.voxel_count());
   pool.parallel_for(uint64_t{subs_.y} * subs_.z, [&](size_t row) {
     for (uint32_t sx = 0; sx < subs_.x; ++sx) compute_sub(volume, uint64_t{row} * subs_.x + sx);
   });

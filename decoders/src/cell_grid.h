@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "render/brick_frame.h"
+#include "v4d/byte_buffer.h"
 #include "v4d/thread_pool.h"
 #include "v4d/volume.h"
 
@@ -58,9 +59,13 @@ class CellGrid {
   void compute_cell(uint64_t cell);
 
   v4d::Dims dims_{0, 0, 0}, cells_{0, 0, 0}, subs_{0, 0, 0};
-  std::vector<float> sub_min_, sub_max_;  // raw, per 4³ sub-cell
-  std::vector<double> sub_sum_, sub_sum_sq_;
-  std::vector<float> min_, max_, mean_, variance_;
+  // Left unwritten when sized (build writes every entry, on the pool's threads): zeroing them
+  // first would fault in their fresh pages on one thread.
+  template <class T>
+  using Array = std::vector<T, v4d::DefaultInitAllocator<T>>;
+  Array<float> sub_min_, sub_max_;  // raw, per 4³ sub-cell
+  Array<double> sub_sum_, sub_sum_sq_;
+  Array<float> min_, max_, mean_, variance_;
 };
 
 }  // namespace render::internal
