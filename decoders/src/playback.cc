@@ -32,7 +32,7 @@ v4d::Status play(BrickSource& source, Renderer& renderer, const RenderSettings& 
   // validity (brick_source.h).
   std::optional<v4d::Result<const BrickFrame*>> ahead;
   const bool lookahead = count > 1 && renderer.wants_lookahead();
-  v4d::ImageRgbaF image;  // every step renders into this memory (Renderer::render_into)
+  v4d::ImageRgbaF scratch;  // for a renderer that keeps no image of its own (Renderer::render_view)
   for (uint32_t i = 0; i < count; ++i) {
     PlaybackTiming timing;
     auto start = std::chrono::steady_clock::now();
@@ -49,13 +49,13 @@ v4d::Status play(BrickSource& source, Renderer& renderer, const RenderSettings& 
       pending = overlap_decoding ? std::async(std::launch::async, decode_beside) : std::async(std::launch::deferred, decode);
     }
     start = std::chrono::steady_clock::now();
-    auto rendered = renderer.render_into(**frame, settings, image);
+    auto rendered = renderer.render_view(**frame, settings, scratch);
     timing.render_ms = ms_since(start);
     if (!rendered.ok()) {
       if (pending.valid()) pending.wait();
-      return rendered;
+      return rendered.status();
     }
-    auto status = sink(**frame, image, timing);
+    auto status = sink(**frame, **rendered, timing);
     if (!status.ok()) {
       if (pending.valid()) pending.wait();
       return status;

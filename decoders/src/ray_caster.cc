@@ -457,6 +457,12 @@ v4d::Status RayCaster::render_into(const BrickFrame& frame, const RenderSettings
   return v4d::Status();
 }
 
+v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_view(const BrickFrame& frame, const RenderSettings& settings,
+                                                           v4d::ImageRgbaF& scratch) {
+  (void)scratch;
+  return render_kept(frame, settings);
+}
+
 v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& frame, const RenderSettings& settings) {
   State& s = *state_;
   const std::optional<NextFrame> next = std::exchange(s.next, std::nullopt);
@@ -585,7 +591,8 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
     dirty.set_all(blocks.voxel_count());
     std::fill(dirty_pixel.begin(), dirty_pixel.end(), 1);
     s.stats.blocks_dirty = blocks.voxel_count();
-    s.image = v4d::ImageRgbaF(width, height);
+    // Every pixel is cast below: the image of another frame of this size is written over.
+    if (s.image.width != width || s.image.height != height) s.image = v4d::ImageRgbaF(width, height);
     s.tiles.assign(size_t{tiles_x} * ((height + kTile - 1) / kTile), {});
     s.spare_tiles.resize(s.tiles.size());
   }

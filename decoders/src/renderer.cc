@@ -28,6 +28,12 @@ v4d::Status Renderer::render_into(const BrickFrame& frame, const RenderSettings&
   return v4d::Status();
 }
 
+v4d::Result<const v4d::ImageRgbaF*> Renderer::render_view(const BrickFrame& frame, const RenderSettings& settings,
+                                                          v4d::ImageRgbaF& scratch) {
+  V4D_RETURN_IF_ERROR(render_into(frame, settings, scratch));
+  return &scratch;
+}
+
 BrickFrame dense_frame(const v4d::Volume& volume, const v4d::VolumeInfo& info) {
   BrickFrame frame;
   frame.info = &info;

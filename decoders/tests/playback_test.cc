@@ -157,8 +157,9 @@ TEST(Playback, CoherentFirstFrameKeepsPartialsForTheNext) {
   EXPECT_EQ(played.worst_reused, 0.0f);
 }
 
-// Every step goes into one image (Renderer::render_into): its memory is not allocated again
-// per step, and each step's pixels are the ray-caster's render() of it.
+// Every step is shown from one image (Renderer::render_view, the ray-caster's kept image): its
+// memory is not allocated again per step, and each step's pixels are the ray-caster's render()
+// of it.
 TEST(Playback, RendersEveryStepIntoOneImage) {
   auto source = phantom_source(v4d::PhantomKind::kVessels, {32, 32, 16}, 4, 0);
   RayCaster caster, reference;
@@ -174,7 +175,7 @@ TEST(Playback, RendersEveryStepIntoOneImage) {
   ASSERT_TRUE(status.ok()) << status.to_string();
   ASSERT_EQ(memory.size(), 4u);
   for (const float* m : memory) EXPECT_EQ(m, memory[0]);
-  // A renderer with only render() plays through the default render_into.
+  // A renderer with only render() plays through the default render_view and render_into.
   RecordingRenderer plain(false);
   EXPECT_EQ(played_steps(*source, plain, 0, 2), (std::vector<uint32_t>{0, 1}));
 }

@@ -76,6 +76,9 @@ class RayCaster final : public Renderer {
   v4d::Result<v4d::ImageRgbaF> render(const BrickFrame& frame, const RenderSettings& settings) override;
   // Copies the kept image into `out` (the caster keeps its own for the next frame's reuse).
   v4d::Status render_into(const BrickFrame& frame, const RenderSettings& settings, v4d::ImageRgbaF& out) override;
+  // The kept image itself, valid until the next call (`scratch` is not used).
+  v4d::Result<const v4d::ImageRgbaF*> render_view(const BrickFrame& frame, const RenderSettings& settings,
+                                                  v4d::ImageRgbaF& scratch) override;
   // Looks ahead when it keeps partials between frames: a first frame whose successor will be cast
   // again mostly anyway (above reuse_limit) marches whole rays and keeps nothing.
   bool wants_lookahead() const override;

@@ -46,6 +46,12 @@ class Renderer {
   // one image, where a fresh image per step would be faulted in page by page (4 MiB at 512²).
   // The default moves render()'s image into it.
   virtual v4d::Status render_into(const BrickFrame& frame, const RenderSettings& settings, v4d::ImageRgbaF& out);
+  // Renders one step and says where its image is: `scratch`, into which the default renders
+  // (render_into), or an image the renderer keeps, valid and unchanged until its next call. 4D
+  // playback shows every step from here, so the image a reusing renderer keeps for the next
+  // frame is not copied out each step (4 MiB at 512², and in the first step fresh pages).
+  virtual v4d::Result<const v4d::ImageRgbaF*> render_view(const BrickFrame& frame, const RenderSettings& settings,
+                                                          v4d::ImageRgbaF& scratch);
   // The dense path: one plain volume. The default wraps it in a frame with one brick.
   virtual v4d::Result<v4d::ImageRgbaF> render_volume(const v4d::Volume& volume, const v4d::VolumeInfo& info,
                                                      const RenderSettings& settings);
