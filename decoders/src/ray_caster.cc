@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <utility>
 
@@ -221,6 +223,36 @@ struct TileCache {
   std::vector<uint32_t> reached;      // per pixel: segments walked (ERT may stop early), | kRayEnded
   std::vector<KeptSegment> segments;  // by pixel, then ordinal
 };
+// Where a frame builds a tile's lists before they replace the kept ones, and a packet's new
+// segments per lane: one per tile being rendered at a time, so about one per thread, reused from
+// tile to tile and frame to frame. A second set of lists per tile (the caches of the frame
+// before, as this renderer once kept) is first written only when its tile is first touched
+// again, so as changes spread from frame to frame it was fresh memory faulted in page by page:
+// about a millisecond of each later 4D step.
+constexpr uint32_t kPacketLanes = 4;
+struct TileScratch {
+  TileCache lists;
+  std::vector<KeptSegment> lane_out[kPacketLanes];
+};
+class TileScratchPool {
+ public:
+  std::unique_ptr<TileScratch> take() {
+    std::lock_guard lock(mutex_);
+    if (free_.empty()) return std::make_unique<TileScratch>();
+    auto scratch = std::move(free_.back());
+    free_.pop_back();
+    return scratch;
+  }
+  void give(std::unique_ptr<TileScratch> scratch) {
+    std::lock_guard lock(mutex_);
+    free_.push_back(std::move(scratch));
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<std::unique_ptr<TileScratch>> free_;
+};
+
 // In TileCache::reached: the ray was walked to its end (not stopped by ERT), so that its kept
 // segments past the last one that can change are all there is (the tail, PacketSegments).
 constexpr uint32_t kRayEnded = 1u << 31;
@@ -268,14 +300,14 @@ struct RayCaster::State {
   DirtyRegion dirty;
   std::vector<uint8_t> cells_changed;
   std::vector<int32_t> last_sample;  // per pixel (DirtyRegion::mark_pixels)
+  // Per pixel: whether it is cast again, and the pixels of dirty blocks (the reuse test).
+  std::vector<uint8_t> dirty_pixel, block_pixel;
 
   // What the frame after the next one changes (expect_next), for that frame only.
   std::optional<NextFrame> next;
 
   std::vector<TileCache> tiles;
-  // The caches of the frame before, emptied and refilled as the next frame's: their capacity is
-  // kept, so a frame allocates (and faults in) no new memory for its partials.
-  std::vector<TileCache> spare_tiles;
+  TileScratchPool scratch;
 
   // Remembers what the grid and gradients now describe.
   void keep(const RenderSettings& s, const BrickFrame& frame) {
@@ -534,7 +566,8 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
   const uint32_t width = camera.width, height = camera.height;
   const uint32_t tiles_x = (width + kTile - 1) / kTile;
 
-  std::vector<uint8_t> dirty_pixel(size_t{width} * height, same ? 0 : 1);
+  std::vector<uint8_t>& dirty_pixel = s.dirty_pixel;
+  dirty_pixel.assign(size_t{width} * height, same ? 0 : 1);
   if (same && s.stats.blocks_dirty > 0) {
     s.last_sample.assign(dirty_pixel.size(), std::numeric_limits<int32_t>::min());  // read only for dirty pixels
     dirty.mark_pixels(p.geometry, width, dirty_pixel, &s.last_sample);
@@ -557,7 +590,8 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
   // again, which costs more than marching them whole (the default demo: 64 against 50 ms a step).
   const uint64_t pixel_limit = static_cast<uint64_t>(s.options.reuse_limit * double(volume_pixels));
   const auto block_pixels = [&](const DirtyRegion& region) {
-    std::vector<uint8_t> pixels(size_t{width} * height, 0);
+    std::vector<uint8_t>& pixels = s.block_pixel;
+    pixels.assign(size_t{width} * height, 0);
     region.mark_block_pixels(p.geometry, width, pixels);
     return static_cast<uint64_t>(std::count(pixels.begin(), pixels.end(), 1));
   };
@@ -594,7 +628,6 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
     // Every pixel is cast below: the image of another frame of this size is written over.
     if (s.image.width != width || s.image.height != height) s.image = v4d::ImageRgbaF(width, height);
     s.tiles.assign(size_t{tiles_x} * ((height + kTile - 1) / kTile), {});
-    s.spare_tiles.resize(s.tiles.size());
   }
   std::vector<MarchCounters> counters(s.tiles.size());
   std::vector<uint64_t> rendered(s.tiles.size(), 0);
@@ -607,6 +640,7 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
     using T = decltype(tag);
     using Packets = internal::PacketMarcher<T>;
     constexpr uint32_t kLanes = Packets::kLanes;
+    static_assert(kLanes == kPacketLanes);
     const Marcher<T> marcher(p.ctx);
     const Packets packet_marcher(marcher);
     const bool use_packets = s.options.packets && mode == RenderMode::kComposite && Packets::can_use(p.ctx);
@@ -622,7 +656,8 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
         for (uint32_t x = x0; x < x1 && !any; ++x) any = dirty_pixel[size_t{y} * width + x] != 0;
       if (!any) return;
       TileCache& old = s.tiles[t];
-      TileCache& fresh = s.spare_tiles[t];
+      std::unique_ptr<TileScratch> scratch = s.scratch.take();
+      TileCache& fresh = scratch->lists;
       fresh.begin.clear(), fresh.reached.clear(), fresh.segments.clear();
       MarchCounters count;  // local: neighbouring tiles' counters share cache lines
       uint64_t cast = 0;
@@ -641,7 +676,7 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
         tail.ended = true;
         return tail;
       };
-      std::vector<KeptSegment> lane_out[kLanes];  // a packet's new segments, per lane
+      std::vector<KeptSegment>(&lane_out)[kLanes] = scratch->lane_out;  // a packet's new segments, per lane
       uint32_t local = 0;
       for (uint32_t y = y0; y < y1; ++y) {
         for (uint32_t x = x0; x < x1; ++x, ++local) {
@@ -730,7 +765,17 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
           finish_pixel(p, mode, acc, ray.first <= ray.last, s.image.at(x, y));
         }
       }
-      std::swap(old, fresh);
+      // Into the kept lists' memory where it holds them; otherwise the scratch's memory (a tile
+      // the frame before did not keep) goes to the tile.
+      if (old.segments.capacity() >= fresh.segments.size() && old.begin.capacity() >= fresh.begin.size() &&
+          old.reached.capacity() >= fresh.reached.size()) {
+        old.begin.assign(fresh.begin.begin(), fresh.begin.end());
+        old.reached.assign(fresh.reached.begin(), fresh.reached.end());
+        old.segments.assign(fresh.segments.begin(), fresh.segments.end());
+      } else {
+        std::swap(old, fresh);
+      }
+      s.scratch.give(std::move(scratch));
       counters[t] = count;
       rendered[t] = cast;
     });
