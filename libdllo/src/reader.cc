@@ -141,6 +141,11 @@ Status Reader::State::read_step() {
                         static_cast<int64_t>(r.offset()), "record_count");
     std::vector<Leaf> leaves(records.size());
     std::vector<Status> decoded(records.size());
+    for (size_t i = 0; i < records.size(); ++i) {
+      if (records[i].kind == format::RecordKind::kVoxels) {
+        leaves[i].voxels = tree->take_buffer(forest->box(records[i].key).voxel_count() * vs);
+      }
+    }
     v4d::default_thread_pool().parallel_for(records.size(), [&](size_t i) {
       const format::OctantRecord& rec = records[i];
       Leaf& leaf = leaves[i];
@@ -151,8 +156,7 @@ Status Reader::State::read_step() {
         leaf.mean = rec.mean;
         leaf.variance = rec.variance;
       } else if (rec.kind == format::RecordKind::kVoxels) {
-        leaf.kind = LeafKind::kVoxels;
-        leaf.voxels.resize(forest->box(rec.key).voxel_count() * vs);
+        leaf.kind = LeafKind::kVoxels;  // leaf.voxels is sized (take_buffer above), and written whole here
         decoded[i] = v4d::decode_block(rec.coding, type, forest->box(rec.key).extent, rec.payload, leaf.voxels,
                                        rec.payload_offset);
         if (decoded[i].ok()) fill_statistics(leaf, type);

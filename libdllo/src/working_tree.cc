@@ -28,7 +28,26 @@ v4d::Status WorkingTree::check(const Leaf& leaf) const {
   return v4d::ok_status();
 }
 
+void WorkingTree::keep_buffer(Leaf& leaf) {
+  const uint64_t bytes = leaf.voxels.capacity();
+  if (bytes == 0 || spare_bytes_ + bytes > kSpareBytes) return;
+  spare_bytes_ += bytes;
+  spare_.push_back(std::move(leaf.voxels));
+}
+
+std::vector<uint8_t> WorkingTree::take_buffer(size_t bytes) {
+  std::vector<uint8_t> buffer;
+  if (!spare_.empty()) {
+    buffer = std::move(spare_.back());
+    spare_.pop_back();
+    spare_bytes_ -= buffer.capacity();
+  }
+  buffer.resize(bytes);  // zeroes only what lies past its old size
+  return buffer;
+}
+
 v4d::Status WorkingTree::reset(std::vector<Leaf> leaves) {
+  for (auto& [order, leaf] : leaves_) keep_buffer(leaf);
   leaves_.clear();
   for (Leaf& leaf : leaves) {
     V4D_RETURN_IF_ERROR(check(leaf));
@@ -87,7 +106,9 @@ v4d::Status WorkingTree::apply(Change&& change) {
   }
   split_ancestor(change.key);
   const uint64_t o = forest_.order(change.key);
-  leaves_.erase(leaves_.lower_bound(o), leaves_.lower_bound(o + forest_.span(change.key.depth)));
+  const auto first = leaves_.lower_bound(o), last = leaves_.lower_bound(o + forest_.span(change.key.depth));
+  for (auto it = first; it != last; ++it) keep_buffer(it->second);
+  leaves_.erase(first, last);
   if (!change.pseudo_empty) leaves_.emplace(o, std::move(change.leaf));
   return v4d::ok_status();
 }

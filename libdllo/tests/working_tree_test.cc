@@ -150,6 +150,39 @@ TEST(WorkingTree, given_a_change_below_a_leaf_expect_the_leaf_split_around_it) {
   EXPECT_EQ(tree.leaves().size(), 7u + 7u) << "root → 7 children + 7 grandchildren";
 }
 
+// The voxel leaves a change or a key frame removes leave their memory for new leaves
+// (take_buffer): a reader decodes step after step into memory already faulted in.
+TEST(WorkingTree, given_voxel_leaves_removed_expect_their_memory_taken_for_new_ones) {
+  WorkingTree tree = one_leaf_tree();
+  Change put;
+  put.key = {0, 2, 0, 0, 0};
+  put.leaf.key = put.key;
+  put.leaf.kind = LeafKind::kVoxels;
+  put.leaf.voxels = tree.take_buffer(8);  // nothing kept yet: new memory
+  ASSERT_EQ(put.leaf.voxels.size(), 8u);
+  std::fill(put.leaf.voxels.begin(), put.leaf.voxels.end(), uint8_t{7});
+  const uint8_t* memory = put.leaf.voxels.data();
+  ASSERT_TRUE(tree.apply(std::move(put)).ok());
+  Change removal;  // the octant above it
+  removal.key = {0, 1, 0, 0, 0};
+  removal.pseudo_empty = true;
+  ASSERT_TRUE(tree.apply(removal).ok());
+  std::vector<uint8_t> again = tree.take_buffer(8);
+  EXPECT_EQ(again.data(), memory);
+  EXPECT_EQ(again.size(), 8u);
+  EXPECT_NE(tree.take_buffer(8).data(), memory) << "taken once";
+
+  Leaf leaf;
+  leaf.key = {0, 2, 1, 0, 0};
+  leaf.kind = LeafKind::kVoxels;
+  leaf.voxels = std::move(again);
+  std::vector<Leaf> key_frame;
+  key_frame.push_back(std::move(leaf));
+  ASSERT_TRUE(tree.reset(std::move(key_frame)).ok());
+  ASSERT_TRUE(tree.reset({}).ok());  // a key frame removes every leaf
+  EXPECT_EQ(tree.take_buffer(8).data(), memory);
+}
+
 // reconstruct_over rewrites the changed nodes in any order: here a homogeneous leaf put at a
 // node after a change below it covers that change's node from above, and rewriting the finer
 // node last must not leave its background there.

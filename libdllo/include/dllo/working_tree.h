@@ -55,15 +55,23 @@ class WorkingTree {
   const Forest& forest() const { return forest_; }
   v4d::VoxelType type() const { return type_; }
   double background() const { return background_; }
+  // Memory for a new leaf's voxels, `bytes` long, with unspecified contents: that of a voxel leaf
+  // this tree removed, where it kept one (up to kSpareBytes of them). A reader that decodes each
+  // step's leaves into it writes into memory already faulted in, not into fresh pages.
+  std::vector<uint8_t> take_buffer(size_t bytes);
+  static constexpr uint64_t kSpareBytes = uint64_t{64} << 20;
 
  private:
   v4d::Status check(const Leaf& leaf) const;
   void split_ancestor(const OctantKey& key);
+  void keep_buffer(Leaf& leaf);
 
   Forest forest_;
   v4d::VoxelType type_;
   double background_;
   std::map<uint64_t, Leaf> leaves_;
+  std::vector<std::vector<uint8_t>> spare_;  // the voxel memory of removed leaves (take_buffer)
+  uint64_t spare_bytes_ = 0;
 };
 
 // Closed-loop differencing. `next` is the step's input volume and `llo` = build_llo(next, ...)
