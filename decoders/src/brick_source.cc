@@ -70,19 +70,38 @@ VoxelBox differing_bounds(const v4d::Volume& a, const v4d::Volume& b, const Voxe
 }
 
 // The pieces (cubes of `edge` voxels on each box's own grid, clipped to it) of `boxes` where a
-// and b differ, each shrunk to the voxels that differ.
+// and b differ, each shrunk to the voxels that differ. A row of pieces along x whose voxels are
+// all the same in both is skipped after comparing its rows whole: one comparison per slice where
+// the box spans the volume's width (its rows lie side by side in memory), as at a GOV boundary,
+// where the whole volume is compared and most of it did not change. Piece by piece, that took
+// 64 comparisons of 16 bytes for every unchanged 8³ piece.
 std::vector<VoxelBox> refine_changes(const v4d::Volume& a, const v4d::Volume& b, const std::vector<VoxelBox>& boxes,
                                      uint32_t edge = 8) {
   std::vector<VoxelBox> out;
+  const size_t vs = v4d::voxel_size(b.type());
   for (const VoxelBox& box : boxes) {
     const v4d::Dims o = box.origin, e = box.extent;
+    const size_t row_bytes = size_t{e.x} * vs;
+    const bool whole_rows = o.x == 0 && e.x == b.dims().x;
+    const auto same_rows = [&](uint32_t y0, uint32_t y1, uint32_t z) {
+      const auto at = [&](const v4d::Volume& v, uint32_t y) { return v.bytes().data() + static_cast<size_t>(v.index(o.x, y, z)) * vs; };
+      if (whole_rows) return std::memcmp(at(a, y0), at(b, y0), (y1 - y0) * row_bytes) == 0;
+      for (uint32_t y = y0; y < y1; ++y)
+        if (std::memcmp(at(a, y), at(b, y), row_bytes) != 0) return false;
+      return true;
+    };
     for (uint32_t z = o.z; z < o.z + e.z; z += edge)
-      for (uint32_t y = o.y; y < o.y + e.y; y += edge)
+      for (uint32_t y = o.y; y < o.y + e.y; y += edge) {
+        const uint32_t y1 = std::min(y + edge, o.y + e.y), z1 = std::min(z + edge, o.z + e.z);
+        bool same = true;
+        for (uint32_t zz = z; zz < z1 && same; ++zz) same = same_rows(y, y1, zz);
+        if (same) continue;
         for (uint32_t x = o.x; x < o.x + e.x; x += edge) {
           const VoxelBox piece{{x, y, z}, {std::min(edge, o.x + e.x - x), std::min(edge, o.y + e.y - y), std::min(edge, o.z + e.z - z)}};
           const VoxelBox bounds = differing_bounds(a, b, piece);
           if (bounds.extent.x != 0) out.push_back(bounds);
         }
+      }
   }
   return out;
 }
