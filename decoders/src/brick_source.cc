@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 #include <fstream>
+#include <optional>
 
 namespace render {
 namespace {
@@ -106,6 +107,12 @@ std::vector<VoxelBox> refine_changes(const v4d::Volume& a, const v4d::Volume& b,
   return out;
 }
 
+// Whether `step` is the first of one of `govs` (either format's GovInfo).
+template <class Gov>
+bool begins_gov(const std::vector<Gov>& govs, uint32_t step) {
+  return std::any_of(govs.begin(), govs.end(), [&](const Gov& g) { return g.first_step == step; });
+}
+
 // What every source does around its format's decoding: keep the previous step, and turn "the
 // format cannot say" into a region-by-region comparison.
 class SourceBase : public BrickSource {
@@ -162,14 +169,24 @@ class MvdSource final : public SourceBase {
   std::string_view format() const override { return "mvd"; }
   const v4d::VolumeInfo& info() const override { return reader_->info().volume; }
   uint32_t step_count() const override { return reader_->info().step_count; }
+  void prefetch() override {
+    if (!prefetched_ && next_step_ < step_count() && begins_gov(reader_->info().govs, next_step_)) prefetched_ = reader_->next();
+  }
 
  protected:
   v4d::Status seek_format(uint32_t t) override {
     last_gov_ = UINT32_MAX;
-    return reader_->seek(t);
+    prefetched_.reset();
+    next_step_ = UINT32_MAX;  // unknown until the seek succeeds
+    V4D_RETURN_IF_ERROR(reader_->seek(t));
+    next_step_ = t;
+    return Status();
   }
   v4d::Status decode_next(v4d::Volume& volume, BrickFrame& frame, bool& tracked) override {
-    V4D_ASSIGN_OR_RETURN(const mvd::StepFrame* step, reader_->next());
+    v4d::Result<const mvd::StepFrame*> decoded = prefetched_ ? std::move(*prefetched_) : reader_->next();
+    prefetched_.reset();
+    next_step_ = decoded.ok() ? (*decoded)->step + 1 : UINT32_MAX;
+    V4D_ASSIGN_OR_RETURN(const mvd::StepFrame* step, std::move(decoded));
     // The source decodes into its two volumes in turn: `volume` holds the step before last,
     // whose table is kept, so within a GOV only the blocks that differ since are rewritten.
     Held* slot = nullptr;
@@ -212,6 +229,8 @@ class MvdSource final : public SourceBase {
   std::unique_ptr<mvd::Reader> reader_;
   uint32_t last_gov_ = UINT32_MAX;
   Held held_[2];
+  uint32_t next_step_ = 0;  // the step next() decodes (UINT32_MAX: unknown, after an error)
+  std::optional<v4d::Result<const mvd::StepFrame*>> prefetched_;  // the reader's decode of it
 };
 
 class DlloSource final : public SourceBase {
@@ -220,14 +239,23 @@ class DlloSource final : public SourceBase {
   std::string_view format() const override { return "dllo"; }
   const v4d::VolumeInfo& info() const override { return reader_->info().volume; }
   uint32_t step_count() const override { return reader_->info().step_count; }
+  void prefetch() override {
+    if (!prefetched_ && next_step_ < step_count() && begins_gov(reader_->info().govs, next_step_)) prefetched_ = reader_->next();
+  }
 
  protected:
   v4d::Status seek_format(uint32_t t) override {
     forget();
-    return reader_->seek(t);
+    prefetched_.reset();
+    next_step_ = UINT32_MAX;  // unknown until the seek succeeds
+    V4D_RETURN_IF_ERROR(reader_->seek(t));
+    next_step_ = t;
+    return Status();
   }
   v4d::Status decode_next(v4d::Volume& volume, BrickFrame& frame, bool& tracked) override {
-    auto decoded = reader_->next();
+    v4d::Result<const dllo::StepFrame*> decoded = prefetched_ ? std::move(*prefetched_) : reader_->next();
+    prefetched_.reset();
+    next_step_ = decoded.ok() ? (*decoded)->step + 1 : UINT32_MAX;
     if (!decoded.ok()) {
       forget();
       return decoded.status();
@@ -287,6 +315,8 @@ class DlloSource final : public SourceBase {
   const v4d::Volume* last_volume_ = nullptr;
   bool previous_delta_ = false;
   std::vector<dllo::OctantKey> previous_changed_, since_;
+  uint32_t next_step_ = 0;  // the step next() decodes (UINT32_MAX: unknown, after an error)
+  std::optional<v4d::Result<const dllo::StepFrame*>> prefetched_;  // the reader's decode of it
 };
 
 class DenseSource final : public SourceBase {

@@ -106,6 +106,67 @@ TEST(BrickSource, ChangedRegionsAreTightAroundTheDifferingVoxels) {
   EXPECT_EQ(changed_regions(a, b), expected);
 }
 
+std::unique_ptr<BrickSource> mvd_source_of(v4d::VolumeSequence& input, uint32_t gov_length) {
+  mvd::EncoderOptions o;
+  o.gov_length = gov_length;
+  o.mode = mvd::ErrorMode::kMaxAbs;
+  o.error_bound = 40;
+  auto bytes = mvd::encode_to_memory(input, o);
+  EXPECT_TRUE(bytes.ok());
+  auto reader = mvd::Reader::open(v4d::make_memory_source(std::move(*bytes)));
+  EXPECT_TRUE(reader.ok());
+  return mvd_brick_source(std::move(*reader));
+}
+std::unique_ptr<BrickSource> dllo_source_of(v4d::VolumeSequence& input, uint32_t gov_length) {
+  dllo::EncoderOptions o;
+  o.gov_length = gov_length;
+  o.min_leaf_level = 3;
+  auto bytes = dllo::encode_to_memory(input, o);
+  EXPECT_TRUE(bytes.ok());
+  auto reader = dllo::Reader::open(v4d::make_memory_source(std::move(*bytes)));
+  EXPECT_TRUE(reader.ok());
+  return dllo_brick_source(std::move(*reader));
+}
+
+// prefetch() between next() calls (as playback's decode thread makes them) changes no frame:
+// same steps, volumes, bricks and changed regions, across GOV boundaries and after a seek.
+TEST(BrickSource, PrefetchLeavesEveryFrameAsItWas) {
+  auto input = vessels(7);
+  for (int format = 0; format < 2; ++format) {
+    auto plain = format == 0 ? mvd_source_of(*input, 3) : dllo_source_of(*input, 3);
+    auto ahead = format == 0 ? mvd_source_of(*input, 3) : dllo_source_of(*input, 3);
+    const auto expect_same_next = [&](uint32_t step) {
+      auto a = plain->next();
+      auto b = ahead->next();
+      ASSERT_TRUE(a.ok() && b.ok());
+      ahead->prefetch();
+      const BrickFrame& x = **a;
+      const BrickFrame& y = **b;
+      EXPECT_EQ(y.step, step) << ahead->format();
+      EXPECT_EQ(x.step, y.step);
+      EXPECT_EQ(x.all_changed, y.all_changed);
+      EXPECT_EQ(x.changed, y.changed) << ahead->format() << " step " << step;
+      ASSERT_EQ(x.bricks.size(), y.bricks.size());
+      for (size_t i = 0; i < x.bricks.size(); ++i) {
+        EXPECT_EQ(x.bricks[i].box, y.bricks[i].box);
+        EXPECT_EQ(x.bricks[i].kind, y.bricks[i].kind);
+        EXPECT_EQ(x.bricks[i].value, y.bricks[i].value);
+        EXPECT_EQ(x.bricks[i].changed, y.bricks[i].changed);
+      }
+      EXPECT_TRUE(std::equal(x.volume->bytes().begin(), x.volume->bytes().end(), y.volume->bytes().begin()))
+          << ahead->format() << " step " << step;
+    };
+    ASSERT_TRUE(plain->seek(0).ok() && ahead->seek(0).ok());
+    for (uint32_t t = 0; t < 7; ++t) expect_same_next(t);
+    // A seek drops what was prefetched: after step 2 the reader has decoded step 3 (a GOV start).
+    ASSERT_TRUE(plain->seek(1).ok() && ahead->seek(1).ok());
+    expect_same_next(1);
+    expect_same_next(2);
+    ASSERT_TRUE(plain->seek(5).ok() && ahead->seek(5).ok());
+    expect_same_next(5);
+  }
+}
+
 TEST(BrickSource, SeekRestartsTracking) {
   auto source = dense_brick_source(vessels(4));
   ASSERT_TRUE(source->next().ok());

@@ -32,6 +32,12 @@ class BrickSource {
   // Decodes the next step. kNotFound after the last. A frame stays valid until the second next()
   // after it, so one thread may decode step t + 1 while others render step t.
   virtual v4d::Result<const BrickFrame*> next() = 0;
+  // Does now what it can of the next next() without touching a frame it returned: where the next
+  // step begins a group of volumes (an MVD GOV, a DLLO key frame), the reader decodes it, and
+  // next() is left to rebuild the volume. 4D playback calls it on its decode thread once a step
+  // is handed over, so that such a step, which costs two or three ordinary ones to decode, is
+  // decoded while the step before it renders. The default does nothing.
+  virtual void prefetch() {}
 };
 
 std::unique_ptr<BrickSource> mvd_brick_source(std::unique_ptr<mvd::Reader> reader);
