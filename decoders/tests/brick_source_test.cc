@@ -21,6 +21,29 @@ std::unique_ptr<v4d::VolumeSequence> vessels(uint32_t steps) {
   return std::move(*seq);
 }
 
+// Sources over the phantom encoded in memory, GOVs of gov_length steps.
+std::unique_ptr<BrickSource> mvd_source_of(v4d::VolumeSequence& input, uint32_t gov_length) {
+  mvd::EncoderOptions o;
+  o.gov_length = gov_length;
+  o.mode = mvd::ErrorMode::kMaxAbs;
+  o.error_bound = 40;
+  auto bytes = mvd::encode_to_memory(input, o);
+  EXPECT_TRUE(bytes.ok());
+  auto reader = mvd::Reader::open(v4d::make_memory_source(std::move(*bytes)));
+  EXPECT_TRUE(reader.ok());
+  return mvd_brick_source(std::move(*reader));
+}
+std::unique_ptr<BrickSource> dllo_source_of(v4d::VolumeSequence& input, uint32_t gov_length) {
+  dllo::EncoderOptions o;
+  o.gov_length = gov_length;
+  o.min_leaf_level = 3;
+  auto bytes = dllo::encode_to_memory(input, o);
+  EXPECT_TRUE(bytes.ok());
+  auto reader = dllo::Reader::open(v4d::make_memory_source(std::move(*bytes)));
+  EXPECT_TRUE(reader.ok());
+  return dllo_brick_source(std::move(*reader));
+}
+
 // Every voxel outside the frame's changed regions equals the previous frame's; the bricks cover
 // every voxel that is not background.
 void expect_frames_consistent(BrickSource& source) {
@@ -55,29 +78,14 @@ void expect_frames_consistent(BrickSource& source) {
 
 TEST(BrickSource, MvdFramesTrackChangesAcrossGovs) {
   auto input = vessels(6);
-  mvd::EncoderOptions o;
-  o.gov_length = 4;
-  o.mode = mvd::ErrorMode::kMaxAbs;
-  o.error_bound = 40;
-  auto bytes = mvd::encode_to_memory(*input, o);
-  ASSERT_TRUE(bytes.ok());
-  auto reader = mvd::Reader::open(v4d::make_memory_source(std::move(*bytes)));
-  ASSERT_TRUE(reader.ok());
-  auto source = mvd_brick_source(std::move(*reader));
+  auto source = mvd_source_of(*input, 4);
   EXPECT_EQ(source->format(), "mvd");
   expect_frames_consistent(*source);
 }
 
 TEST(BrickSource, DlloFramesTrackChangesAcrossKeyFrames) {
   auto input = vessels(6);
-  dllo::EncoderOptions o;
-  o.gov_length = 4;
-  o.min_leaf_level = 3;
-  auto bytes = dllo::encode_to_memory(*input, o);
-  ASSERT_TRUE(bytes.ok());
-  auto reader = dllo::Reader::open(v4d::make_memory_source(std::move(*bytes)));
-  ASSERT_TRUE(reader.ok());
-  auto source = dllo_brick_source(std::move(*reader));
+  auto source = dllo_source_of(*input, 4);
   EXPECT_EQ(source->format(), "dllo");
   expect_frames_consistent(*source);
 }
@@ -104,28 +112,6 @@ TEST(BrickSource, ChangedRegionsAreTightAroundTheDifferingVoxels) {
   const std::vector<VoxelBox> expected = {VoxelBox{{5, 6, 3}, {1, 1, 1}}, VoxelBox{{9, 9, 2}, {6, 7, 6}},
                                           VoxelBox{{16, 16, 8}, {4, 1, 4}}};
   EXPECT_EQ(changed_regions(a, b), expected);
-}
-
-std::unique_ptr<BrickSource> mvd_source_of(v4d::VolumeSequence& input, uint32_t gov_length) {
-  mvd::EncoderOptions o;
-  o.gov_length = gov_length;
-  o.mode = mvd::ErrorMode::kMaxAbs;
-  o.error_bound = 40;
-  auto bytes = mvd::encode_to_memory(input, o);
-  EXPECT_TRUE(bytes.ok());
-  auto reader = mvd::Reader::open(v4d::make_memory_source(std::move(*bytes)));
-  EXPECT_TRUE(reader.ok());
-  return mvd_brick_source(std::move(*reader));
-}
-std::unique_ptr<BrickSource> dllo_source_of(v4d::VolumeSequence& input, uint32_t gov_length) {
-  dllo::EncoderOptions o;
-  o.gov_length = gov_length;
-  o.min_leaf_level = 3;
-  auto bytes = dllo::encode_to_memory(input, o);
-  EXPECT_TRUE(bytes.ok());
-  auto reader = dllo::Reader::open(v4d::make_memory_source(std::move(*bytes)));
-  EXPECT_TRUE(reader.ok());
-  return dllo_brick_source(std::move(*reader));
 }
 
 // prefetch() between next() calls (as playback's decode thread makes them) changes no frame:
