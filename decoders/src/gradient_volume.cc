@@ -82,15 +82,23 @@ void GradientVolume::ensure(const v4d::Volume& volume, const std::vector<uint8_t
   // The sampled cells dilated by one piece along each axis in turn (x, then y, then z).
   if (cell_class.size() != state_.size()) return ensure_all(volume, pool);  // not on this lattice
   const v4d::Dims g = pieces_;
-  std::vector<uint8_t> wanted(cell_class.size()), along(cell_class.size());
+  std::vector<uint8_t>& wanted = wanted_;
+  std::vector<uint8_t>& along = along_;
+  wanted.resize(cell_class.size());
+  along.resize(cell_class.size());
   for (size_t i = 0; i < cell_class.size(); ++i) wanted[i] = cell_class[i] == kSampleCell;
+  // Index i = (outer · extent + at) · stride + inner, for the axis of `stride` and `extent`.
   const uint64_t stride[3] = {1, g.x, uint64_t{g.x} * g.y};
   const uint32_t extent[3] = {g.x, g.y, g.z};
   for (int a = 0; a < 3; ++a) {
-    for (uint64_t i = 0; i < wanted.size(); ++i) {
-      const uint32_t at = static_cast<uint32_t>((i / stride[a]) % extent[a]);
-      along[i] = wanted[i] | (at > 0 ? wanted[i - stride[a]] : 0) | (at + 1 < extent[a] ? wanted[i + stride[a]] : 0);
-    }
+    const uint64_t s = stride[a], n = extent[a], outer = wanted.size() / (s * n);
+    for (uint64_t o = 0; o < outer; ++o)
+      for (uint64_t at = 0; at < n; ++at) {
+        const uint64_t line = (o * n + at) * s;
+        const uint8_t* w = wanted.data() + line;
+        uint8_t* out = along.data() + line;
+        for (uint64_t k = 0; k < s; ++k) out[k] = w[k] | (at > 0 ? (w - s)[k] : 0) | (at + 1 < n ? (w + s)[k] : 0);
+      }
     std::swap(wanted, along);
   }
   apply_patches(volume, wanted, pool);

@@ -72,6 +72,7 @@ class GradientVolume {
   std::vector<uint8_t> state_;  // PieceState per piece, x fastest
   std::vector<Patch> patch_;    // per piece, where kPatched
   std::vector<uint64_t> patched_;  // the kPatched pieces, in the order they were first patched
+  std::vector<uint8_t> wanted_, along_;  // ensure's masks, kept so that a frame allocates none
   // Not a std::vector: no zeroing pass, and the allocation is kept while the volume size stays.
   // On huge pages (v4d/large_allocation.h).
   struct Free {
