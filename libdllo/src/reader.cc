@@ -141,6 +141,9 @@ Status Reader::State::read_step() {
                         static_cast<int64_t>(r.offset()), "record_count");
     std::vector<Leaf> leaves(records.size());
     std::vector<Status> decoded(records.size());
+    // A key frame replaces the whole tree: its leaves take the memory of the tree's (if this step
+    // fails, the tree is no step of the file either way: next() starts over at a key frame).
+    if (s.kind == StepKind::kKeyFrame) tree->clear();
     for (size_t i = 0; i < records.size(); ++i) {
       if (records[i].kind == format::RecordKind::kVoxels) {
         leaves[i].voxels = tree->take_buffer(forest->box(records[i].key).voxel_count() * vs);

@@ -46,9 +46,13 @@ std::vector<uint8_t> WorkingTree::take_buffer(size_t bytes) {
   return buffer;
 }
 
-v4d::Status WorkingTree::reset(std::vector<Leaf> leaves) {
+void WorkingTree::clear() {
   for (auto& [order, leaf] : leaves_) keep_buffer(leaf);
   leaves_.clear();
+}
+
+v4d::Status WorkingTree::reset(std::vector<Leaf> leaves) {
+  clear();
   for (Leaf& leaf : leaves) {
     V4D_RETURN_IF_ERROR(check(leaf));
     const uint64_t o = forest_.order(leaf.key), end = o + forest_.span(leaf.key.depth);

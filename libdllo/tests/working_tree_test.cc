@@ -180,6 +180,19 @@ TEST(WorkingTree, given_voxel_leaves_removed_expect_their_memory_taken_for_new_o
   key_frame.push_back(std::move(leaf));
   ASSERT_TRUE(tree.reset(std::move(key_frame)).ok());
   ASSERT_TRUE(tree.reset({}).ok());  // a key frame removes every leaf
+  std::vector<uint8_t> last = tree.take_buffer(8);
+  EXPECT_EQ(last.data(), memory);
+
+  // clear(), as a reader calls it before decoding a key frame, keeps the memory too.
+  Leaf again_leaf;
+  again_leaf.key = {0, 2, 1, 1, 0};
+  again_leaf.kind = LeafKind::kVoxels;
+  again_leaf.voxels = std::move(last);
+  key_frame.clear();
+  key_frame.push_back(std::move(again_leaf));
+  ASSERT_TRUE(tree.reset(std::move(key_frame)).ok());
+  tree.clear();
+  EXPECT_TRUE(tree.leaves().empty());
   EXPECT_EQ(tree.take_buffer(8).data(), memory);
 }
 

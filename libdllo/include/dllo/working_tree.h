@@ -33,6 +33,9 @@ class WorkingTree {
 
   // Starts over from a key frame (a whole LLO, in any order).
   v4d::Status reset(std::vector<Leaf> leaves);
+  // Removes every leaf, keeping their voxel memory for take_buffer: a reader about to decode a
+  // key frame decodes it into the memory of the tree it replaces.
+  void clear();
   // Applies one change: a leaf covering the node from above is split down to it, every leaf
   // inside the node is removed, and the new leaf (if any) is inserted. Rejects a key outside the
   // forest, and a voxel leaf that is not at the minimum size or does not hold its box's voxels.
