@@ -107,11 +107,38 @@ std::vector<VoxelBox> refine_changes(const v4d::Volume& a, const v4d::Volume& b,
   return out;
 }
 
-// Whether `step` is the first of one of `govs` (either format's GovInfo).
-template <class Gov>
-bool begins_gov(const std::vector<Gov>& govs, uint32_t step) {
-  return std::any_of(govs.begin(), govs.end(), [&](const Gov& g) { return g.first_step == step; });
-}
+// A format reader's next() and seek(), with prefetch(): where the next step begins a GOV (its
+// first step for MVD, a key frame for DLLO), the reader decodes it ahead of the next() that
+// returns it (BrickSource::prefetch). Reader: mvd::Reader or dllo::Reader.
+template <class Reader, class StepFrame>
+class PrefetchingReader {
+ public:
+  explicit PrefetchingReader(Reader& reader) : reader_(reader) {}
+
+  void prefetch() {
+    const auto& govs = reader_.info().govs;
+    const bool begins_gov = std::any_of(govs.begin(), govs.end(), [&](const auto& g) { return g.first_step == next_step_; });
+    if (!prefetched_ && next_step_ < reader_.info().step_count && begins_gov) prefetched_ = reader_.next();
+  }
+  v4d::Status seek(uint32_t t) {
+    prefetched_.reset();
+    next_step_ = UINT32_MAX;  // unknown until the seek succeeds
+    V4D_RETURN_IF_ERROR(reader_.seek(t));
+    next_step_ = t;
+    return Status();
+  }
+  v4d::Result<const StepFrame*> next() {
+    v4d::Result<const StepFrame*> decoded = prefetched_ ? std::move(*prefetched_) : reader_.next();
+    prefetched_.reset();
+    next_step_ = decoded.ok() ? (*decoded)->step + 1 : UINT32_MAX;
+    return decoded;
+  }
+
+ private:
+  Reader& reader_;
+  uint32_t next_step_ = 0;  // the step next() decodes (UINT32_MAX: unknown, after an error)
+  std::optional<v4d::Result<const StepFrame*>> prefetched_;  // the reader's decode of it
+};
 
 // What every source does around its format's decoding: keep the previous step, and turn "the
 // format cannot say" into a region-by-region comparison.
@@ -169,24 +196,15 @@ class MvdSource final : public SourceBase {
   std::string_view format() const override { return "mvd"; }
   const v4d::VolumeInfo& info() const override { return reader_->info().volume; }
   uint32_t step_count() const override { return reader_->info().step_count; }
-  void prefetch() override {
-    if (!prefetched_ && next_step_ < step_count() && begins_gov(reader_->info().govs, next_step_)) prefetched_ = reader_->next();
-  }
+  void prefetch() override { steps_.prefetch(); }
 
  protected:
   v4d::Status seek_format(uint32_t t) override {
     last_gov_ = UINT32_MAX;
-    prefetched_.reset();
-    next_step_ = UINT32_MAX;  // unknown until the seek succeeds
-    V4D_RETURN_IF_ERROR(reader_->seek(t));
-    next_step_ = t;
-    return Status();
+    return steps_.seek(t);
   }
   v4d::Status decode_next(v4d::Volume& volume, BrickFrame& frame, bool& tracked) override {
-    v4d::Result<const mvd::StepFrame*> decoded = prefetched_ ? std::move(*prefetched_) : reader_->next();
-    prefetched_.reset();
-    next_step_ = decoded.ok() ? (*decoded)->step + 1 : UINT32_MAX;
-    V4D_ASSIGN_OR_RETURN(const mvd::StepFrame* step, std::move(decoded));
+    V4D_ASSIGN_OR_RETURN(const mvd::StepFrame* step, steps_.next());
     // The source decodes into its two volumes in turn: `volume` holds the step before last,
     // whose table is kept, so within a GOV only the blocks that differ since are rewritten.
     Held* slot = nullptr;
@@ -227,10 +245,9 @@ class MvdSource final : public SourceBase {
     std::vector<uint32_t> table;
   };
   std::unique_ptr<mvd::Reader> reader_;
+  PrefetchingReader<mvd::Reader, mvd::StepFrame> steps_{*reader_};
   uint32_t last_gov_ = UINT32_MAX;
   Held held_[2];
-  uint32_t next_step_ = 0;  // the step next() decodes (UINT32_MAX: unknown, after an error)
-  std::optional<v4d::Result<const mvd::StepFrame*>> prefetched_;  // the reader's decode of it
 };
 
 class DlloSource final : public SourceBase {
@@ -239,23 +256,15 @@ class DlloSource final : public SourceBase {
   std::string_view format() const override { return "dllo"; }
   const v4d::VolumeInfo& info() const override { return reader_->info().volume; }
   uint32_t step_count() const override { return reader_->info().step_count; }
-  void prefetch() override {
-    if (!prefetched_ && next_step_ < step_count() && begins_gov(reader_->info().govs, next_step_)) prefetched_ = reader_->next();
-  }
+  void prefetch() override { steps_.prefetch(); }
 
  protected:
   v4d::Status seek_format(uint32_t t) override {
     forget();
-    prefetched_.reset();
-    next_step_ = UINT32_MAX;  // unknown until the seek succeeds
-    V4D_RETURN_IF_ERROR(reader_->seek(t));
-    next_step_ = t;
-    return Status();
+    return steps_.seek(t);
   }
   v4d::Status decode_next(v4d::Volume& volume, BrickFrame& frame, bool& tracked) override {
-    v4d::Result<const dllo::StepFrame*> decoded = prefetched_ ? std::move(*prefetched_) : reader_->next();
-    prefetched_.reset();
-    next_step_ = decoded.ok() ? (*decoded)->step + 1 : UINT32_MAX;
+    auto decoded = steps_.next();
     if (!decoded.ok()) {
       forget();
       return decoded.status();
@@ -309,14 +318,13 @@ class DlloSource final : public SourceBase {
   void forget() { held_ = last_volume_ = nullptr, previous_delta_ = false; }
 
   std::unique_ptr<dllo::Reader> reader_;
+  PrefetchingReader<dllo::Reader, dllo::StepFrame> steps_{*reader_};
   // The volume the next decode should go into, when it holds the step before the last one
   // decoded (held_), and the last decode's volume, whether it was a delta and what it changed.
   const v4d::Volume* held_ = nullptr;
   const v4d::Volume* last_volume_ = nullptr;
   bool previous_delta_ = false;
   std::vector<dllo::OctantKey> previous_changed_, since_;
-  uint32_t next_step_ = 0;  // the step next() decodes (UINT32_MAX: unknown, after an error)
-  std::optional<v4d::Result<const dllo::StepFrame*>> prefetched_;  // the reader's decode of it
 };
 
 class DenseSource final : public SourceBase {

@@ -225,10 +225,9 @@ struct TileCache {
 };
 // Where a frame builds a tile's lists before they replace the kept ones, and a packet's new
 // segments per lane: one per tile being rendered at a time, so about one per thread, reused from
-// tile to tile and frame to frame. A second set of lists per tile (the caches of the frame
-// before, as this renderer once kept) is first written only when its tile is first touched
-// again, so as changes spread from frame to frame it was fresh memory faulted in page by page:
-// about a millisecond of each later 4D step.
+// tile to tile and frame to frame. A second set of lists per tile would be written for the first
+// time only when its tile is first touched again: as changes spread from frame to frame, fresh
+// memory faulted in page by page, about a millisecond of each later 4D step.
 constexpr uint32_t kPacketLanes = 4;
 struct TileScratch {
   TileCache lists;
