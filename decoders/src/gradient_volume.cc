@@ -37,15 +37,15 @@ v4d::Status GradientVolume::invalidate(const v4d::Volume& volume, const std::arr
   for (const VoxelBox& box : changed) {
     const uint32_t o[3] = {box.origin.x, box.origin.y, box.origin.z}, e[3] = {box.extent.x, box.extent.y, box.extent.z};
     if (e[0] == 0 || e[1] == 0 || e[2] == 0) continue;
-    // The box grown by one voxel, within the volume: [lo, hi) per axis, and its pieces.
-    uint32_t lo[3], hi[3], p0[3], p1[3];
+    // The box grown by one voxel, within the volume: [lo, hi) per axis, and its pieces p0..p1.
+    uint32_t lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
       lo[a] = std::min(o[a] > 0 ? o[a] - 1 : 0, d[a]);
       hi[a] = static_cast<uint32_t>(std::min<uint64_t>(uint64_t{o[a]} + e[a] + 1, d[a]));
-      p0[a] = lo[a] / kPieceEdge;
-      p1[a] = hi[a] > lo[a] ? (hi[a] - 1) / kPieceEdge : 0;
     }
     if (hi[0] <= lo[0] || hi[1] <= lo[1] || hi[2] <= lo[2]) continue;
+    uint32_t p0[3], p1[3];
+    for (int a = 0; a < 3; ++a) p0[a] = lo[a] / kPieceEdge, p1[a] = (hi[a] - 1) / kPieceEdge;
     for (uint32_t pz = p0[2]; pz <= p1[2]; ++pz)
       for (uint32_t py = p0[1]; py <= p1[1]; ++py)
         for (uint32_t px = p0[0]; px <= p1[0]; ++px) {
@@ -55,7 +55,7 @@ v4d::Status GradientVolume::invalidate(const v4d::Volume& volume, const std::arr
           uint32_t in_lo[3], in_hi[3];
           for (int a = 0; a < 3; ++a) {
             in_lo[a] = std::max(lo[a], p[a] * kPieceEdge);
-            in_hi[a] = std::min(hi[a], std::min(p[a] * kPieceEdge + kPieceEdge, d[a]));
+            in_hi[a] = std::min(hi[a], p[a] * kPieceEdge + kPieceEdge);  // hi is within the volume
           }
           Patch& patch = patch_[i];
           if (state_[i] == kComputed) {

@@ -489,8 +489,7 @@ v4d::Status RayCaster::render_into(const BrickFrame& frame, const RenderSettings
 }
 
 v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_view(const BrickFrame& frame, const RenderSettings& settings,
-                                                           v4d::ImageRgbaF& scratch) {
-  (void)scratch;
+                                                           v4d::ImageRgbaF& /*scratch*/) {
   return render_kept(frame, settings);
 }
 
