@@ -177,48 +177,57 @@ bool DirtyRegion::crosses(uint32_t first, uint32_t last, const std::array<float,
 
 // Rays are sampled only inside the volume's domain: boxes are clipped to it.
 void DirtyRegion::mark_footprint(const RayGeometry& geometry, uint32_t width, const double lo[3], const double hi[3],
-                                 std::vector<uint8_t>& pixels, std::vector<int32_t>* last_sample) const {
+                                 std::vector<uint8_t>& pixels, std::vector<int32_t>* last_sample,
+                                 std::vector<int32_t>* first_sample) const {
   const double domain[3] = {dims_.x - 0.5, dims_.y - 0.5, dims_.z - 0.5};
   double clipped_lo[3], clipped_hi[3];
   for (int a = 0; a < 3; ++a) clipped_lo[a] = std::max(lo[a], -0.5), clipped_hi[a] = std::min(hi[a], domain[a]);
   const auto rect = footprint(geometry, clipped_lo, clipped_hi);
   // The box's farthest point along any ray (a linear depth, or the distance from the eye: both
-  // largest at a corner), and two samples more for the float sample points' rounding.
-  int32_t beyond = std::numeric_limits<int32_t>::max();
-  if (rect && last_sample) {
-    double far = -std::numeric_limits<double>::infinity();
+  // largest at a corner), and two samples more for the float sample points' rounding; its
+  // nearest, where that is a corner too (a linear depth), and two samples less.
+  int32_t beyond = std::numeric_limits<int32_t>::max(), before = std::numeric_limits<int32_t>::min();
+  if (rect && (last_sample || first_sample)) {
+    double far = -std::numeric_limits<double>::infinity(), near = std::numeric_limits<double>::infinity();
     for (int c = 0; c < 8; ++c) {
-      far = std::max(far, geometry.sample_index({(c & 1) ? clipped_hi[0] : clipped_lo[0], (c & 2) ? clipped_hi[1] : clipped_lo[1],
-                                                 (c & 4) ? clipped_hi[2] : clipped_lo[2]}));
+      const double at = geometry.sample_index({(c & 1) ? clipped_hi[0] : clipped_lo[0], (c & 2) ? clipped_hi[1] : clipped_lo[1],
+                                               (c & 4) ? clipped_hi[2] : clipped_lo[2]});
+      far = std::max(far, at), near = std::min(near, at);
     }
     if (far < 1e9) beyond = static_cast<int32_t>(std::ceil(far)) + 2;
+    if (near > -1e9 && geometry.camera().projection == Projection::kOrthographic) before = static_cast<int32_t>(std::floor(near)) - 2;
   }
   if (!rect) {
     std::fill(pixels.begin(), pixels.end(), 1);
     if (last_sample) std::fill(last_sample->begin(), last_sample->end(), beyond);
+    if (first_sample) std::fill(first_sample->begin(), first_sample->end(), before);
     return;
   }
   const auto [px0, py0, px1, py1] = *rect;
   for (int64_t y = py0; y <= py1; ++y) {
     std::fill_n(pixels.begin() + y * width + px0, std::max<int64_t>(0, px1 - px0 + 1), 1);
-    if (!last_sample) continue;
-    for (int64_t x = px0; x <= px1; ++x) {
+    for (int64_t x = px0; last_sample && x <= px1; ++x) {
       int32_t& last = (*last_sample)[y * width + x];
       last = std::max(last, beyond);
+    }
+    for (int64_t x = px0; first_sample && x <= px1; ++x) {
+      int32_t& first = (*first_sample)[y * width + x];
+      first = std::min(first, before);
     }
   }
 }
 
 void DirtyRegion::mark_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& dirty_pixel,
-                              std::vector<int32_t>* last_sample) const {
+                              std::vector<int32_t>* last_sample, std::vector<int32_t>* first_sample) const {
   if (all_) {
     std::fill(dirty_pixel.begin(), dirty_pixel.end(), 1);
     if (last_sample) std::fill(last_sample->begin(), last_sample->end(), std::numeric_limits<int32_t>::max());
+    if (first_sample) std::fill(first_sample->begin(), first_sample->end(), std::numeric_limits<int32_t>::min());
     return;
   }
   for (const Box& b : regions_) {
     const double lo[3] = {b.lo[0], b.lo[1], b.lo[2]}, hi[3] = {b.hi[0], b.hi[1], b.hi[2]};
-    mark_footprint(geometry, width, lo, hi, dirty_pixel, last_sample);
+    mark_footprint(geometry, width, lo, hi, dirty_pixel, last_sample, first_sample);
   }
 }
 
@@ -232,7 +241,7 @@ void DirtyRegion::mark_block_pixels(const RayGeometry& geometry, uint32_t width,
     const uint64_t c[3] = {b % blocks_.x, (b / blocks_.x) % blocks_.y, b / (uint64_t{blocks_.x} * blocks_.y)};
     double lo[3], hi[3];
     for (int a = 0; a < 3; ++a) lo[a] = double(c[a] * edge_) - 0.5, hi[a] = double((c[a] + 1) * edge_) - 0.5;
-    mark_footprint(geometry, width, lo, hi, pixels, nullptr);
+    mark_footprint(geometry, width, lo, hi, pixels, nullptr, nullptr);
   }
 }
 

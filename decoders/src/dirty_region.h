@@ -51,9 +51,12 @@ class DirtyRegion {
   // Sets dirty_pixel (width per row) for every pixel whose ray can cross a dirty region. With
   // last_sample (one per pixel, filled with INT32_MIN by the caller), also raises each such
   // pixel's entry to a sample index past which its ray meets no region: a segment that starts
-  // beyond it is clean, whatever block it is in.
+  // beyond it is clean, whatever block it is in. With first_sample (filled with INT32_MAX), also
+  // lowers each such entry to a sample index before which its ray meets no region: a segment
+  // that ends before it is clean. Perspective views leave it at INT32_MIN (the nearest point of
+  // a box to the eye need not be a corner, and no cheap bound is tight enough to pay).
   void mark_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& dirty_pixel,
-                   std::vector<int32_t>* last_sample = nullptr) const;
+                   std::vector<int32_t>* last_sample = nullptr, std::vector<int32_t>* first_sample = nullptr) const;
   // The same for every pixel whose ray can cross a block with a region: what decides whether
   // reuse pays (ray_caster.cc).
   void mark_block_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& pixels) const;
@@ -71,7 +74,7 @@ class DirtyRegion {
   bool crosses(uint32_t first, uint32_t last, const std::array<float, 3>& p0, const std::array<float, 3>& p1) const;
   // Sets `pixels` in the footprint of the index-space box [lo, hi] clipped to the volume's domain.
   void mark_footprint(const RayGeometry& geometry, uint32_t width, const double lo[3], const double hi[3], std::vector<uint8_t>& pixels,
-                      std::vector<int32_t>* last_sample) const;
+                      std::vector<int32_t>* last_sample, std::vector<int32_t>* first_sample) const;
 
   bool all_ = true;
   v4d::Dims dims_{0, 0, 0}, blocks_{0, 0, 0};

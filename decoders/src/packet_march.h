@@ -64,8 +64,8 @@ class PacketMarcher {
   // crosses render-block faces; each segment composites from empty into its partial (stopping
   // once the partial reaches ert), which `blocks` keeps, and the partials composite with the over
   // operator into acc[lane] (stopping once that reaches ert). `blocks` says for each segment where
-  // it ends, whether a kept partial stands for it, and its ordinal (the one asked for; a kept
-  // segment may skip ahead to a later one, when those between add nothing):
+  // it ends, whether a kept partial stands for it, and its ordinal (the one asked for, or a
+  // later one, when those between add nothing):
   //   Segment begin(int lane, int32_t n, uint32_t ordinal);  // {end, kept, ordinal, partial}
   //   void emit(int lane, uint32_t ordinal, const Partial&);  // a segment that adds something
   //   void reached(int lane, uint32_t segments, bool ended);  // the ray is done: at its end, or ERT
@@ -169,11 +169,11 @@ class PacketMarcher {
             int32_t at = n;
             while (!opaque && at <= last[l]) {
               const Segment segment = blocks->begin(l, at, ordinal[l]);
+              ordinal[l] = segment.ordinal;
               if (!segment.kept) {
                 segment_end[l] = segment.end;
                 break;
               }
-              ordinal[l] = segment.ordinal;
               opaque = close_segment(blocks, l, segment.partial);
               at = segment.end;
             }

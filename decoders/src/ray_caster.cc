@@ -216,6 +216,7 @@ void march_whole_image(const Prepared& p, v4d::VoxelType type, const RenderSetti
 // render block crossed) that added something.
 struct KeptSegment {
   uint32_t ordinal;  // the segment's position along its ray
+  int32_t start;     // its first sample (where a walk can resume: Head)
   Partial partial;
 };
 struct TileCache {
@@ -298,7 +299,7 @@ struct RayCaster::State {
   // new memory for them.
   DirtyRegion dirty;
   std::vector<uint8_t> cells_changed;
-  std::vector<int32_t> last_sample;  // per pixel (DirtyRegion::mark_pixels)
+  std::vector<int32_t> first_sample, last_sample;  // per pixel (DirtyRegion::mark_pixels)
   // Per pixel: whether it is cast again, and the pixels of dirty blocks (the reuse test).
   std::vector<uint8_t> dirty_pixel, block_pixel;
 
@@ -418,6 +419,54 @@ struct Tail {
   bool applies(int32_t n, uint32_t ordinal, uint32_t old_segments) const { return ended && n >= from && ordinal < old_segments; }
 };
 
+// Whether a block walk started afresh at sample n of `ray` (BlockWalk::start) is in the state a
+// walk from the ray's first sample is in when a segment begins at n. Both steps' exits agree
+// once their blocks do, and the fresh walk's block is the one that owns sample n's point, which
+// is the block the walk reached unless that point lies within rounding distance of one of the
+// block's faces: the point is required to lie clear of them (by far more than the float sample
+// point's rounding).
+bool walk_resumes_at(const RayGeometry::Ray& ray, int32_t n, const BlockLattice& lattice) {
+  constexpr float kClear = 1.0f / 64;
+  const auto p = RayGeometry::sample_point(ray, n);
+  const uint32_t count[3] = {lattice.blocks.x, lattice.blocks.y, lattice.blocks.z};
+  for (int a = 0; a < 3; ++a) {
+    const uint32_t block = static_cast<uint32_t>(std::clamp(internal::owner(p[a]), 0, lattice.last[a])) / lattice.edge;
+    const float low_face = float(block * lattice.edge) - 0.5f, high_face = float((block + 1) * lattice.edge) - 0.5f;
+    if (block > 0 && !(p[a] - low_face > kClear)) return false;
+    if (block + 1 < count[a] && !(high_face - p[a] > kClear)) return false;
+  }
+  return true;
+}
+
+// A pixel's head: the segments that end before the first sample that can meet a dirty region
+// (DirtyRegion::mark_pixels' first_sample) are clean. The kept segments among them are closed
+// from the list as they stand, in order, and the block walk starts at the last kept segment
+// that begins at or before that sample, where walk_resumes_at says a fresh walk gives the
+// segments the whole walk gives. Those before it added nothing. In a later 4D frame about four
+// in five of the segments a dirty pixel walked before its tail lay before its first dirty one.
+struct Head {
+  uint32_t kept_begin = 0, kept_end = 0;            // the kept segments before the resumed one
+  int32_t resume = std::numeric_limits<int32_t>::min();  // where the walk starts (none: the ray's first sample)
+  uint32_t ordinal = 0;                             // the resumed segment's ordinal
+  bool applies() const { return resume != std::numeric_limits<int32_t>::min(); }
+};
+// The head of a ray whose kept segments are segments[begin, end), with first_sample `before`.
+Head head_of(const RayGeometry::Ray& ray, const std::vector<KeptSegment>& segments, uint32_t begin, uint32_t end, int32_t before,
+             const BlockLattice& lattice) {
+  Head head;
+  if (before <= ray.first) return head;
+  uint32_t at = begin;
+  while (at < end && segments[at].start <= before) ++at;
+  while (at-- > begin) {
+    const KeptSegment& k = segments[at];
+    if (k.start <= ray.first) break;  // nothing before it to skip
+    if (!walk_resumes_at(ray, k.start, lattice)) continue;
+    head.kept_begin = begin, head.kept_end = at, head.resume = k.start, head.ordinal = k.ordinal;
+    break;
+  }
+  return head;
+}
+
 // What a packet of four re-cast pixels (tile-local indices local..local + 3) needs to walk its
 // segments: which blocks are dirty, the pixels' kept partials from the last frame, and where the
 // new ones go (PacketMarcher::composite_segments): `out`, per lane, emptied here (the caller keeps
@@ -427,7 +476,7 @@ struct PacketSegments {
   static constexpr uint32_t kLanes = Packets::kLanes;
   PacketSegments(const RayGeometry::Ray* const* packet_rays, const TileCache& old_cache, bool have_old, uint32_t local,
                  const DirtyRegion& dirty_region, const BlockLattice& block_lattice, const Tail (&lane_tails)[kLanes],
-                 std::vector<KeptSegment> (&lane_out)[kLanes])
+                 const Head (&lane_heads)[kLanes], std::vector<KeptSegment> (&lane_out)[kLanes])
       : old(old_cache), dirty(dirty_region), lattice(block_lattice), rays(packet_rays), out(lane_out) {
     for (uint32_t l = 0; l < kLanes; ++l) {
       out[l].clear();
@@ -435,19 +484,30 @@ struct PacketSegments {
       old_end[l] = have_old ? old.begin[local + l + 1] : 0;
       old_reached[l] = have_old ? reached_segments(old.reached[local + l]) : 0;
       tail[l] = lane_tails[l];
+      head[l] = lane_heads[l];
+      walking[l] = !head[l].applies();
     }
   }
   // Called for a lane's segments in order, each at the sample where the one before ended.
+  // Returns the segment's ordinal too: a head's segments, and the resumed one, have their own.
   typename Packets::Segment begin(int l, int32_t n, uint32_t ordinal) {
     if (in_tail[l] || tail[l].applies(n, ordinal, old_reached[l])) return tail_segment(l, n, ordinal);
-    if (ordinal == 0) walk[l].start(*rays[l], n, lattice);
+    if (!walking[l]) {
+      if (old_at[l] < head[l].kept_end || head_dummy_left(l, n)) return head_segment(l, n);
+      walking[l] = true;
+      ordinal = head[l].ordinal;  // n is the resumed segment's first sample
+      walk[l].start(*rays[l], n, lattice);
+    } else if (ordinal == 0) {
+      walk[l].start(*rays[l], n, lattice);
+    }
+    start[l] = n;
     const auto [block, end] = walk[l].next();
     while (old_at[l] < old_end[l] && old.segments[old_at[l]].ordinal < ordinal) ++old_at[l];
     if (ordinal >= old_reached[l] || dirty.segment_dirty(block, *rays[l], n, end - 1)) return {end, false, ordinal, {}};
     const bool found = old_at[l] < old_end[l] && old.segments[old_at[l]].ordinal == ordinal;
     return {end, true, ordinal, found ? old.segments[old_at[l]].partial : Partial{}};
   }
-  void emit(int l, uint32_t ordinal, const Partial& part) { out[l].push_back({ordinal, part}); }
+  void emit(int l, uint32_t ordinal, const Partial& part) { out[l].push_back({ordinal, start[l], part}); }
   void reached(int l, uint32_t segments, bool ended) {
     // A tail closed to its end reached every segment the last frame did.
     reached_count[l] = reached_value(in_tail[l] && ended ? old_reached[l] : segments, ended);
@@ -460,7 +520,17 @@ struct PacketSegments {
     while (old_at[l] < old_end[l] && old.segments[old_at[l]].ordinal < ordinal) ++old_at[l];
     if (old_at[l] == old_end[l]) return {rays[l]->last + 1, true, ordinal, {}};  // nothing left adds
     const KeptSegment& k = old.segments[old_at[l]++];
+    start[l] = k.start;
     return {old_at[l] == old_end[l] ? rays[l]->last + 1 : n + 1, true, k.ordinal, k.partial};
+  }
+  // The next kept segment of the head, likewise: the last ends where the walk resumes. A head
+  // with none (the kept segments begin at the resumed one) is one segment that adds nothing.
+  bool head_dummy_left(int l, int32_t n) const { return head[l].kept_begin == head[l].kept_end && n < head[l].resume; }
+  typename Packets::Segment head_segment(int l, int32_t n) {
+    if (old_at[l] == head[l].kept_end) return {head[l].resume, true, 0, {}};
+    const KeptSegment& k = old.segments[old_at[l]++];
+    start[l] = k.start;
+    return {old_at[l] == head[l].kept_end ? head[l].resume : n + 1, true, k.ordinal, k.partial};
   }
 
   const TileCache& old;
@@ -471,6 +541,9 @@ struct PacketSegments {
   uint32_t old_at[kLanes], old_end[kLanes], old_reached[kLanes];
   Tail tail[kLanes];
   bool in_tail[kLanes] = {};
+  Head head[kLanes];
+  bool walking[kLanes] = {};  // past the head
+  int32_t start[kLanes] = {};  // the first sample of the segment begun last
   std::vector<KeptSegment> (&out)[kLanes];
   uint32_t reached_count[kLanes] = {};
 };
@@ -567,8 +640,10 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
   std::vector<uint8_t>& dirty_pixel = s.dirty_pixel;
   dirty_pixel.assign(size_t{width} * height, same ? 0 : 1);
   if (same && s.stats.blocks_dirty > 0) {
-    s.last_sample.assign(dirty_pixel.size(), std::numeric_limits<int32_t>::min());  // read only for dirty pixels
-    dirty.mark_pixels(p.geometry, width, dirty_pixel, &s.last_sample);
+    // Read only for dirty pixels.
+    s.last_sample.assign(dirty_pixel.size(), std::numeric_limits<int32_t>::min());
+    s.first_sample.assign(dirty_pixel.size(), std::numeric_limits<int32_t>::max());
+    dirty.mark_pixels(p.geometry, width, dirty_pixel, &s.last_sample, &s.first_sample);
   }
   const uint64_t dirty_pixels = static_cast<uint64_t>(std::count(dirty_pixel.begin(), dirty_pixel.end(), 1));
   // Measured against the pixels the volume covers, not the whole image.
@@ -674,6 +749,11 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
         tail.ended = true;
         return tail;
       };
+      // A pixel's head (Head), likewise.
+      const auto head_of_pixel = [&](const RayGeometry::Ray& ray, uint32_t px, uint32_t py, uint32_t at) {
+        if (!tails || !have_old) return Head{};
+        return head_of(ray, old.segments, old.begin[at], old.begin[at + 1], s.first_sample[size_t{py} * width + px], lattice);
+      };
       std::vector<KeptSegment>(&lane_out)[kLanes] = scratch->lane_out;  // a packet's new segments, per lane
       uint32_t local = 0;
       for (uint32_t y = y0; y < y1; ++y) {
@@ -685,8 +765,12 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
             const RayGeometry::Ray* lanes[kLanes];
             for (uint32_t l = 0; l < kLanes; ++l) rays[l] = p.geometry.ray(x + l, y), lanes[l] = &rays[l];
             Tail lane_tails[kLanes];
-            for (uint32_t l = 0; l < kLanes; ++l) lane_tails[l] = tail_of(x + l, y, local + l);
-            PacketSegments<Packets> segments(lanes, old, have_old, local, dirty, lattice, lane_tails, lane_out);
+            Head lane_heads[kLanes];
+            for (uint32_t l = 0; l < kLanes; ++l) {
+              lane_tails[l] = tail_of(x + l, y, local + l);
+              lane_heads[l] = head_of_pixel(rays[l], x + l, y, local + l);
+            }
+            PacketSegments<Packets> segments(lanes, old, have_old, local, dirty, lattice, lane_tails, lane_heads, lane_out);
             Partial acc[kLanes];
             packet_marcher.composite_segments(lanes, p.ert, segments, acc, count);
             for (uint32_t l = 0; l < kLanes; ++l) {
@@ -721,9 +805,19 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
             acc.r += w * part.r, acc.g += w * part.g, acc.b += w * part.b, acc.a += w * part.a;
             return acc.a >= p.ert;
           };
+          int32_t n = ray.first;
+          bool opaque = false;
+          if (const Head head = head_of_pixel(ray, x, y, local); head.applies()) {
+            for (; old_at < head.kept_end && !opaque; ++old_at) {
+              const KeptSegment k = old.segments[old_at];
+              fresh.segments.push_back(k);
+              if (over(k.partial)) ordinal = k.ordinal + 1, ended = false, opaque = true;
+            }
+            if (!opaque) n = head.resume, ordinal = head.ordinal;
+          }
           BlockWalk walk;
-          if (ray.first <= ray.last) walk.start(ray, ray.first, lattice);
-          for (int32_t n = ray.first; n <= ray.last; ++ordinal) {
+          if (!opaque && n <= ray.last) walk.start(ray, n, lattice);
+          for (; !opaque && n <= ray.last; ++ordinal) {
             if (tail.applies(n, ordinal, old_reached)) {
               // The kept segments left in the list, as PacketSegments closes a tail.
               while (old_at < old_end && old.segments[old_at].ordinal < ordinal) ++old_at;
@@ -749,7 +843,7 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
               marcher.composite(ray, n, end - 1, part, p.ert, count);
             }
             const bool adds = mode == RenderMode::kMip ? part.r > -std::numeric_limits<float>::infinity() : part.a > 0;
-            if (adds) fresh.segments.push_back({ordinal, part});
+            if (adds) fresh.segments.push_back({ordinal, n, part});
             n = end;
             if (mode == RenderMode::kMip) {
               acc.r = std::max(acc.r, part.r);

@@ -114,7 +114,8 @@ TEST(DirtyRegion, AllMarksEverything) {
 
 // Every pixel with a sample that reads a changed voxel (by brute force over its samples) is
 // among the marked pixels, for orthographic and perspective views, and so among those whose rays
-// cross a block with a region; its last_sample is at or past every such sample.
+// cross a block with a region; its last_sample is at or past every such sample, and its
+// first_sample (orthographic views) at or before every one.
 TEST(DirtyRegion, MarkedPixelsHoldEveryRayThatReadsAChange) {
   v4d::VolumeInfo info;
   info.dims = {40, 36, 24};
@@ -130,16 +131,17 @@ TEST(DirtyRegion, MarkedPixelsHoldEveryRayThatReadsAChange) {
     dirty.build(changed, {}, info.dims, 8);
     std::vector<uint8_t> marked(size_t{camera.width} * camera.height, 0);
     std::vector<int32_t> last_sample(marked.size(), std::numeric_limits<int32_t>::min());
-    dirty.mark_pixels(*geometry, camera.width, marked, &last_sample);
+    std::vector<int32_t> first_sample(marked.size(), std::numeric_limits<int32_t>::max());
+    dirty.mark_pixels(*geometry, camera.width, marked, &last_sample, &first_sample);
     std::vector<uint8_t> marked_alone(marked.size(), 0);
     dirty.mark_pixels(*geometry, camera.width, marked_alone);
     EXPECT_EQ(marked, marked_alone);
-    uint32_t reading = 0, tails = 0;
+    uint32_t reading = 0, tails = 0, heads = 0;
     for (uint32_t y = 0; y < camera.height; ++y)
       for (uint32_t x = 0; x < camera.width; ++x) {
         const RayGeometry::Ray ray = geometry->ray(x, y);
         bool reads = false;
-        int32_t last_read = std::numeric_limits<int32_t>::min();
+        int32_t first_read = std::numeric_limits<int32_t>::max(), last_read = std::numeric_limits<int32_t>::min();
         for (int32_t n = ray.first; n <= ray.last; ++n) {
           const auto p = RayGeometry::sample_point(ray, n);
           for (const VoxelBox& b : changed) {
@@ -150,7 +152,7 @@ TEST(DirtyRegion, MarkedPixelsHoldEveryRayThatReadsAChange) {
               near = near && owner >= int32_t(o[a]) - int32_t(kStencilReach) && owner <= int32_t(o[a] + e[a] - 1 + kStencilReach);
             }
             reads = reads || near;
-            if (near) last_read = n;
+            if (near) first_read = std::min(first_read, n), last_read = n;
           }
         }
         reading += reads;
@@ -160,10 +162,20 @@ TEST(DirtyRegion, MarkedPixelsHoldEveryRayThatReadsAChange) {
           // No sample past last_sample reads a change.
           EXPECT_GE(last_sample[at], last_read) << "pixel " << x << "," << y;
           tails += last_sample[at] < ray.last;
+          // Nor any before first_sample.
+          if (projection == Projection::kOrthographic) {
+            EXPECT_LE(first_sample[at], first_read) << "pixel " << x << "," << y;
+            heads += first_sample[at] > ray.first;
+          } else {
+            EXPECT_EQ(first_sample[at], std::numeric_limits<int32_t>::min());
+          }
         }
       }
     EXPECT_GT(reading, 0u);
     EXPECT_GT(tails, reading / 4);  // and rays go on past it: tails exist
+    if (projection == Projection::kOrthographic) {
+      EXPECT_GT(heads, reading / 4);  // and rays begin before it: heads exist
+    }
     EXPECT_LT(std::count(marked.begin(), marked.end(), 1), static_cast<long>(marked.size() / 2));
     // The pixels through blocks with a region (what decides whether reuse pays) hold them all.
     std::vector<uint8_t> through_blocks(marked.size(), 0);
