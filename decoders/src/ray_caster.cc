@@ -35,7 +35,14 @@ using internal::walk_resumes_at;
 using v4d::ErrorCode;
 using v4d::Status;
 
-constexpr uint32_t kTile = 32;
+// Pixels go to the threads in square tiles: 32 on a side for rays marched whole; 16 for the
+// block-wise renderer, whose tiles also hold its kept lists. A later 4D frame casts again a few
+// clusters of pixels, in 4 to 33 of the 256 tiles of 32 at 512×512 (one thread rendered alone
+// where there were 4), and its tiles of 16 share them out better: later renders 2–4 % faster on
+// the vessels. Whole-ray frames are 6 % slower in tiles of 16.
+constexpr uint32_t kTile = 32, kKeptTile = 16;
+
+uint32_t tile_count(const Camera& camera, uint32_t edge) { return ((camera.width + edge - 1) / edge) * ((camera.height + edge - 1) / edge); }
 
 // Everything fixed for one image.
 struct Prepared {
@@ -144,13 +151,13 @@ void finish_pixel(const Prepared& p, RenderMode mode, const Partial& acc, bool h
   out[3] = 1.0f;
 }
 
-// Calls tile(x0, y0, x1, y1, index) for every 32×32 tile on the pool.
+// Calls tile(x0, y0, x1, y1, index) for every tile of edge × edge pixels on the pool.
 template <class Tile>
-void for_each_tile(const Camera& camera, v4d::ThreadPool& pool, Tile&& tile) {
-  const uint32_t tx = (camera.width + kTile - 1) / kTile, ty = (camera.height + kTile - 1) / kTile;
-  pool.parallel_for(size_t{tx} * ty, [&](size_t i) {
-    const uint32_t x0 = static_cast<uint32_t>(i % tx) * kTile, y0 = static_cast<uint32_t>(i / tx) * kTile;
-    tile(x0, y0, std::min(x0 + kTile, camera.width), std::min(y0 + kTile, camera.height), i);
+void for_each_tile(const Camera& camera, uint32_t edge, v4d::ThreadPool& pool, Tile&& tile) {
+  const uint32_t tx = (camera.width + edge - 1) / edge;
+  pool.parallel_for(tile_count(camera, edge), [&](size_t i) {
+    const uint32_t x0 = static_cast<uint32_t>(i % tx) * edge, y0 = static_cast<uint32_t>(i / tx) * edge;
+    tile(x0, y0, std::min(x0 + edge, camera.width), std::min(y0 + edge, camera.height), i);
   });
 }
 
@@ -179,7 +186,7 @@ bool same_settings(const RenderSettings& a, const RenderSettings& b) {
 void march_whole_image(const Prepared& p, v4d::VoxelType type, const RenderSettings& settings, bool packets, v4d::ThreadPool& pool,
                        v4d::ImageRgbaF& image, std::vector<MarchCounters>& counters) {
   const Camera& camera = settings.camera;
-  counters.assign(size_t{(camera.width + kTile - 1) / kTile} * ((camera.height + kTile - 1) / kTile), {});
+  counters.assign(tile_count(camera, kTile), {});
   v4d::visit_voxel_type(type, [&](auto tag) {
     using T = decltype(tag);
     using Packets = internal::PacketMarcher<T>;
@@ -187,7 +194,7 @@ void march_whole_image(const Prepared& p, v4d::VoxelType type, const RenderSetti
     const Marcher<T> marcher(p.ctx);
     const Packets packet_marcher(marcher);
     const bool use_packets = packets && settings.mode == RenderMode::kComposite && Packets::can_use(p.ctx);
-    for_each_tile(camera, pool, [&](uint32_t x0, uint32_t y0, uint32_t x1, uint32_t y1, size_t t) {
+    for_each_tile(camera, kTile, pool, [&](uint32_t x0, uint32_t y0, uint32_t x1, uint32_t y1, size_t t) {
       MarchCounters count;  // local: neighbouring tiles' counters share cache lines
       for (uint32_t y = y0; y < y1; ++y) {
         uint32_t x = x0;
@@ -546,7 +553,6 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
   s.stats.blocks_dirty = dirty.dirty_blocks();
   const Camera& camera = settings.camera;
   const uint32_t width = camera.width, height = camera.height;
-  const uint32_t tiles_x = (width + kTile - 1) / kTile;
 
   std::vector<uint8_t>& dirty_pixel = s.dirty_pixel;
   dirty_pixel.assign(size_t{width} * height, same ? 0 : 1);
@@ -611,7 +617,7 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
     s.stats.blocks_dirty = blocks.voxel_count();
     // Every pixel is cast below: the image of another frame of this size is written over.
     if (s.image.width != width || s.image.height != height) s.image = v4d::ImageRgbaF(width, height);
-    s.tiles.assign(size_t{tiles_x} * ((height + kTile - 1) / kTile), {});
+    s.tiles.assign(tile_count(camera, kKeptTile), {});
   }
   std::vector<MarchCounters> counters(s.tiles.size());
   std::vector<uint64_t> rendered(s.tiles.size(), 0);
@@ -634,7 +640,7 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
       }
       return true;
     };
-    for_each_tile(camera, pool, [&](uint32_t x0, uint32_t y0, uint32_t x1, uint32_t y1, size_t t) {
+    for_each_tile(camera, kKeptTile, pool, [&](uint32_t x0, uint32_t y0, uint32_t x1, uint32_t y1, size_t t) {
       bool any = false;
       for (uint32_t y = y0; y < y1 && !any; ++y)
         for (uint32_t x = x0; x < x1 && !any; ++x) any = dirty_pixel[size_t{y} * width + x] != 0;
@@ -853,8 +859,8 @@ v4d::Result<v4d::ImageRgbaF> render_fused(const v4d::Volume& first, const v4d::V
   const Prepared& p = *prepared[0];
   const Camera& camera = settings.camera;
   v4d::ImageRgbaF image(camera.width, camera.height);
-  std::vector<MarchCounters> counters(size_t{(camera.width + kTile - 1) / kTile} * ((camera.height + kTile - 1) / kTile));
-  for_each_tile(camera, pool, [&](uint32_t x0, uint32_t y0, uint32_t x1, uint32_t y1, size_t t) {
+  std::vector<MarchCounters> counters(tile_count(camera, kTile));
+  for_each_tile(camera, kTile, pool, [&](uint32_t x0, uint32_t y0, uint32_t x1, uint32_t y1, size_t t) {
     MarchCounters count;  // local: neighbouring tiles' counters share cache lines
     for (uint32_t y = y0; y < y1; ++y) {
       for (uint32_t x = x0; x < x1; ++x) {
