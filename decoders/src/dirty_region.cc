@@ -176,9 +176,9 @@ bool DirtyRegion::crosses(uint32_t first, uint32_t last, const std::array<float,
 }
 
 // Rays are sampled only inside the volume's domain: boxes are clipped to it.
-void DirtyRegion::mark_footprint(const RayGeometry& geometry, uint32_t width, const double lo[3], const double hi[3],
-                                 std::vector<uint8_t>& pixels, std::vector<int32_t>* last_sample,
-                                 std::vector<int32_t>* first_sample) const {
+uint64_t DirtyRegion::mark_footprint(const RayGeometry& geometry, uint32_t width, const double lo[3], const double hi[3],
+                                     std::vector<uint8_t>& pixels, std::vector<int32_t>* last_sample,
+                                     std::vector<int32_t>* first_sample) const {
   const double domain[3] = {dims_.x - 0.5, dims_.y - 0.5, dims_.z - 0.5};
   double clipped_lo[3], clipped_hi[3];
   for (int a = 0; a < 3; ++a) clipped_lo[a] = std::max(lo[a], -0.5), clipped_hi[a] = std::min(hi[a], domain[a]);
@@ -198,51 +198,64 @@ void DirtyRegion::mark_footprint(const RayGeometry& geometry, uint32_t width, co
     if (near > -1e9 && geometry.camera().projection == Projection::kOrthographic) before = static_cast<int32_t>(std::floor(near)) - 2;
   }
   if (!rect) {
+    const uint64_t marked = static_cast<uint64_t>(std::count(pixels.begin(), pixels.end(), 0));
     std::fill(pixels.begin(), pixels.end(), 1);
     if (last_sample) std::fill(last_sample->begin(), last_sample->end(), beyond);
     if (first_sample) std::fill(first_sample->begin(), first_sample->end(), before);
-    return;
+    return marked;
   }
   const auto [px0, py0, px1, py1] = *rect;
+  uint64_t marked = 0;
   for (int64_t y = py0; y <= py1; ++y) {
-    std::fill_n(pixels.begin() + y * width + px0, std::max<int64_t>(0, px1 - px0 + 1), 1);
-    for (int64_t x = px0; last_sample && x <= px1; ++x) {
-      int32_t& last = (*last_sample)[y * width + x];
-      last = std::max(last, beyond);
+    uint8_t* row = pixels.data() + y * width;
+    if (!last_sample && !first_sample) {
+      for (int64_t x = px0; x <= px1; ++x) marked += row[x] == 0, row[x] = 1;
+      continue;
     }
-    for (int64_t x = px0; first_sample && x <= px1; ++x) {
-      int32_t& first = (*first_sample)[y * width + x];
-      first = std::min(first, before);
+    // A pixel marked for the first time takes this box's bounds; one marked before, the wider.
+    for (int64_t x = px0; x <= px1; ++x) {
+      const size_t at = size_t(y * width + x);
+      const bool fresh = row[x] == 0;
+      marked += fresh, row[x] = 1;
+      if (last_sample) (*last_sample)[at] = fresh ? beyond : std::max((*last_sample)[at], beyond);
+      if (first_sample) (*first_sample)[at] = fresh ? before : std::min((*first_sample)[at], before);
     }
   }
+  return marked;
 }
 
-void DirtyRegion::mark_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& dirty_pixel,
-                              std::vector<int32_t>* last_sample, std::vector<int32_t>* first_sample) const {
+uint64_t DirtyRegion::mark_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& dirty_pixel,
+                                  std::vector<int32_t>* last_sample, std::vector<int32_t>* first_sample) const {
   if (all_) {
+    const uint64_t marked = static_cast<uint64_t>(std::count(dirty_pixel.begin(), dirty_pixel.end(), 0));
     std::fill(dirty_pixel.begin(), dirty_pixel.end(), 1);
     if (last_sample) std::fill(last_sample->begin(), last_sample->end(), std::numeric_limits<int32_t>::max());
     if (first_sample) std::fill(first_sample->begin(), first_sample->end(), std::numeric_limits<int32_t>::min());
-    return;
+    return marked;
   }
+  uint64_t marked = 0;
   for (const Box& b : regions_) {
     const double lo[3] = {b.lo[0], b.lo[1], b.lo[2]}, hi[3] = {b.hi[0], b.hi[1], b.hi[2]};
-    mark_footprint(geometry, width, lo, hi, dirty_pixel, last_sample, first_sample);
+    marked += mark_footprint(geometry, width, lo, hi, dirty_pixel, last_sample, first_sample);
   }
+  return marked;
 }
 
-void DirtyRegion::mark_block_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& pixels) const {
+uint64_t DirtyRegion::mark_block_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& pixels) const {
   if (all_) {
+    const uint64_t marked = static_cast<uint64_t>(std::count(pixels.begin(), pixels.end(), 0));
     std::fill(pixels.begin(), pixels.end(), 1);
-    return;
+    return marked;
   }
+  uint64_t marked = 0;
   for (uint64_t b = 0; b + 1 < begin_.size(); ++b) {
     if (!block_dirty(b)) continue;
     const uint64_t c[3] = {b % blocks_.x, (b / blocks_.x) % blocks_.y, b / (uint64_t{blocks_.x} * blocks_.y)};
     double lo[3], hi[3];
     for (int a = 0; a < 3; ++a) lo[a] = double(c[a] * edge_) - 0.5, hi[a] = double((c[a] + 1) * edge_) - 0.5;
-    mark_footprint(geometry, width, lo, hi, pixels, nullptr, nullptr);
+    marked += mark_footprint(geometry, width, lo, hi, pixels, nullptr, nullptr);
   }
+  return marked;
 }
 
 }  // namespace render::internal

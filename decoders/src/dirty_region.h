@@ -48,18 +48,20 @@ class DirtyRegion {
     if (first == last) return false;
     return crosses(first, last, RayGeometry::sample_point(ray, n0), RayGeometry::sample_point(ray, n1));
   }
-  // Sets dirty_pixel (width per row) for every pixel whose ray can cross a dirty region. With
-  // last_sample (one per pixel, filled with INT32_MIN by the caller), also raises each such
+  // Sets dirty_pixel (width per row) for every pixel whose ray can cross a dirty region, and
+  // returns how many were not set before. With last_sample (one per pixel), also sets each such
   // pixel's entry to a sample index past which its ray meets no region: a segment that starts
-  // beyond it is clean, whatever block it is in. With first_sample (filled with INT32_MAX), also
-  // lowers each such entry to a sample index before which its ray meets no region: a segment
-  // that ends before it is clean. Perspective views leave it at INT32_MIN (the nearest point of
-  // a box to the eye need not be a corner, and no cheap bound is tight enough to pay).
-  void mark_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& dirty_pixel,
-                   std::vector<int32_t>* last_sample = nullptr, std::vector<int32_t>* first_sample = nullptr) const;
+  // beyond it is clean, whatever block it is in. With first_sample, likewise to a sample index
+  // before which its ray meets no region: a segment that ends before it is clean. Perspective
+  // views leave that at INT32_MIN (the nearest point of a box to the eye need not be a corner,
+  // and no cheap bound is tight enough to pay). Pixels already set keep the wider bounds of
+  // theirs and these; the entries of pixels left unset are not touched (so the bounds need no
+  // filling beforehand where dirty_pixel starts clear).
+  uint64_t mark_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& dirty_pixel,
+                       std::vector<int32_t>* last_sample = nullptr, std::vector<int32_t>* first_sample = nullptr) const;
   // The same for every pixel whose ray can cross a block with a region: what decides whether
   // reuse pays (ray_caster.cc).
-  void mark_block_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& pixels) const;
+  uint64_t mark_block_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& pixels) const;
 
  private:
   struct Box {
@@ -72,9 +74,10 @@ class DirtyRegion {
   };
   static constexpr float kNowhere = 1e30f;  // where padding boxes lie
   bool crosses(uint32_t first, uint32_t last, const std::array<float, 3>& p0, const std::array<float, 3>& p1) const;
-  // Sets `pixels` in the footprint of the index-space box [lo, hi] clipped to the volume's domain.
-  void mark_footprint(const RayGeometry& geometry, uint32_t width, const double lo[3], const double hi[3], std::vector<uint8_t>& pixels,
-                      std::vector<int32_t>* last_sample, std::vector<int32_t>* first_sample) const;
+  // Sets `pixels` in the footprint of the index-space box [lo, hi] clipped to the volume's domain
+  // (and the bounds, as mark_pixels); returns how many were not set before.
+  uint64_t mark_footprint(const RayGeometry& geometry, uint32_t width, const double lo[3], const double hi[3], std::vector<uint8_t>& pixels,
+                          std::vector<int32_t>* last_sample, std::vector<int32_t>* first_sample) const;
 
   bool all_ = true;
   v4d::Dims dims_{0, 0, 0}, blocks_{0, 0, 0};

@@ -556,13 +556,13 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
 
   std::vector<uint8_t>& dirty_pixel = s.dirty_pixel;
   dirty_pixel.assign(size_t{width} * height, same ? 0 : 1);
+  uint64_t dirty_pixels = same ? 0 : dirty_pixel.size();
   if (same && s.stats.blocks_dirty > 0) {
-    // Read only for dirty pixels.
-    s.last_sample.assign(dirty_pixel.size(), std::numeric_limits<int32_t>::min());
-    s.first_sample.assign(dirty_pixel.size(), std::numeric_limits<int32_t>::max());
-    dirty.mark_pixels(p.geometry, width, dirty_pixel, &s.last_sample, &s.first_sample);
+    // Set for the dirty pixels, the only ones they are read for.
+    s.last_sample.resize(dirty_pixel.size());
+    s.first_sample.resize(dirty_pixel.size());
+    dirty_pixels = dirty.mark_pixels(p.geometry, width, dirty_pixel, &s.last_sample, &s.first_sample);
   }
-  const uint64_t dirty_pixels = static_cast<uint64_t>(std::count(dirty_pixel.begin(), dirty_pixel.end(), 1));
   // Measured against the pixels the volume covers, not the whole image.
   uint64_t volume_pixels = dirty_pixel.size();
   {
@@ -582,8 +582,7 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
   const auto block_pixels = [&](const DirtyRegion& region) {
     std::vector<uint8_t>& pixels = s.block_pixel;
     pixels.assign(size_t{width} * height, 0);
-    region.mark_block_pixels(p.geometry, width, pixels);
-    return static_cast<uint64_t>(std::count(pixels.begin(), pixels.end(), 1));
+    return region.mark_block_pixels(p.geometry, width, pixels);
   };
   const bool coherent = !same || dirty_pixels == 0 || block_pixels(dirty) <= pixel_limit;
   bool use_partials = s.options.partials && (coherent || !s.options.reuse);

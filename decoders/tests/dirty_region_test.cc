@@ -130,11 +130,12 @@ TEST(DirtyRegion, MarkedPixelsHoldEveryRayThatReadsAChange) {
     DirtyRegion dirty;
     dirty.build(changed, {}, info.dims, 8);
     std::vector<uint8_t> marked(size_t{camera.width} * camera.height, 0);
-    std::vector<int32_t> last_sample(marked.size(), std::numeric_limits<int32_t>::min());
-    std::vector<int32_t> first_sample(marked.size(), std::numeric_limits<int32_t>::max());
-    dirty.mark_pixels(*geometry, camera.width, marked, &last_sample, &first_sample);
+    // The bounds need no filling: every marked pixel's are set (the others are not read).
+    std::vector<int32_t> last_sample(marked.size(), 12345), first_sample(marked.size(), -12345);
+    const uint64_t count = dirty.mark_pixels(*geometry, camera.width, marked, &last_sample, &first_sample);
+    EXPECT_EQ(count, static_cast<uint64_t>(std::count(marked.begin(), marked.end(), 1)));
     std::vector<uint8_t> marked_alone(marked.size(), 0);
-    dirty.mark_pixels(*geometry, camera.width, marked_alone);
+    EXPECT_EQ(dirty.mark_pixels(*geometry, camera.width, marked_alone), count);
     EXPECT_EQ(marked, marked_alone);
     uint32_t reading = 0, tails = 0, heads = 0;
     for (uint32_t y = 0; y < camera.height; ++y)
@@ -179,7 +180,8 @@ TEST(DirtyRegion, MarkedPixelsHoldEveryRayThatReadsAChange) {
     EXPECT_LT(std::count(marked.begin(), marked.end(), 1), static_cast<long>(marked.size() / 2));
     // The pixels through blocks with a region (what decides whether reuse pays) hold them all.
     std::vector<uint8_t> through_blocks(marked.size(), 0);
-    dirty.mark_block_pixels(*geometry, camera.width, through_blocks);
+    const uint64_t through = dirty.mark_block_pixels(*geometry, camera.width, through_blocks);
+    EXPECT_EQ(through, static_cast<uint64_t>(std::count(through_blocks.begin(), through_blocks.end(), 1)));
     for (size_t i = 0; i < marked.size(); ++i) {
       if (marked[i]) {
         EXPECT_TRUE(through_blocks[i]) << "pixel " << i;
