@@ -38,7 +38,7 @@ using v4d::Status;
 // Pixels go to the threads in square tiles: 32 on a side for rays marched whole; 16 for the
 // block-wise renderer, whose tiles also hold its kept lists. A later 4D frame casts again a few
 // clusters of pixels, in 4 to 33 of the 256 tiles of 32 at 512×512 (one thread rendered alone
-// where there were 4), and its tiles of 16 share them out better: later renders 2–4 % faster on
+// where there were 4), and its tiles of 16 share them out better: later renders 8–10 % faster on
 // the vessels. Whole-ray frames are 6 % slower in tiles of 16.
 constexpr uint32_t kTile = 32, kKeptTile = 16;
 
@@ -318,6 +318,10 @@ struct RayCaster::State {
   std::optional<NextFrame> next;
 
   std::vector<TileCache> tiles;
+  // Per tile, the rays of its pixels, from the first frame that casts a pixel of it again: a
+  // later 4D frame casts again the pixels of a few tiles, mostly those it cast the frame before,
+  // and a ray costs about 60 ns to set up (4 % of a later vessels frame).
+  std::vector<std::vector<RayGeometry::Ray>> tile_rays;
   TileScratchPool scratch;
 
   // Remembers what the grid and gradients now describe.
@@ -617,6 +621,7 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
     // Every pixel is cast below: the image of another frame of this size is written over.
     if (s.image.width != width || s.image.height != height) s.image = v4d::ImageRgbaF(width, height);
     s.tiles.assign(tile_count(camera, kKeptTile), {});
+    s.tile_rays.assign(s.tiles.size(), {});
   }
   std::vector<MarchCounters> counters(s.tiles.size());
   std::vector<uint64_t> rendered(s.tiles.size(), 0);
@@ -645,6 +650,14 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
         for (uint32_t x = x0; x < x1 && !any; ++x) any = dirty_pixel[size_t{y} * width + x] != 0;
       if (!any) return;
       TileCache& old = s.tiles[t];
+      std::vector<RayGeometry::Ray>& tile_rays = s.tile_rays[t];
+      if (incremental && tile_rays.empty()) {
+        tile_rays.reserve(size_t{x1 - x0} * (y1 - y0));
+        for (uint32_t y = y0; y < y1; ++y)
+          for (uint32_t x = x0; x < x1; ++x) tile_rays.push_back(p.geometry.ray(x, y));
+      }
+      // The ray of the pixel at `at` (tile-local) in row y, column x.
+      const auto ray_at = [&](uint32_t x, uint32_t y, uint32_t at) { return incremental ? tile_rays[at] : p.geometry.ray(x, y); };
       std::unique_ptr<TileScratch> scratch = s.scratch.take();
       TileCache& fresh = scratch->lists;
       fresh.begin.clear(), fresh.reached.clear(), fresh.segments.clear();
@@ -679,7 +692,7 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
           if (use_packets && x + kLanes <= x1 && all_dirty(size_t{y} * width + x)) {
             RayGeometry::Ray rays[kLanes];
             const RayGeometry::Ray* lanes[kLanes];
-            for (uint32_t l = 0; l < kLanes; ++l) rays[l] = p.geometry.ray(x + l, y), lanes[l] = &rays[l];
+            for (uint32_t l = 0; l < kLanes; ++l) rays[l] = ray_at(x + l, y, local + l), lanes[l] = &rays[l];
             Tail lane_tails[kLanes];
             Head lane_heads[kLanes];
             for (uint32_t l = 0; l < kLanes; ++l) {
@@ -707,7 +720,7 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
             continue;
           }
           ++cast;
-          const RayGeometry::Ray ray = p.geometry.ray(x, y);
+          const RayGeometry::Ray ray = ray_at(x, y, local);
           Partial acc = internal::empty_partial(mode);
           uint32_t old_at = have_old ? old.begin[local] : 0;
           const uint32_t old_end = have_old ? old.begin[local + 1] : 0;
