@@ -18,6 +18,50 @@ constexpr float kMargin = 0.5f;
 // float roundings of coordinates below 2¹⁶ (RayGeometry::make caps rays at 2·10⁶ samples).
 constexpr float kLineSlack = 1.0f / 64;
 
+// How far from a box's projected outline a pixel's centre may lie and still be marked, in pixels:
+// a pixel's ray passes through its centre (RayGeometry::ray), and its float sample points stray
+// from that line by far less.
+constexpr double kOutlineSlack = 1.0 / 16;
+
+// The convex hull of n points, counter-clockwise in (x, y) (Andrew's monotone chain); fewer than
+// three points when they are all on one line.
+std::vector<std::array<double, 2>> convex_hull(std::array<double, 2>* points, int n) {
+  std::sort(points, points + n);
+  std::vector<std::array<double, 2>> hull(2 * size_t(n));
+  const auto cross = [](const std::array<double, 2>& o, const std::array<double, 2>& a, const std::array<double, 2>& b) {
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+  };
+  size_t k = 0;
+  for (int i = 0; i < n; ++i) {
+    while (k >= 2 && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
+    hull[k++] = points[i];
+  }
+  for (int i = n - 2, lower = int(k) + 1; i >= 0; --i) {
+    while (int(k) >= lower && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
+    hull[k++] = points[i];
+  }
+  hull.resize(k > 1 ? k - 1 : k);
+  return hull;
+}
+
+// The x extent of convex polygon `hull` within the band of rows lo ≤ y ≤ hi; false where the band
+// misses it. The extremes of a convex region within a band lie on its outline.
+bool band_extent(const std::vector<std::array<double, 2>>& hull, double lo, double hi, double& x0, double& x1) {
+  x0 = std::numeric_limits<double>::infinity(), x1 = -x0;
+  for (size_t i = 0; i < hull.size(); ++i) {
+    const auto& a = hull[i];
+    const auto& b = hull[(i + 1) % hull.size()];
+    const double ylo = std::min(a[1], b[1]), yhi = std::max(a[1], b[1]);
+    if (yhi < lo || ylo > hi) continue;
+    // The edge clipped to the band: its x at the clipped ends.
+    const auto x_at = [&](double y) { return a[1] == b[1] ? a[0] : a[0] + (b[0] - a[0]) * ((y - a[1]) / (b[1] - a[1])); };
+    const double c0 = x_at(std::max(ylo, lo)), c1 = x_at(std::min(yhi, hi));
+    x0 = std::min({x0, c0, c1}), x1 = std::max({x1, c0, c1});
+    if (a[1] == b[1]) x0 = std::min({x0, a[0], b[0]}), x1 = std::max({x1, a[0], b[0]});
+  }
+  return x0 <= x1;
+}
+
 }  // namespace
 
 std::optional<std::array<int64_t, 4>> footprint(const RayGeometry& g, const double lo[3], const double hi[3]) {
@@ -178,7 +222,7 @@ bool DirtyRegion::crosses(uint32_t first, uint32_t last, const std::array<float,
 // Rays are sampled only inside the volume's domain: boxes are clipped to it.
 uint64_t DirtyRegion::mark_footprint(const RayGeometry& geometry, uint32_t width, const double lo[3], const double hi[3],
                                      std::vector<uint8_t>& pixels, std::vector<int32_t>* last_sample,
-                                     std::vector<int32_t>* first_sample) const {
+                                     std::vector<int32_t>* first_sample, bool outline) const {
   const double domain[3] = {dims_.x - 0.5, dims_.y - 0.5, dims_.z - 0.5};
   double clipped_lo[3], clipped_hi[3];
   for (int a = 0; a < 3; ++a) clipped_lo[a] = std::max(lo[a], -0.5), clipped_hi[a] = std::min(hi[a], domain[a]);
@@ -205,15 +249,34 @@ uint64_t DirtyRegion::mark_footprint(const RayGeometry& geometry, uint32_t width
     return marked;
   }
   const auto [px0, py0, px1, py1] = *rect;
+  // The dirty pixels (those with bounds to set) are those whose centres lie on the box's
+  // projected outline, the convex hull of its corners: on the 32-step vessels a third fewer than
+  // the rectangle holds, each a ray that would walk its blocks and sample nothing.
+  std::vector<std::array<double, 2>> hull;
+  if (outline) {
+    std::array<double, 2> corners[8];
+    for (int c = 0; c < 8; ++c) {
+      corners[c] = *geometry.project({(c & 1) ? clipped_hi[0] : clipped_lo[0], (c & 2) ? clipped_hi[1] : clipped_lo[1],
+                                      (c & 4) ? clipped_hi[2] : clipped_lo[2]});
+    }
+    hull = convex_hull(corners, 8);
+  }
   uint64_t marked = 0;
   for (int64_t y = py0; y <= py1; ++y) {
     uint8_t* row = pixels.data() + y * width;
+    int64_t xa = px0, xb = px1;
+    if (hull.size() >= 3) {
+      double x0, x1;
+      if (!band_extent(hull, y + 0.5 - kOutlineSlack, y + 0.5 + kOutlineSlack, x0, x1)) continue;
+      xa = std::max(xa, static_cast<int64_t>(std::ceil(x0 - kOutlineSlack - 0.5)));
+      xb = std::min(xb, static_cast<int64_t>(std::floor(x1 + kOutlineSlack - 0.5)));
+    }
     if (!last_sample && !first_sample) {
-      for (int64_t x = px0; x <= px1; ++x) marked += row[x] == 0, row[x] = 1;
+      for (int64_t x = xa; x <= xb; ++x) marked += row[x] == 0, row[x] = 1;
       continue;
     }
     // A pixel marked for the first time takes this box's bounds; one marked before, the wider.
-    for (int64_t x = px0; x <= px1; ++x) {
+    for (int64_t x = xa; x <= xb; ++x) {
       const size_t at = size_t(y * width + x);
       const bool fresh = row[x] == 0;
       marked += fresh, row[x] = 1;
@@ -236,7 +299,7 @@ uint64_t DirtyRegion::mark_pixels(const RayGeometry& geometry, uint32_t width, s
   uint64_t marked = 0;
   for (const Box& b : regions_) {
     const double lo[3] = {b.lo[0], b.lo[1], b.lo[2]}, hi[3] = {b.hi[0], b.hi[1], b.hi[2]};
-    marked += mark_footprint(geometry, width, lo, hi, dirty_pixel, last_sample, first_sample);
+    marked += mark_footprint(geometry, width, lo, hi, dirty_pixel, last_sample, first_sample, /*outline=*/true);
   }
   return marked;
 }
@@ -253,7 +316,7 @@ uint64_t DirtyRegion::mark_block_pixels(const RayGeometry& geometry, uint32_t wi
     const uint64_t c[3] = {b % blocks_.x, (b / blocks_.x) % blocks_.y, b / (uint64_t{blocks_.x} * blocks_.y)};
     double lo[3], hi[3];
     for (int a = 0; a < 3; ++a) lo[a] = double(c[a] * edge_) - 0.5, hi[a] = double((c[a] + 1) * edge_) - 0.5;
-    marked += mark_footprint(geometry, width, lo, hi, pixels, nullptr, nullptr);
+    marked += mark_footprint(geometry, width, lo, hi, pixels, nullptr, nullptr, /*outline=*/false);
   }
   return marked;
 }

@@ -75,9 +75,11 @@ class DirtyRegion {
   static constexpr float kNowhere = 1e30f;  // where padding boxes lie
   bool crosses(uint32_t first, uint32_t last, const std::array<float, 3>& p0, const std::array<float, 3>& p1) const;
   // Sets `pixels` in the footprint of the index-space box [lo, hi] clipped to the volume's domain
-  // (and the bounds, as mark_pixels); returns how many were not set before.
+  // (and the bounds, as mark_pixels); returns how many were not set before. The footprint is the
+  // pixels whose centres lie on the box's projected outline (`outline`) or near its bounding
+  // rectangle.
   uint64_t mark_footprint(const RayGeometry& geometry, uint32_t width, const double lo[3], const double hi[3], std::vector<uint8_t>& pixels,
-                          std::vector<int32_t>* last_sample, std::vector<int32_t>* first_sample) const;
+                          std::vector<int32_t>* last_sample, std::vector<int32_t>* first_sample, bool outline) const;
 
   bool all_ = true;
   v4d::Dims dims_{0, 0, 0}, blocks_{0, 0, 0};

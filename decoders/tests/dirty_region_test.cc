@@ -113,9 +113,9 @@ TEST(DirtyRegion, AllMarksEverything) {
 }
 
 // Every pixel with a sample that reads a changed voxel (by brute force over its samples) is
-// among the marked pixels, for orthographic and perspective views, and so among those whose rays
-// cross a block with a region; its last_sample is at or past every such sample, and its
-// first_sample (orthographic views) at or before every one.
+// among the marked pixels, and few others, for orthographic and perspective views, and so among
+// those whose rays cross a block with a region; its last_sample is at or past every such sample,
+// and its first_sample (orthographic views) at or before every one.
 TEST(DirtyRegion, MarkedPixelsHoldEveryRayThatReadsAChange) {
   v4d::VolumeInfo info;
   info.dims = {40, 36, 24};
@@ -173,6 +173,9 @@ TEST(DirtyRegion, MarkedPixelsHoldEveryRayThatReadsAChange) {
         }
       }
     EXPECT_GT(reading, 0u);
+    // Few more: those whose centres lie on the regions' projected outlines (grown by the
+    // regions' margins), not all of their bounding rectangles (here 2.6 times as many).
+    EXPECT_LE(count, reading + reading / 4);
     EXPECT_GT(tails, reading / 4);  // and rays go on past it: tails exist
     if (projection == Projection::kOrthographic) {
       EXPECT_GT(heads, reading / 4);  // and rays begin before it: heads exist
