@@ -23,34 +23,38 @@ constexpr float kLineSlack = 1.0f / 64;
 // from that line by far less.
 constexpr double kOutlineSlack = 1.0 / 16;
 
-// The convex hull of n points, counter-clockwise in (x, y) (Andrew's monotone chain); fewer than
-// three points when they are all on one line.
-std::vector<std::array<double, 2>> convex_hull(std::array<double, 2>* points, int n) {
-  std::sort(points, points + n);
-  std::vector<std::array<double, 2>> hull(2 * size_t(n));
-  const auto cross = [](const std::array<double, 2>& o, const std::array<double, 2>& a, const std::array<double, 2>& b) {
-    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
-  };
-  size_t k = 0;
-  for (int i = 0; i < n; ++i) {
-    while (k >= 2 && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
-    hull[k++] = points[i];
-  }
-  for (int i = n - 2, lower = int(k) + 1; i >= 0; --i) {
-    while (int(k) >= lower && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
-    hull[k++] = points[i];
-  }
-  hull.resize(k > 1 ? k - 1 : k);
-  return hull;
-}
+// The outline of a box's projection: the convex hull of its 8 projected corners, counter-clockwise
+// in (x, y) (Andrew's monotone chain). Fewer than three points when they all lie on one line.
+struct Outline {
+  using Point = std::array<double, 2>;
+  std::array<Point, 16> points;  // the chain needs room for twice the corners
+  int size = 0;
 
-// The x extent of convex polygon `hull` within the band of rows lo ≤ y ≤ hi; false where the band
-// misses it. The extremes of a convex region within a band lie on its outline.
-bool band_extent(const std::vector<std::array<double, 2>>& hull, double lo, double hi, double& x0, double& x1) {
+  explicit Outline(std::array<Point, 8> corners) {
+    std::sort(corners.begin(), corners.end());
+    const auto cross = [](const Point& o, const Point& a, const Point& b) {
+      return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    };
+    int k = 0;
+    for (int i = 0; i < 8; ++i) {
+      while (k >= 2 && cross(points[k - 2], points[k - 1], corners[i]) <= 0) --k;
+      points[k++] = corners[i];
+    }
+    for (int i = 6, lower = k + 1; i >= 0; --i) {
+      while (k >= lower && cross(points[k - 2], points[k - 1], corners[i]) <= 0) --k;
+      points[k++] = corners[i];
+    }
+    size = k - 1;  // the chain ends where it began
+  }
+};
+
+// The x extent of an outline within the band of rows lo ≤ y ≤ hi; false where the band misses
+// it. The extremes of a convex region within a band lie on its outline.
+bool band_extent(const Outline& outline, double lo, double hi, double& x0, double& x1) {
   x0 = std::numeric_limits<double>::infinity(), x1 = -x0;
-  for (size_t i = 0; i < hull.size(); ++i) {
-    const auto& a = hull[i];
-    const auto& b = hull[(i + 1) % hull.size()];
+  for (int i = 0; i < outline.size; ++i) {
+    const auto& a = outline.points[i];
+    const auto& b = outline.points[(i + 1) % outline.size];
     const double ylo = std::min(a[1], b[1]), yhi = std::max(a[1], b[1]);
     if (yhi < lo || ylo > hi) continue;
     // The edge clipped to the band: its x at the clipped ends.
@@ -252,37 +256,42 @@ uint64_t DirtyRegion::mark_footprint(const RayGeometry& geometry, uint32_t width
   // The dirty pixels (those with bounds to set) are those whose centres lie on the box's
   // projected outline, the convex hull of its corners: on the 32-step vessels a third fewer than
   // the rectangle holds, each a ray that would walk its blocks and sample nothing.
-  std::vector<std::array<double, 2>> hull;
+  std::optional<Outline> hull;
   if (outline) {
-    std::array<double, 2> corners[8];
+    std::array<Outline::Point, 8> corners;
     for (int c = 0; c < 8; ++c) {
+      // Each is in front of a perspective eye: footprint() gave a rectangle.
       corners[c] = *geometry.project({(c & 1) ? clipped_hi[0] : clipped_lo[0], (c & 2) ? clipped_hi[1] : clipped_lo[1],
                                       (c & 4) ? clipped_hi[2] : clipped_lo[2]});
     }
-    hull = convex_hull(corners, 8);
+    if (Outline o(corners); o.size >= 3) hull = o;
   }
   uint64_t marked = 0;
   for (int64_t y = py0; y <= py1; ++y) {
     uint8_t* row = pixels.data() + y * width;
     int64_t xa = px0, xb = px1;
-    if (hull.size() >= 3) {
+    if (hull) {
       double x0, x1;
-      if (!band_extent(hull, y + 0.5 - kOutlineSlack, y + 0.5 + kOutlineSlack, x0, x1)) continue;
+      if (!band_extent(*hull, y + 0.5 - kOutlineSlack, y + 0.5 + kOutlineSlack, x0, x1)) continue;
       xa = std::max(xa, static_cast<int64_t>(std::ceil(x0 - kOutlineSlack - 0.5)));
       xb = std::min(xb, static_cast<int64_t>(std::floor(x1 + kOutlineSlack - 0.5)));
     }
-    if (!last_sample && !first_sample) {
-      for (int64_t x = xa; x <= xb; ++x) marked += row[x] == 0, row[x] = 1;
-      continue;
-    }
+    if (xa > xb) continue;
     // A pixel marked for the first time takes this box's bounds; one marked before, the wider.
-    for (int64_t x = xa; x <= xb; ++x) {
-      const size_t at = size_t(y * width + x);
-      const bool fresh = row[x] == 0;
-      marked += fresh, row[x] = 1;
-      if (last_sample) (*last_sample)[at] = fresh ? beyond : std::max((*last_sample)[at], beyond);
-      if (first_sample) (*first_sample)[at] = fresh ? before : std::min((*first_sample)[at], before);
+    // Loops of one job each, which the compiler vectorises: where noise changes everything,
+    // every pixel is marked by dozens of boxes.
+    const int64_t n = xb - xa + 1;
+    uint8_t* const mark = row + xa;
+    for (int64_t i = 0; i < n; ++i) marked += mark[i] == 0;
+    if (last_sample) {
+      int32_t* const last = last_sample->data() + y * width + xa;
+      for (int64_t i = 0; i < n; ++i) last[i] = mark[i] ? std::max(last[i], beyond) : beyond;
     }
+    if (first_sample) {
+      int32_t* const first = first_sample->data() + y * width + xa;
+      for (int64_t i = 0; i < n; ++i) first[i] = mark[i] ? std::min(first[i], before) : before;
+    }
+    std::fill_n(mark, n, 1);
   }
   return marked;
 }

@@ -558,17 +558,9 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
   const Camera& camera = settings.camera;
   const uint32_t width = camera.width, height = camera.height;
 
-  std::vector<uint8_t>& dirty_pixel = s.dirty_pixel;
-  dirty_pixel.assign(size_t{width} * height, same ? 0 : 1);
-  uint64_t dirty_pixels = same ? 0 : dirty_pixel.size();
-  if (same && s.stats.blocks_dirty > 0) {
-    // Set for the dirty pixels, the only ones they are read for.
-    s.last_sample.resize(dirty_pixel.size());
-    s.first_sample.resize(dirty_pixel.size());
-    dirty_pixels = dirty.mark_pixels(p.geometry, width, dirty_pixel, &s.last_sample, &s.first_sample);
-  }
+  const size_t image_pixels = size_t{width} * height;
   // Measured against the pixels the volume covers, not the whole image.
-  uint64_t volume_pixels = dirty_pixel.size();
+  uint64_t volume_pixels = image_pixels;
   {
     const double lo[3] = {-0.5, -0.5, -0.5}, hi[3] = {dims.x - 0.5, dims.y - 0.5, dims.z - 0.5};
     if (const auto rect = footprint(p.geometry, lo, hi)) {
@@ -585,10 +577,10 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
   const uint64_t pixel_limit = static_cast<uint64_t>(s.options.reuse_limit * double(volume_pixels));
   const auto block_pixels = [&](const DirtyRegion& region) {
     std::vector<uint8_t>& pixels = s.block_pixel;
-    pixels.assign(size_t{width} * height, 0);
+    pixels.assign(image_pixels, 0);
     return region.mark_block_pixels(p.geometry, width, pixels);
   };
-  const bool coherent = !same || dirty_pixels == 0 || block_pixels(dirty) <= pixel_limit;
+  const bool coherent = !same || s.stats.blocks_dirty == 0 || block_pixels(dirty) <= pixel_limit;
   bool use_partials = s.options.partials && (coherent || !s.options.reuse);
   // A frame that renders afresh keeps partials only for the next one; when playback says that
   // frame will be cast again mostly or wholly anyway (expect_next), keeping them is lost work.
@@ -609,14 +601,24 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
     std::vector<MarchCounters> counters;
     march_whole_image(p, volume.type(), settings, s.options.packets, pool, s.image, counters);
     add_counters(s.stats, counters);
-    s.stats.pixels_rendered = dirty_pixel.size();
+    s.stats.pixels_rendered = image_pixels;
     s.stats.whole_rays = s.options.partials;
     s.keep(settings, frame);
     return &s.image;
   }
+  // The pixels cast again, and where their rays can meet a region. Marked only now: where noise
+  // changes everything, a frame marches whole rays, and marking the outlines of its thousands of
+  // regions cost the 32-step abdomen 4–5 ms a step.
+  std::vector<uint8_t>& dirty_pixel = s.dirty_pixel;
+  dirty_pixel.assign(image_pixels, incremental ? 0 : 1);
+  if (incremental && s.stats.blocks_dirty > 0) {
+    // Set for the dirty pixels, the only ones they are read for.
+    s.last_sample.resize(image_pixels);
+    s.first_sample.resize(image_pixels);
+    dirty.mark_pixels(p.geometry, width, dirty_pixel, &s.last_sample, &s.first_sample);
+  }
   if (!incremental) {
     dirty.set_all(blocks.voxel_count());
-    std::fill(dirty_pixel.begin(), dirty_pixel.end(), 1);
     s.stats.blocks_dirty = blocks.voxel_count();
     // Every pixel is cast below: the image of another frame of this size is written over.
     if (s.image.width != width || s.image.height != height) s.image = v4d::ImageRgbaF(width, height);
