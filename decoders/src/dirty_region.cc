@@ -68,18 +68,37 @@ bool band_extent(const Outline& outline, double lo, double hi, double& x0, doubl
 
 }  // namespace
 
-std::optional<std::array<int64_t, 4>> footprint(const RayGeometry& g, const double lo[3], const double hi[3]) {
-  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+namespace {
+
+// Where the 8 corners of the index-space box [lo, hi] land on the image; nullopt when one is
+// behind a perspective eye.
+std::optional<std::array<Outline::Point, 8>> projected_corners(const RayGeometry& g, const double lo[3], const double hi[3]) {
+  std::array<Outline::Point, 8> corners;
   for (int c = 0; c < 8; ++c) {
     const auto q = g.project({(c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1], (c & 4) ? hi[2] : lo[2]});
     if (!q) return std::nullopt;
-    x0 = std::min(x0, (*q)[0]), x1 = std::max(x1, (*q)[0]), y0 = std::min(y0, (*q)[1]), y1 = std::max(y1, (*q)[1]);
+    corners[c] = *q;
   }
+  return corners;
+}
+
+// The pixels around the bounding rectangle of projected corners, one pixel wider, clipped.
+std::array<int64_t, 4> rectangle_around(const RayGeometry& g, const std::array<Outline::Point, 8>& corners) {
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  for (const auto& q : corners) x0 = std::min(x0, q[0]), x1 = std::max(x1, q[0]), y0 = std::min(y0, q[1]), y1 = std::max(y1, q[1]);
   const int64_t w = g.camera().width, h = g.camera().height;
   return std::array<int64_t, 4>{std::max<int64_t>(0, static_cast<int64_t>(std::floor(x0)) - 1),
                                 std::max<int64_t>(0, static_cast<int64_t>(std::floor(y0)) - 1),
                                 std::min<int64_t>(w - 1, static_cast<int64_t>(std::ceil(x1)) + 1),
                                 std::min<int64_t>(h - 1, static_cast<int64_t>(std::ceil(y1)) + 1)};
+}
+
+}  // namespace
+
+std::optional<std::array<int64_t, 4>> footprint(const RayGeometry& g, const double lo[3], const double hi[3]) {
+  const auto corners = projected_corners(g, lo, hi);
+  if (!corners) return std::nullopt;
+  return rectangle_around(g, *corners);
 }
 
 void DirtyRegion::set_all(uint64_t block_count) {
@@ -230,7 +249,8 @@ uint64_t DirtyRegion::mark_footprint(const RayGeometry& geometry, uint32_t width
   const double domain[3] = {dims_.x - 0.5, dims_.y - 0.5, dims_.z - 0.5};
   double clipped_lo[3], clipped_hi[3];
   for (int a = 0; a < 3; ++a) clipped_lo[a] = std::max(lo[a], -0.5), clipped_hi[a] = std::min(hi[a], domain[a]);
-  const auto rect = footprint(geometry, clipped_lo, clipped_hi);
+  const auto corners = projected_corners(geometry, clipped_lo, clipped_hi);
+  const auto rect = corners ? std::optional(rectangle_around(geometry, *corners)) : std::nullopt;
   // The box's farthest point along any ray (a linear depth, or the distance from the eye: both
   // largest at a corner), and two samples more for the float sample points' rounding; its
   // nearest, where that is a corner too (a linear depth), and two samples less.
@@ -258,13 +278,7 @@ uint64_t DirtyRegion::mark_footprint(const RayGeometry& geometry, uint32_t width
   // the rectangle holds, each a ray that would walk its blocks and sample nothing.
   std::optional<Outline> hull;
   if (outline) {
-    std::array<Outline::Point, 8> corners;
-    for (int c = 0; c < 8; ++c) {
-      // Each is in front of a perspective eye: footprint() gave a rectangle.
-      corners[c] = *geometry.project({(c & 1) ? clipped_hi[0] : clipped_lo[0], (c & 2) ? clipped_hi[1] : clipped_lo[1],
-                                      (c & 4) ? clipped_hi[2] : clipped_lo[2]});
-    }
-    if (Outline o(corners); o.size >= 3) hull = o;
+    if (Outline o(*corners); o.size >= 3) hull = o;
   }
   uint64_t marked = 0;
   for (int64_t y = py0; y <= py1; ++y) {
