@@ -647,9 +647,12 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
       return true;
     };
     for_each_tile(camera, kKeptTile, pool, [&](uint32_t x0, uint32_t y0, uint32_t x1, uint32_t y1, size_t t) {
+      // Most tiles of a later 4D frame hold no pixel to cast: a row's marks are compared whole.
       bool any = false;
-      for (uint32_t y = y0; y < y1 && !any; ++y)
-        for (uint32_t x = x0; x < x1 && !any; ++x) any = dirty_pixel[size_t{y} * width + x] != 0;
+      for (uint32_t y = y0; y < y1 && !any; ++y) {
+        const uint8_t* row = dirty_pixel.data() + size_t{y} * width;
+        any = std::find(row + x0, row + x1, uint8_t{1}) != row + x1;
+      }
       if (!any) return;
       TileCache& old = s.tiles[t];
       std::vector<RayGeometry::Ray>& tile_rays = s.tile_rays[t];
@@ -658,8 +661,12 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
         for (uint32_t y = y0; y < y1; ++y)
           for (uint32_t x = x0; x < x1; ++x) tile_rays.push_back(p.geometry.ray(x, y));
       }
-      // The ray of the pixel at `at` (tile-local) in row y, column x.
-      const auto ray_at = [&](uint32_t x, uint32_t y, uint32_t at) { return incremental ? tile_rays[at] : p.geometry.ray(x, y); };
+      // The ray of the pixel at `at` (tile-local) in row y, column x: the tile's, or set up in
+      // `spare` (a frame rendered afresh).
+      const auto ray_at = [&](uint32_t x, uint32_t y, uint32_t at, RayGeometry::Ray& spare) -> const RayGeometry::Ray& {
+        if (incremental) return tile_rays[at];
+        return spare = p.geometry.ray(x, y);
+      };
       std::unique_ptr<TileScratch> scratch = s.scratch.take();
       TileCache& fresh = scratch->lists;
       fresh.begin.clear(), fresh.reached.clear(), fresh.segments.clear();
@@ -692,14 +699,14 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
           // Four neighbouring pixels to cast again go as one packet (packet_march.h), walking
           // their segments exactly as the loop below does for one.
           if (use_packets && x + kLanes <= x1 && all_dirty(size_t{y} * width + x)) {
-            RayGeometry::Ray rays[kLanes];
+            RayGeometry::Ray spare[kLanes];
             const RayGeometry::Ray* lanes[kLanes];
-            for (uint32_t l = 0; l < kLanes; ++l) rays[l] = ray_at(x + l, y, local + l), lanes[l] = &rays[l];
+            for (uint32_t l = 0; l < kLanes; ++l) lanes[l] = &ray_at(x + l, y, local + l, spare[l]);
             Tail lane_tails[kLanes];
             Head lane_heads[kLanes];
             for (uint32_t l = 0; l < kLanes; ++l) {
               lane_tails[l] = tail_of(x + l, y, local + l);
-              lane_heads[l] = head_of_pixel(rays[l], x + l, y, local + l);
+              lane_heads[l] = head_of_pixel(*lanes[l], x + l, y, local + l);
             }
             PacketSegments<Packets> segments(lanes, old, have_old, local, dirty, lattice, lane_tails, lane_heads, lane_out);
             Partial acc[kLanes];
@@ -708,7 +715,7 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
               fresh.segments.insert(fresh.segments.end(), segments.out[l].begin(), segments.out[l].end());
               fresh.reached.push_back(segments.reached_count[l]);
               fresh.begin.push_back(static_cast<uint32_t>(fresh.segments.size()));
-              finish_pixel(p, mode, acc[l], rays[l].first <= rays[l].last, s.image.at(x + l, y));
+              finish_pixel(p, mode, acc[l], lanes[l]->first <= lanes[l]->last, s.image.at(x + l, y));
             }
             cast += kLanes;
             x += kLanes - 1, local += kLanes - 1;
@@ -722,7 +729,8 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
             continue;
           }
           ++cast;
-          const RayGeometry::Ray ray = ray_at(x, y, local);
+          RayGeometry::Ray spare;
+          const RayGeometry::Ray& ray = ray_at(x, y, local, spare);
           Partial acc = internal::empty_partial(mode);
           uint32_t old_at = have_old ? old.begin[local] : 0;
           const uint32_t old_end = have_old ? old.begin[local + 1] : 0;
