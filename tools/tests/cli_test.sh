@@ -182,6 +182,15 @@ PY
       done
     done
     [[ -s sheet.png ]] || fail "no contact sheet"
+    # Frame-rate timing: frames after the first keep the volume's grid and gradients and render
+    # the image of a render of that view alone (the last of 3 frames is nudged by -0.01 degrees;
+    # 30.01 would differ).
+    expect_exit 0 "$v4d" render seq.nii.gz --regular --time 2 --repeat 3 --size 64x64 --out repeat.png
+    expect_in 'render: step 2 64x64, regular ray-caster, 3 frames' err
+    expect_exit 0 "$v4d" render seq.nii.gz --regular --time 2 --azimuth 29.99 --size 64x64 --out once.png --quiet
+    expect_exit 0 "$v4d" compare once.png repeat.png --json
+    /usr/bin/python3 -c 'import json,sys; j=json.load(open("out")); assert j["e_a"] == 0, j' \
+      || fail "--repeat renders otherwise than one render of its last view"
     # Modes, projections, renderers, a TF file; the resolved TF parses back.
     expect_exit 0 "$v4d" render seq.mvd --time 2 --mode mip --perspective 40 --size 32x32 --out mip.exr --quiet
     expect_exit 0 "$v4d" render seq.mvd --time 2 --renderer xray --size 32x32 --out xray.png --quiet

@@ -275,10 +275,14 @@ int run_render(int argc, char** argv) {
     const double azimuth = settings.camera.azimuth;
     std::vector<double> times;
     ImageRgbaF last;
+    // Frames after the first say that nothing changed, so that the caster keeps what it built.
+    render::BrickFrame unchanged = **frame;
+    unchanged.all_changed = false;
+    unchanged.changed.clear();
     for (uint64_t i = 0; i < repeat; ++i) {
       settings.camera.azimuth = azimuth + (i % 2 ? 0.01 : -0.01);
       const auto start = std::chrono::steady_clock::now();
-      auto image = caster.render(**frame, settings);
+      auto image = caster.render(i == 0 ? **frame : unchanged, settings);
       times.push_back(ms_since(start));
       if (!image.ok()) return fail(kName, image.status());
       last = std::move(*image);
