@@ -274,8 +274,9 @@ uint64_t DirtyRegion::mark_footprint(const RayGeometry& geometry, uint32_t width
   }
   const auto [px0, py0, px1, py1] = *rect;
   // The dirty pixels (those with bounds to set) are those whose centres lie on the box's
-  // projected outline, the convex hull of its corners: on the 32-step vessels a third fewer than
-  // the rectangle holds, each a ray that would walk its blocks and sample nothing.
+  // projected outline, the convex hull of its corners. The rectangle holds more, each a ray that
+  // would walk its blocks and sample nothing: a later 32-step vessels step cast 4 % of the image
+  // again with rectangles, 3 % with outlines, and took the same samples.
   std::optional<Outline> hull;
   if (outline) {
     if (Outline o(*corners); o.size >= 3) hull = o;
