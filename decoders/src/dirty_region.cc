@@ -66,10 +66,6 @@ bool band_extent(const Outline& outline, double lo, double hi, double& x0, doubl
   return x0 <= x1;
 }
 
-}  // namespace
-
-namespace {
-
 // Where the 8 corners of the index-space box [lo, hi] land on the image; nullopt when one is
 // behind a perspective eye.
 std::optional<std::array<Outline::Point, 8>> projected_corners(const RayGeometry& g, const double lo[3], const double hi[3]) {

@@ -367,7 +367,7 @@ struct Tail {
 // segments the whole walk gives. Those before it added nothing. In a later 4D frame about four
 // in five of the segments a dirty pixel walked before its tail lay before its first dirty one.
 struct Head {
-  uint32_t kept_begin = 0, kept_end = 0;            // the kept segments before the resumed one
+  uint32_t kept_end = 0;                            // the kept segments before the resumed one end here
   int32_t resume = std::numeric_limits<int32_t>::min();  // where the walk starts (none: the ray's first sample)
   uint32_t ordinal = 0;                             // the resumed segment's ordinal
   bool applies() const { return resume != std::numeric_limits<int32_t>::min(); }
@@ -383,7 +383,7 @@ Head head_of(const RayGeometry::Ray& ray, const std::vector<KeptSegment>& segmen
     const KeptSegment& k = segments[at];
     if (k.start <= ray.first) break;  // nothing before it to skip
     if (!walk_resumes_at(ray, k.start, lattice)) continue;
-    head.kept_begin = begin, head.kept_end = at, head.resume = k.start, head.ordinal = k.ordinal;
+    head.kept_end = at, head.resume = k.start, head.ordinal = k.ordinal;
     break;
   }
   return head;
@@ -415,7 +415,7 @@ struct PacketSegments {
   typename Packets::Segment begin(int l, int32_t n, uint32_t ordinal) {
     if (in_tail[l] || tail[l].applies(n, ordinal, old_reached[l])) return tail_segment(l, n, ordinal);
     if (!walking[l]) {
-      if (old_at[l] < head[l].kept_end || head_dummy_left(l, n)) return head_segment(l, n);
+      if (n < head[l].resume) return head_segment(l, n);
       walking[l] = true;
       ordinal = head[l].ordinal;  // n is the resumed segment's first sample
       walk[l].start(*rays[l], n, lattice);
@@ -445,9 +445,9 @@ struct PacketSegments {
     start[l] = k.start;
     return {old_at[l] == old_end[l] ? rays[l]->last + 1 : n + 1, true, k.ordinal, k.partial};
   }
-  // The next kept segment of the head, likewise: the last ends where the walk resumes. A head
-  // with none (the kept segments begin at the resumed one) is one segment that adds nothing.
-  bool head_dummy_left(int l, int32_t n) const { return head[l].kept_begin == head[l].kept_end && n < head[l].resume; }
+  // The next kept segment of the head, likewise: each but the last ends one sample on, the last
+  // where the walk resumes. A head with none (the kept segments begin at the resumed one) is one
+  // segment that adds nothing.
   typename Packets::Segment head_segment(int l, int32_t n) {
     if (old_at[l] == head[l].kept_end) return {head[l].resume, true, 0, {}};
     const KeptSegment& k = old.segments[old_at[l]++];
