@@ -368,17 +368,15 @@ class PacketMarcher {
     const Float4 k_lit = c_.ambient + c_.diffuse * ndl;
     const auto& table = c_.specular_table;
     const Float4 u = ndl * static_cast<float>(table.size() - 1);
-    Float4 s0, s1, fraction;
-    const int32_t top = static_cast<int32_t>(table.size() - 2);
-    for (int l = 0; l < 4; ++l) {
-      // Lanes that are not lit may hold NaN here; their index is clamped and their result dropped.
-      const float ul = lit[l] ? u[l] : 0.0f;
-      const int32_t i = std::min(static_cast<int32_t>(ul), top);
-      s0[l] = table[i];
-      s1[l] = table[i + 1];
-      fraction[l] = ul - static_cast<float>(i);
-    }
+    // Lanes that are not lit may hold NaN in u: they look up entry 0, and their result is
+    // dropped. Lit lanes hold u in [0, size − 1] (ndl is in [0, 1]), where the conversion
+    // truncates as the scalar code's does.
     const Float4 zero{};
+    const Float4 ul = select4(lit, u, zero);
+    const Int4 i = min_int(__builtin_convertvector(ul, Int4), static_cast<int32_t>(table.size() - 2));
+    const Float4 fraction = ul - __builtin_convertvector(i, Float4);
+    Float4 s0, s1;
+    for (int l = 0; l < 4; ++l) s0[l] = table[i[l]], s1[l] = table[i[l] + 1];
     const Float4 k = select4(lit, k_lit, k_flat);
     const Float4 s = select4(lit, c_.specular * (s0 + fraction * (s1 - s0)), zero);
     r = r * k + s;
