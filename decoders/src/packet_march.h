@@ -366,17 +366,16 @@ class PacketMarcher {
     const Float4 ndl = select4(ratio < one, ratio, one);  // std::min(1.0f, ratio)
     const Float4 k_flat = Float4{} + (c_.ambient + c_.diffuse);
     const Float4 k_lit = c_.ambient + c_.diffuse * ndl;
-    const auto& table = c_.specular_table;
-    const Float4 u = ndl * static_cast<float>(table.size() - 1);
+    const Float4 u = ndl * static_cast<float>(MarchContext::kSpecularIntervals);
     // Lanes that are not lit may hold NaN in u: they look up entry 0, and their result is
     // dropped. Lit lanes hold u in [0, size − 1] (ndl is in [0, 1]), where the conversion
     // truncates as the scalar code's does.
     const Float4 zero{};
     const Float4 ul = select4(lit, u, zero);
-    const Int4 i = min_int(__builtin_convertvector(ul, Int4), static_cast<int32_t>(table.size() - 2));
+    const Int4 i = min_int(__builtin_convertvector(ul, Int4), MarchContext::kSpecularIntervals - 1);
     const Float4 fraction = ul - __builtin_convertvector(i, Float4);
     Float4 s0, s1;
-    for (int l = 0; l < 4; ++l) s0[l] = table[i[l]], s1[l] = table[i[l] + 1];
+    load_pairs(c_.specular_pairs.data(), i, s0, s1);
     const Float4 k = select4(lit, k_lit, k_flat);
     const Float4 s = select4(lit, c_.specular * (s0 + fraction * (s1 - s0)), zero);
     r = r * k + s;

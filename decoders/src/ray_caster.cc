@@ -122,9 +122,12 @@ v4d::Result<std::unique_ptr<Prepared>> prepare(const v4d::Volume& volume, const 
   c.specular = static_cast<float>(tf.shading.specular);
   const auto span = tf.value_span();
   c.flat_epsilon = static_cast<float>(1e-6 * std::max(span[1] - span[0], 1e-30));
-  c.specular_table.resize(1025);
-  for (size_t i = 0; i < c.specular_table.size(); ++i) {
-    c.specular_table[i] = static_cast<float>(std::pow(double(i) / double(c.specular_table.size() - 1), tf.shading.shininess));
+  constexpr int32_t kIntervals = internal::MarchContext::kSpecularIntervals;
+  c.specular_pairs.resize(2 * kIntervals);
+  for (int32_t i = 0; i <= kIntervals; ++i) {
+    const float x_shininess = static_cast<float>(std::pow(double(i) / double(kIntervals), tf.shading.shininess));
+    if (i < kIntervals) c.specular_pairs[2 * i] = x_shininess;
+    if (i > 0) c.specular_pairs[2 * i - 1] = x_shininess;
   }
   p->ert = static_cast<float>(settings.ert_threshold);
   for (int i = 0; i < 3; ++i) p->background[i] = static_cast<float>(settings.background[i]);

@@ -37,7 +37,9 @@ struct MarchContext {
   bool wide_vectors = false;  // the packet kernel may use AVX2 (packet_march.h): the CPU has it
   float ambient = 0, diffuse = 0, specular = 0;
   float flat_epsilon = 0;
-  std::vector<float> specular_table;  // x^shininess at x = i / (size − 1)
+  // x^shininess at x = i / kSpecularIntervals, i = 0..kSpecularIntervals, as pairs (load_pairs).
+  static constexpr int32_t kSpecularIntervals = 1024;
+  std::vector<float> specular_pairs;
 };
 
 // A partial pixel: premultiplied colour and opacity (composite), or the maximum (MIP, in r).
@@ -331,10 +333,10 @@ class Marcher {
     if (magnitude > c_.flat_epsilon) {
       const float ndl = std::min(1.0f, std::abs(wx * ray.light[0] + wy * ray.light[1] + wz * ray.light[2]) / magnitude);
       k = c_.ambient + c_.diffuse * ndl;
-      const auto& table = c_.specular_table;
-      const float u = ndl * static_cast<float>(table.size() - 1);
-      const size_t i = std::min(static_cast<size_t>(u), table.size() - 2);
-      s = c_.specular * lerp(table[i], table[i + 1], u - static_cast<float>(i));
+      const float u = ndl * static_cast<float>(MarchContext::kSpecularIntervals);
+      const int32_t i = std::min(static_cast<int32_t>(u), MarchContext::kSpecularIntervals - 1);
+      const float* pair = c_.specular_pairs.data() + 2 * i;
+      s = c_.specular * lerp(pair[0], pair[1], u - static_cast<float>(i));
     }
     r = r * k + s;
     g = g * k + s;

@@ -11,15 +11,18 @@ TfTable::TfTable(const TransferFunction& tf, double opacity_exponent) : exponent
   const double step = (span[1] - span[0]) / (kEntries - 1);
   inv_step_ = static_cast<float>(1.0 / step);
   rgba_.resize(kEntries);
-  raw_.resize(kEntries);
+  std::vector<float> raw(kEntries);
   for (int i = 0; i < kEntries; ++i) {
     const double v = span[0] + step * i;
     const auto c = tf.colour_at(v);
     const double a = tf.opacity_at(v);
     rgba_[i] = Float4{static_cast<float>(c[0]), static_cast<float>(c[1]), static_cast<float>(c[2]),
                       a <= 0 ? 0.0f : correct(static_cast<float>(a))};
-    raw_[i] = static_cast<float>(a);
+    raw[i] = static_cast<float>(a);
   }
+  // A lookup reads entries i and i + 1 for i ≤ kEntries − 2 (u ≤ kMaxU).
+  raw_pairs_.resize(2 * (kEntries - 1));
+  for (int i = 0; i + 1 < kEntries; ++i) raw_pairs_[2 * i] = raw[i], raw_pairs_[2 * i + 1] = raw[i + 1];
   next_nonzero_.assign(kEntries + 1, kEntries);
   for (int i = kEntries - 1; i >= 0; --i) next_nonzero_[i] = rgba_[i][3] > 0 ? i : next_nonzero_[i + 1];
 }

@@ -34,7 +34,8 @@ class TfTable {
     if (!(u == u)) u = 0.0f;  // NaN voxels (f32) classify as the lowest value
     const int i = static_cast<int>(u);
     const float w = u - static_cast<float>(i);
-    return {lerp4(rgba_[i], rgba_[i + 1], w), raw_[i] + w * (raw_[i + 1] - raw_[i])};
+    const float* raw = raw_pairs_.data() + 2 * i;
+    return {lerp4(rgba_[i], rgba_[i + 1], w), raw[0] + w * (raw[1] - raw[0])};
   }
   // at() of four values at once, with per lane the same arithmetic: the entries' colour and
   // corrected opacity in rgba[lane], their raw opacities side by side in raw.
@@ -45,12 +46,9 @@ class TfTable {
     u = select4(u == u, u, zero);  // NaN voxels (f32) classify as the lowest value
     const Int4 i = __builtin_convertvector(u, Int4);
     const Float4 w = u - __builtin_convertvector(i, Float4);
+    for (int l = 0; l < 4; ++l) rgba[l] = lerp4(rgba_[i[l]], rgba_[i[l] + 1], w[l]);
     Float4 raw0, raw1;
-    for (int l = 0; l < 4; ++l) {
-      rgba[l] = lerp4(rgba_[i[l]], rgba_[i[l] + 1], w[l]);
-      raw0[l] = raw_[i[l]];
-      raw1[l] = raw_[i[l] + 1];
-    }
+    load_pairs(raw_pairs_.data(), i, raw0, raw1);
     raw = raw0 + w * (raw1 - raw0);
   }
   // Whether every value in [lo, hi] looks up opacity 0.
@@ -62,7 +60,7 @@ class TfTable {
   static constexpr float kMaxU = static_cast<float>(kEntries - 1) - 1e-3f;
   int index_floor(float value) const;
   std::vector<Float4> rgba_;
-  std::vector<float> raw_;
+  std::vector<float> raw_pairs_;  // the TF's opacities before correction, as pairs (load_pairs)
   std::vector<int> next_nonzero_;  // first entry ≥ i with alpha > 0, or kEntries
   float lo_ = 0, inv_step_ = 1, exponent_ = 1;
 };
