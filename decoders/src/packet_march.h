@@ -368,7 +368,7 @@ class PacketMarcher {
     const Float4 k_lit = c_.ambient + c_.diffuse * ndl;
     const Float4 u = ndl * static_cast<float>(MarchContext::kSpecularIntervals);
     // Lanes that are not lit may hold NaN in u: they look up entry 0, and their result is
-    // dropped. Lit lanes hold u in [0, size − 1] (ndl is in [0, 1]), where the conversion
+    // dropped. Lit lanes hold u in [0, kSpecularIntervals] (ndl is in [0, 1]), where the conversion
     // truncates as the scalar code's does.
     const Float4 zero{};
     const Float4 ul = select4(lit, u, zero);
