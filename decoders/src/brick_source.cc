@@ -11,6 +11,33 @@ namespace {
 using v4d::ErrorCode;
 using v4d::Status;
 
+// Whether n bytes at a and b differ. The rows compared here are mostly a piece's 8 voxels (8 to
+// 32 bytes): compared inline, 8 bytes at a time, where a call to memcmp per row cost 3 % of a
+// later 4D frame's CPU time. Long runs (whole slices) go to memcmp.
+inline bool bytes_differ(const uint8_t* a, const uint8_t* b, size_t n) {
+  if (n > 64) return std::memcmp(a, b, n) != 0;
+  uint64_t diff = 0;
+  size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    uint64_t x, y;
+    std::memcpy(&x, a + i, 8);
+    std::memcpy(&y, b + i, 8);
+    diff |= x ^ y;
+  }
+  for (; i < n; ++i) diff |= uint64_t{a[i]} ^ b[i];
+  return diff != 0;
+}
+
+// Whether one voxel of vs bytes (1, 2 or 4) differs: fixed-size compares, inlined.
+inline bool voxel_differs(const uint8_t* a, const uint8_t* b, size_t vs) {
+  switch (vs) {
+    case 1: return *a != *b;
+    case 2: return std::memcmp(a, b, 2) != 0;
+    case 4: return std::memcmp(a, b, 4) != 0;
+    default: return std::memcmp(a, b, vs) != 0;
+  }
+}
+
 // The smallest box holding every voxel of `box` where a and b differ; extent 0 when none does.
 // Tight boxes matter to reuse: a renderer grows each changed box by its stencil reach, and a
 // whole 8³ piece grown so spills into the render blocks on every side of it. Each bound is found
@@ -22,7 +49,7 @@ VoxelBox differing_bounds(const v4d::Volume& a, const v4d::Volume& b, const Voxe
   const auto row = [&](const v4d::Volume& v, uint32_t y, uint32_t z) {
     return v.bytes().data() + static_cast<size_t>(v.index(box.origin.x, y, z)) * vs;
   };
-  const auto differs = [&](uint32_t y, uint32_t z) { return std::memcmp(row(a, y, z), row(b, y, z), row_bytes) != 0; };
+  const auto differs = [&](uint32_t y, uint32_t z) { return bytes_differ(row(a, y, z), row(b, y, z), row_bytes); };
   const uint32_t y0 = box.origin.y, y1 = box.origin.y + box.extent.y, z0 = box.origin.z, z1 = box.origin.z + box.extent.z;
   // z: the first and the last slice with a differing row.
   uint32_t zlo = z1, zhi = z0;
@@ -56,12 +83,12 @@ VoxelBox differing_bounds(const v4d::Volume& a, const v4d::Volume& b, const Voxe
       const uint8_t* pa = row(a, y, z);
       const uint8_t* pb = row(b, y, z);
       for (uint32_t x = 0; x < xlo; ++x)
-        if (std::memcmp(pa + x * vs, pb + x * vs, vs) != 0) {
+        if (voxel_differs(pa + x * vs, pb + x * vs, vs)) {
           xlo = x;
           break;
         }
       for (uint32_t x = box.extent.x; x-- > xhi + 1;)
-        if (std::memcmp(pa + x * vs, pb + x * vs, vs) != 0) {
+        if (voxel_differs(pa + x * vs, pb + x * vs, vs)) {
           xhi = x;
           break;
         }
@@ -86,9 +113,9 @@ std::vector<VoxelBox> refine_changes(const v4d::Volume& a, const v4d::Volume& b,
     const bool whole_rows = o.x == 0 && e.x == b.dims().x;
     const auto same_rows = [&](uint32_t y0, uint32_t y1, uint32_t z) {
       const auto at = [&](const v4d::Volume& v, uint32_t y) { return v.bytes().data() + static_cast<size_t>(v.index(o.x, y, z)) * vs; };
-      if (whole_rows) return std::memcmp(at(a, y0), at(b, y0), (y1 - y0) * row_bytes) == 0;
+      if (whole_rows) return !bytes_differ(at(a, y0), at(b, y0), (y1 - y0) * row_bytes);
       for (uint32_t y = y0; y < y1; ++y)
-        if (std::memcmp(at(a, y), at(b, y), row_bytes) != 0) return false;
+        if (bytes_differ(at(a, y), at(b, y), row_bytes)) return false;
       return true;
     };
     for (uint32_t z = o.z; z < o.z + e.z; z += edge)
