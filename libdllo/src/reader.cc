@@ -4,6 +4,7 @@
 #include <cmath>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include "dllo/working_tree.h"
@@ -27,9 +28,25 @@ void fill_statistics(Leaf& leaf, v4d::VoxelType type) {
     if (n == 0) return;
     const T* v = reinterpret_cast<const T*>(leaf.voxels.data());
     double sum = 0, sum2 = 0;
-    for (size_t i = 0; i < n; ++i) {
-      sum += static_cast<double>(v[i]);
-      sum2 += static_cast<double>(v[i]) * static_cast<double>(v[i]);
+    if constexpr (std::is_integral_v<T>) {
+      // 8- and 16-bit voxels sum exactly in 64-bit integers (a voxel leaf has at most 2^30
+      // voxels, spec/dllo.md, so the sum of squares stays below 2^62), in a loop the compiler
+      // vectorizes rather than a chain of dependent floating-point adds. Sums in doubles are
+      // exact too while below 2^53, so leaves of up to 128³ voxels get the same mean and
+      // variance as they did; larger ones get the exact sums.
+      using Wide = std::conditional_t<std::is_signed_v<T>, int64_t, uint64_t>;
+      Wide s = 0, s2 = 0;
+      for (size_t i = 0; i < n; ++i) {
+        const Wide x = v[i];
+        s += x;
+        s2 += x * x;
+      }
+      sum = static_cast<double>(s), sum2 = static_cast<double>(s2);
+    } else {
+      for (size_t i = 0; i < n; ++i) {
+        sum += static_cast<double>(v[i]);
+        sum2 += static_cast<double>(v[i]) * static_cast<double>(v[i]);
+      }
     }
     leaf.mean = sum / static_cast<double>(n);
     leaf.variance = std::max(0.0, sum2 / static_cast<double>(n) - leaf.mean * leaf.mean);
