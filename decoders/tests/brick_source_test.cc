@@ -114,6 +114,27 @@ TEST(BrickSource, ChangedRegionsAreTightAroundTheDifferingVoxels) {
   EXPECT_EQ(changed_regions(a, b), expected);
 }
 
+// One voxel changed anywhere, of any type, is found as exactly itself: pieces clipped to widths
+// of 1 to 8 voxels (rows of 1 to 32 bytes, compared 8 bytes at a time and then byte by byte) and
+// every byte of the voxel.
+TEST(BrickSource, ChangedRegionsFindEveryByteOfEveryVoxel) {
+  const v4d::Dims dims{13, 3, 2};  // pieces of 8 and 5 voxels along x
+  for (const v4d::VoxelType type : {v4d::VoxelType::kU8, v4d::VoxelType::kU16, v4d::VoxelType::kF32}) {
+    v4d::Volume a(dims, type);
+    for (size_t i = 0; i < a.bytes().size(); ++i) a.bytes()[i] = static_cast<uint8_t>(i * 7 + 3);
+    const size_t vs = v4d::voxel_size(type);
+    for (uint32_t z = 0; z < dims.z; ++z)
+      for (uint32_t y = 0; y < dims.y; ++y)
+        for (uint32_t x = 0; x < dims.x; ++x)
+          for (size_t byte = 0; byte < vs; ++byte) {
+            v4d::Volume b = a;
+            b.bytes()[a.index(x, y, z) * vs + byte] ^= 0x10;
+            const std::vector<VoxelBox> expected = {VoxelBox{{x, y, z}, {1, 1, 1}}};
+            ASSERT_EQ(changed_regions(a, b), expected) << "type " << int(type) << " at " << x << "," << y << "," << z << " byte " << byte;
+          }
+  }
+}
+
 // prefetch() between next() calls (as playback's decode thread makes them) changes no frame:
 // same steps, volumes, bricks and changed regions, across GOV boundaries and after a seek.
 TEST(BrickSource, PrefetchLeavesEveryFrameAsItWas) {
