@@ -214,6 +214,59 @@ TEST(BrickSource, DlloPlaybackWithReuseEqualsFreshRenders) {
   EXPECT_LT(rendered, 4u * 56 * 48) << "a coherent series re-casts fewer pixels than full frames";
 }
 
+// The source rewrites only part of its volume where it can: a chain of deltas, and the delta
+// after a key frame, which also rewrites where the key frame differs from the step before it.
+// Here two regions change only at key frames (the deltas after them never name them), one
+// changes at every step, one only in the deltas after key frames. Every step's volume is the
+// reader's own reconstruction, with leaves of 4³ and 8³, and after a seek.
+TEST(BrickSource, DlloVolumesEqualTheReadersReconstructionAcrossKeyFrames) {
+  const v4d::Dims dims{40, 24, 16};
+  v4d::VolumeInfo info;
+  info.dims = dims;
+  info.type = v4d::VoxelType::kU16;
+  std::vector<v4d::Volume> steps;
+  for (uint32_t t = 0; t < 10; ++t) {
+    v4d::Volume v(dims, v4d::VoxelType::kU16);
+    auto x = v.voxels<uint16_t>();
+    const auto fill = [&](v4d::Dims lo, v4d::Dims hi, auto value) {
+      for (uint32_t k = lo.z; k < hi.z; ++k)
+        for (uint32_t j = lo.y; j < hi.y; ++j)
+          for (uint32_t i = lo.x; i < hi.x; ++i) x[v.index(i, j, k)] = static_cast<uint16_t>(value(i, j, k));
+    };
+    const uint32_t gov = t / 3;  // key frames at 0, 3, 6, 9
+    fill({2, 2, 2}, {9, 7, 6}, [&](uint32_t i, uint32_t j, uint32_t) { return 100 + 40 * gov + i + j; });
+    fill({30, 13, 9}, {37, 22, 15}, [&](uint32_t i, uint32_t, uint32_t k) { return 300 + 25 * gov + i * k; });
+    fill({18, 10, 6}, {26, 18, 14}, [&](uint32_t i, uint32_t j, uint32_t k) { return 1000 + (i * j + k * t) % 97; });
+    fill({10, 14, 2}, {17, 21, 5}, [&](uint32_t, uint32_t, uint32_t) { return t % 3 == 1 ? 2005 : 2000; });
+    steps.push_back(std::move(v));
+  }
+  auto input = v4d::InMemorySequence::create(info, std::move(steps));
+  ASSERT_TRUE(input.ok());
+  for (const uint8_t leaf_level : {uint8_t{2}, uint8_t{3}}) {
+    dllo::EncoderOptions o;
+    o.min_leaf_level = leaf_level;
+    o.gov_length = 3;
+    auto bytes = dllo::encode_to_memory(**input, o);
+    ASSERT_TRUE(bytes.ok());
+    auto for_source = dllo::Reader::open(v4d::make_memory_source(*bytes));
+    auto reference = dllo::Reader::open(v4d::make_memory_source(std::move(*bytes)));
+    ASSERT_TRUE(for_source.ok() && reference.ok());
+    auto source = dllo_brick_source(std::move(*for_source));
+    for (const uint32_t first : {0u, 2u}) {
+      ASSERT_TRUE(source->seek(first).ok());
+      ASSERT_TRUE((*reference)->seek(first).ok());
+      for (uint32_t t = first; t < 10; ++t) {
+        auto frame = source->next();
+        ASSERT_TRUE(frame.ok()) << frame.status().to_string();
+        ASSERT_TRUE((*reference)->next().ok());
+        v4d::Volume expected;
+        ASSERT_TRUE((*reference)->reconstruct(expected).ok());
+        ASSERT_TRUE(*(*frame)->volume == expected) << "leaf level " << int(leaf_level) << ", step " << t << " after seek to " << first;
+      }
+    }
+  }
+}
+
 TEST(BrickSource, ApronClampsToTheVolume) {
   v4d::VolumeInfo info;
   info.dims = {4, 3, 2};
