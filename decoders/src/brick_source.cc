@@ -307,14 +307,16 @@ class DlloSource final : public SourceBase {
     // deepest level that meet those regions are rewritten, with this delta's octants: on the
     // 32-step vessels 32–262 nodes and 0.16 ms, where painting the whole volume takes 1.5–1.9 ms.
     const bool delta = step->kind == dllo::StepKind::kDelta;
-    const BrickFrame* last = last_frame();
-    const bool after_key = delta && !previous_delta_ && last && !last->all_changed && held_ == &volume &&
-                           nodes_meeting(reader_->forest(), last->changed, since_);
-    const bool over = after_key || (delta && previous_delta_ && held_ == &volume);
-    if (over) {
-      if (!after_key) since_.assign(previous_changed_.begin(), previous_changed_.end());
-      since_.insert(since_.end(), step->changed.begin(), step->changed.end());
+    bool over = false;
+    if (delta && held_ == &volume) {
+      if (previous_delta_) {
+        since_.assign(previous_changed_.begin(), previous_changed_.end());
+        over = true;
+      } else if (const BrickFrame* key = last_frame(); key && !key->all_changed) {
+        over = nodes_meeting(reader_->forest(), key->changed, since_);
+      }
     }
+    if (over) since_.insert(since_.end(), step->changed.begin(), step->changed.end());
     held_ = nullptr;  // until the reconstruct below succeeds
     if (auto status = over ? reader_->reconstruct_over(volume, since_) : reader_->reconstruct(volume); !status.ok()) {
       forget();
@@ -353,9 +355,9 @@ class DlloSource final : public SourceBase {
  private:
   void forget() { held_ = last_volume_ = nullptr, previous_delta_ = false; }
 
-  // The nodes of the forest's deepest level that meet `boxes`, into `nodes`; false (nodes
-  // unspecified) when the boxes hold more than half the volume's voxels, where rewriting all of
-  // it costs no more.
+  // The nodes of the forest's deepest level that meet `boxes`, each once, into `nodes`; false
+  // (nodes unspecified) when the boxes hold more than half the volume's voxels, where rewriting
+  // all of it costs no more. Several 8³ regions can lie in one node (16³ by default).
   static bool nodes_meeting(const dllo::Forest& forest, const std::vector<VoxelBox>& boxes, std::vector<dllo::OctantKey>& nodes) {
     uint64_t voxels = 0;
     for (const VoxelBox& b : boxes) voxels += b.extent.voxel_count();
@@ -374,6 +376,9 @@ class DlloSource final : public SourceBase {
             nodes.push_back({root, depth, (vx % root_edge) / edge, (vy % root_edge) / edge, (vz % root_edge) / edge});
           }
     }
+    const auto before = [&](const dllo::OctantKey& a, const dllo::OctantKey& b) { return forest.order(a) < forest.order(b); };
+    std::sort(nodes.begin(), nodes.end(), before);
+    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
     return true;
   }
 

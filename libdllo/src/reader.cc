@@ -27,27 +27,19 @@ void fill_statistics(Leaf& leaf, v4d::VoxelType type) {
     const size_t n = leaf.voxels.size() / sizeof(T);
     if (n == 0) return;
     const T* v = reinterpret_cast<const T*>(leaf.voxels.data());
-    double sum = 0, sum2 = 0;
-    if constexpr (std::is_integral_v<T>) {
-      // 8- and 16-bit voxels sum exactly in 64-bit integers (a voxel leaf has at most 2^30
-      // voxels, spec/dllo.md, so the sum of squares stays below 2^62), in a loop the compiler
-      // vectorizes rather than a chain of dependent floating-point adds. Sums in doubles are
-      // exact too while below 2^53, so leaves of up to 128³ voxels get the same mean and
-      // variance as they did; larger ones get the exact sums.
-      using Wide = std::conditional_t<std::is_signed_v<T>, int64_t, uint64_t>;
-      Wide s = 0, s2 = 0;
-      for (size_t i = 0; i < n; ++i) {
-        const Wide x = v[i];
-        s += x;
-        s2 += x * x;
-      }
-      sum = static_cast<double>(s), sum2 = static_cast<double>(s2);
-    } else {
-      for (size_t i = 0; i < n; ++i) {
-        sum += static_cast<double>(v[i]);
-        sum2 += static_cast<double>(v[i]) * static_cast<double>(v[i]);
-      }
+    // 8- and 16-bit voxels sum exactly in 64-bit integers (a voxel leaf has at most 2^30
+    // voxels, spec/dllo.md, so the sum of squares stays below 2^62), in a loop the compiler
+    // vectorizes rather than a chain of dependent floating-point adds. Sums in doubles are exact
+    // too while below 2^53, so leaves of up to 128³ voxels get the same mean and variance as
+    // they did; larger ones get the exact sums. f32 voxels sum in doubles.
+    using Sum = std::conditional_t<!std::is_integral_v<T>, double, std::conditional_t<std::is_signed_v<T>, int64_t, uint64_t>>;
+    Sum s = 0, s2 = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const Sum x = v[i];
+      s += x;
+      s2 += x * x;
     }
+    const double sum = static_cast<double>(s), sum2 = static_cast<double>(s2);
     leaf.mean = sum / static_cast<double>(n);
     leaf.variance = std::max(0.0, sum2 / static_cast<double>(n) - leaf.mean * leaf.mean);
   });
