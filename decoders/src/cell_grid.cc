@@ -69,12 +69,17 @@ void CellGrid::update(const v4d::Volume& volume, const std::vector<VoxelBox>& ch
   }
   // A sub-cell holds raw values; a cell reads sub-cells 2c − 1 .. 2c + 2, i.e. voxels within one
   // sub-cell edge of its own.
-  std::vector<uint8_t> sub_mark(sub_min_.size(), 0), cell_mark(min_.size(), 0);
+  std::vector<uint8_t>& sub_mark = sub_mark_;
+  std::vector<uint8_t>& cell_mark = cell_mark_;
+  sub_mark.assign(sub_min_.size(), 0);
+  cell_mark.assign(min_.size(), 0);
   for (const VoxelBox& box : changed) {
     mark_touched(box, 0, kSubEdge, subs_, sub_mark);
     mark_dependent_cells(box, cells_, cell_mark);
   }
-  std::vector<uint64_t> subs, cells;
+  std::vector<uint64_t>& subs = marked_subs_;
+  std::vector<uint64_t>& cells = marked_cells_;
+  subs.clear(), cells.clear();
   for (uint64_t i = 0; i < sub_mark.size(); ++i) if (sub_mark[i]) subs.push_back(i);
   for (uint64_t i = 0; i < cell_mark.size(); ++i) if (cell_mark[i]) cells.push_back(i);
   constexpr size_t kPerTask = 64;

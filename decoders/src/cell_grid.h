@@ -66,6 +66,9 @@ class CellGrid {
   Array<float> sub_min_, sub_max_;  // raw, per 4³ sub-cell
   Array<double> sub_sum_, sub_sum_sq_;
   Array<float> min_, max_, mean_, variance_;
+  // update's marks and lists, kept so that an update allocates (and faults in) no new memory.
+  std::vector<uint8_t> sub_mark_, cell_mark_;
+  std::vector<uint64_t> marked_subs_, marked_cells_;
 };
 
 }  // namespace render::internal

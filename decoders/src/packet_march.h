@@ -375,7 +375,7 @@ class PacketMarcher {
     const Int4 i = min_int(__builtin_convertvector(ul, Int4), MarchContext::kSpecularIntervals - 1);
     const Float4 fraction = ul - __builtin_convertvector(i, Float4);
     Float4 s0, s1;
-    load_pairs(c_.specular_pairs.data(), i, s0, s1);
+    load_pairs(c_.specular_pairs, i, s0, s1);
     const Float4 k = select4(lit, k_lit, k_flat);
     const Float4 s = select4(lit, c_.specular * (s0 + fraction * (s1 - s0)), zero);
     r = r * k + s;

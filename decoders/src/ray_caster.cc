@@ -44,10 +44,29 @@ constexpr uint32_t kTile = 32, kKeptTile = 16;
 
 uint32_t tile_count(const Camera& camera, uint32_t edge) { return ((camera.width + edge - 1) / edge) * ((camera.height + edge - 1) / edge); }
 
+// The tables a render looks the TF and the specular term up in. They depend only on the TF and
+// the sample distance, so a frame with the settings of the frame before takes its tables: building
+// them (4,096 TF entries, 1,025 powers) took about 0.1 ms a frame, 1–2 % of a later 4D step.
+struct Lookups {
+  Lookups(const TransferFunction& transfer, double exponent) : tf(transfer), opacity_exponent(exponent), table(transfer, exponent) {
+    constexpr int32_t kIntervals = MarchContext::kSpecularIntervals;
+    specular_pairs.resize(2 * kIntervals);
+    for (int32_t i = 0; i <= kIntervals; ++i) {
+      const float x_shininess = static_cast<float>(std::pow(double(i) / double(kIntervals), tf.shading.shininess));
+      if (i < kIntervals) specular_pairs[2 * i] = x_shininess;
+      if (i > 0) specular_pairs[2 * i - 1] = x_shininess;
+    }
+  }
+  TransferFunction tf;
+  double opacity_exponent;
+  TfTable table;
+  std::vector<float> specular_pairs;
+};
+
 // Everything fixed for one image.
 struct Prepared {
   RayGeometry geometry;
-  std::unique_ptr<TfTable> table;
+  std::shared_ptr<const Lookups> lookups;
   std::vector<uint8_t> cell_class;
   std::vector<float> cell_value;  // of constant cells
   internal::CellGroups groups;     // runs longer than a cell
@@ -72,9 +91,12 @@ v4d::Result<std::array<float, 9>> gradient_to_world(const RenderSettings& settin
   return m;
 }
 
+// kept: the lookups of an earlier render, taken again where they fit (and replaced where not);
+// may be null.
 v4d::Result<std::unique_ptr<Prepared>> prepare(const v4d::Volume& volume, const v4d::VolumeInfo& info,
                                                const RenderSettings& settings, const CellGrid& grid,
-                                               const internal::GradientVolume* gradients, bool closed_form) {
+                                               const internal::GradientVolume* gradients, bool closed_form,
+                                               std::shared_ptr<const Lookups>* kept) {
   V4D_RETURN_IF_ERROR(settings.tf.validate());
   if (!(settings.ert_threshold > 0 && settings.ert_threshold <= 1)) {
     return Status(ErrorCode::kInvalidArgument, "render: the ERT threshold must be in (0, 1]");
@@ -84,14 +106,21 @@ v4d::Result<std::unique_ptr<Prepared>> prepare(const v4d::Volume& volume, const 
   V4D_ASSIGN_OR_RETURN(p->geometry, RayGeometry::make(settings.camera, info));
   const TransferFunction& tf = settings.tf;
   const double unit = tf.unit_distance.value_or(p->geometry.min_spacing());
-  p->table = std::make_unique<TfTable>(tf, p->geometry.sample_distance() / unit);
+  const double exponent = p->geometry.sample_distance() / unit;
+  if (kept && *kept && (*kept)->opacity_exponent == exponent && (*kept)->tf == tf) {
+    p->lookups = *kept;
+  } else {
+    p->lookups = std::make_shared<const Lookups>(tf, exponent);
+    if (kept) *kept = p->lookups;
+  }
+  const TfTable& table = p->lookups->table;
   const uint64_t cells = grid.size();
   p->cell_class.assign(cells, internal::kSampleCell);
   p->cell_value.assign(cells, 0);
   const double tau = closed_form ? settings.tau : 0;
   for (uint64_t i = 0; i < cells; ++i) {
     const float lo = grid.min(i), hi = grid.max(i);
-    if (p->table->transparent(lo, hi)) {
+    if (table.transparent(lo, hi)) {
       p->cell_class[i] = internal::kTransparentCell;
     } else if (closed_form && lo == hi && std::isfinite(lo)) {
       p->cell_class[i] = internal::kConstantCell;  // exact: every sample has this value
@@ -112,7 +141,7 @@ v4d::Result<std::unique_ptr<Prepared>> prepare(const v4d::Volume& volume, const 
   c.cell_class = &p->cell_class;
   c.cell_value = &p->cell_value;
   c.groups = &p->groups;
-  c.table = p->table.get();
+  c.table = &table;
   c.tf = &tf;
   c.shade = tf.shading.enabled && settings.mode == RenderMode::kComposite;
   c.gradient_opacity = !tf.gradient_opacity.empty() && settings.mode == RenderMode::kComposite;
@@ -122,13 +151,7 @@ v4d::Result<std::unique_ptr<Prepared>> prepare(const v4d::Volume& volume, const 
   c.specular = static_cast<float>(tf.shading.specular);
   const auto span = tf.value_span();
   c.flat_epsilon = static_cast<float>(1e-6 * std::max(span[1] - span[0], 1e-30));
-  constexpr int32_t kIntervals = internal::MarchContext::kSpecularIntervals;
-  c.specular_pairs.resize(2 * kIntervals);
-  for (int32_t i = 0; i <= kIntervals; ++i) {
-    const float x_shininess = static_cast<float>(std::pow(double(i) / double(kIntervals), tf.shading.shininess));
-    if (i < kIntervals) c.specular_pairs[2 * i] = x_shininess;
-    if (i > 0) c.specular_pairs[2 * i - 1] = x_shininess;
-  }
+  c.specular_pairs = p->lookups->specular_pairs.data();
   p->ert = static_cast<float>(settings.ert_threshold);
   for (int i = 0; i < 3; ++i) p->background[i] = static_cast<float>(settings.background[i]);
   const auto w = tf.mip_window();
@@ -304,6 +327,7 @@ struct RayCaster::State {
   VolumeShape shape;
   CellGrid grid;
   internal::GradientVolume gradients;
+  std::shared_ptr<const Lookups> lookups;  // the last render's (prepare)
   v4d::ImageRgbaF image;
   // The last frame's class and closed-form value of every cell: a cell whose either changed
   // treats its samples otherwise, and its segments are composited again.
@@ -531,7 +555,8 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
   }
   s.gradients_valid = gradients;
 
-  V4D_ASSIGN_OR_RETURN(auto prepared, prepare(volume, *frame.info, settings, s.grid, gradients ? &s.gradients : nullptr, s.options.closed_form));
+  V4D_ASSIGN_OR_RETURN(auto prepared, prepare(volume, *frame.info, settings, s.grid, gradients ? &s.gradients : nullptr,
+                                               s.options.closed_form, &s.lookups));
   if (gradients) s.gradients.ensure(volume, prepared->cell_class, pool);
   prepared->ctx.wide_vectors = s.options.wide_vectors && internal::cpu_runs_avx2_kernel();
   const Prepared& p = *prepared;
@@ -625,6 +650,10 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
     s.stats.blocks_dirty = blocks.voxel_count();
     // Every pixel is cast below: the image of another frame of this size is written over.
     if (s.image.width != width || s.image.height != height) s.image = v4d::ImageRgbaF(width, height);
+    // Sized for the frames that reuse this one's partials, here: their fresh pages (8 bytes a
+    // pixel) then fault in within this frame, not the next (4.7 ms at 512×512 on a VM).
+    s.last_sample.resize(image_pixels);
+    s.first_sample.resize(image_pixels);
     s.tiles.assign(tile_count(camera, kKeptTile), {});
     s.tile_rays.assign(s.tiles.size(), {});
   }
@@ -877,7 +906,7 @@ v4d::Result<v4d::ImageRgbaF> render_fused(const v4d::Volume& first, const v4d::V
     grids[i].build(*volumes[i], pool);
     V4D_RETURN_IF_ERROR(gradients[i].build(*volumes[i], to_world, pool, gradient_limit()));
     if (i == 1) each.tf = fusion.second_tf;
-    V4D_ASSIGN_OR_RETURN(prepared[i], prepare(*volumes[i], one, each, grids[i], &gradients[i], /*closed_form=*/false));
+    V4D_ASSIGN_OR_RETURN(prepared[i], prepare(*volumes[i], one, each, grids[i], &gradients[i], /*closed_form=*/false, nullptr));
   }
   const internal::TfTable weight_first(weight_tf[0], 1.0), weight_second(weight_tf[1], 1.0);
   const internal::FusedMarcher marcher(prepared[0]->ctx, prepared[1]->ctx, weight_first, weight_second);

@@ -37,9 +37,10 @@ struct MarchContext {
   bool wide_vectors = false;  // the packet kernel may use AVX2 (packet_march.h): the CPU has it
   float ambient = 0, diffuse = 0, specular = 0;
   float flat_epsilon = 0;
-  // x^shininess at x = i / kSpecularIntervals, i = 0..kSpecularIntervals, as pairs (load_pairs).
+  // x^shininess at x = i / kSpecularIntervals, i = 0..kSpecularIntervals, as pairs (load_pairs):
+  // 2 · kSpecularIntervals floats.
   static constexpr int32_t kSpecularIntervals = 1024;
-  std::vector<float> specular_pairs;
+  const float* specular_pairs = nullptr;
 };
 
 // A partial pixel: premultiplied colour and opacity (composite), or the maximum (MIP, in r).
@@ -335,7 +336,7 @@ class Marcher {
       k = c_.ambient + c_.diffuse * ndl;
       const float u = ndl * static_cast<float>(MarchContext::kSpecularIntervals);
       const int32_t i = std::min(static_cast<int32_t>(u), MarchContext::kSpecularIntervals - 1);
-      const float* pair = c_.specular_pairs.data() + 2 * i;
+      const float* pair = c_.specular_pairs + 2 * i;
       s = c_.specular * lerp(pair[0], pair[1], u - static_cast<float>(i));
     }
     r = r * k + s;

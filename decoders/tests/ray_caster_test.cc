@@ -489,6 +489,35 @@ TEST(RayCaster, ATransferFunctionThatShowsMoreComputesTheGradientsItReads) {
   }
 }
 
+// A caster takes the TF and specular tables of its last render again (ray_caster.cc, Lookups):
+// only where the TF and the sample distance are the same. Each change below alters the image, and
+// the caster that rendered the frame before must give what a fresh one gives.
+TEST(RayCaster, TakesItsLookupTablesAgainOnlyForTheSameTransferFunctionAndSampleDistance) {
+  auto seq = quiet_phantom(v4d::PhantomKind::kVessels, {40, 36, 24}, 1);
+  v4d::Volume volume;
+  ASSERT_TRUE(seq->read_step(0, volume).ok());
+  const BrickFrame frame = dense_frame(volume, seq->info());
+  RayCaster caster;
+  RenderSettings s = settings_for("vessels", 0, 4095, 40);
+  auto before = caster.render(frame, s);
+  ASSERT_TRUE(before.ok());
+  RenderSettings shinier = s, thicker = s, sparser = s;
+  shinier.tf.shading.shininess = 3;
+  thicker.tf.unit_distance = 0.25;
+  sparser.camera.sample_distance = 2 * *std::min_element(frame.info->spacing.begin(), frame.info->spacing.end());
+  for (const RenderSettings* changed : {&shinier, &thicker, &sparser, &s}) {
+    auto image = caster.render(frame, *changed);
+    ASSERT_TRUE(image.ok());
+    RayCaster fresh;
+    auto expected = fresh.render(frame, *changed);
+    ASSERT_TRUE(expected.ok());
+    EXPECT_EQ(*image, *expected);
+    if (changed != &s) {
+      EXPECT_GT(max_channel_difference(*image, *before), 1e-3f) << "the change shows";
+    }
+  }
+}
+
 TEST(RayCaster, RejectsAFrameThatDoesNotMatchItsInfo) {
   v4d::VolumeInfo info;
   info.dims = {8, 8, 8};
