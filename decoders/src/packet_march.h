@@ -9,10 +9,11 @@
 // over three samples (interpolate n + 2, classify and shade n + 1, composite n), keep the core
 // busy while it runs. The kernel has a baseline (SSE2) and an AVX2 build (see march()).
 //
-// Lanes that are between their runs, before their next segment to sample, past their ray or
-// terminated are masked off; their corners are still loaded (every clamped sample point has a
-// valid cell), so no lane branches. Limits, checked by can_use(): composite mode (the callers'
-// check) and no gradient-dependent opacity; anything else marches ray by ray.
+// Lanes that are between their runs, before their next segment to sample or terminated are
+// masked off; their corners are still loaded (every clamped sample point has a valid cell), so
+// that their arithmetic does not branch. Lanes whose ray is done (past its end or its last
+// segment) load none. Limits, checked by can_use(): composite mode (the callers' check) and no
+// gradient-dependent opacity; anything else marches ray by ray.
 #ifndef RENDER_SRC_PACKET_MARCH_H_
 #define RENDER_SRC_PACKET_MARCH_H_
 
@@ -213,6 +214,10 @@ class PacketMarcher {
         }
       }
       if (!any_live) break;
+      // Lanes past their ray (or, with segments, past its last segment) take no more samples:
+      // their corners are not loaded. 9 % of a later 4D frame's lane steps.
+      unsigned dead = 0;
+      for (int l = 0; l < kLanes; ++l) dead |= live[l] ? 0u : 1u << l;
       if (!any_sampling) {
         n = next;
         continue;
@@ -223,13 +228,13 @@ class PacketMarcher {
       // root, division, lookup) overlap this one's instead of waiting for it.
       if (ready != n) {
         Interpolated now;
-        interpolate(n, rays_at, now);
+        interpolate(n, rays_at, dead, now);
         classify(now, light, current);
-        interpolate(n + 1, rays_at, ahead);
+        interpolate(n + 1, rays_at, dead, ahead);
       }
       for (; n < next; ++n) {
         Interpolated after;
-        interpolate(n + 2, rays_at, after);
+        interpolate(n + 2, rays_at, dead, after);
         Classified following;
         classify(ahead, light, following);
         const Classified now = current;
@@ -290,9 +295,10 @@ class PacketMarcher {
   static unsigned movemask(Int4 mask) { return static_cast<unsigned>(_mm_movemask_ps(reinterpret_cast<Float4>(mask))); }
 
   // Sample n of the four rays (RayGeometry::sample_point per lane): value and gradient.
-  [[gnu::always_inline]] void interpolate(int32_t n, const Lanes3& rays, Interpolated& out) const {
+  // Lanes set in `dead` come out as zeros.
+  [[gnu::always_inline]] void interpolate(int32_t n, const Lanes3& rays, unsigned dead, Interpolated& out) const {
     const Float4 t = Float4{} + static_cast<float>(n);
-    corners_and_value(rays.x + t * rays.sx, rays.y + t * rays.sy, rays.z + t * rays.sz, out.value, out.gx, out.gy, out.gz);
+    corners_and_value(rays.x + t * rays.sx, rays.y + t * rays.sy, rays.z + t * rays.sz, dead, out.value, out.gx, out.gy, out.gz);
   }
 
   // Marcher::evaluate after the interpolation: the TF lookup, then shading where any lane
@@ -309,7 +315,7 @@ class PacketMarcher {
   }
 
   // Marcher::corner_of and Marcher::evaluate's interpolation, per lane.
-  [[gnu::always_inline]] void corners_and_value(Float4 px, Float4 py, Float4 pz, Float4& value, Float4& gx, Float4& gy,
+  [[gnu::always_inline]] void corners_and_value(Float4 px, Float4 py, Float4 pz, unsigned dead, Float4& value, Float4& gx, Float4& gy,
                                                 Float4& gz) const {
     // std::min(std::max(p, 0), top) and std::min(int(q), last_cell), as the scalar code has them.
     const Float4 qx = clamp_to(px, m_.top_[0]), qy = clamp_to(py, m_.top_[1]), qz = clamp_to(pz, m_.top_[2]);
@@ -326,6 +332,10 @@ class PacketMarcher {
       const int64_t sx = m_.sx_, sy = m_.sy_, sz = m_.sz_;
       Float4 r[kLanes];
       for (int l = 0; l < kLanes; ++l) {
+        if (dead >> l & 1) {
+          r[l] = Float4{};
+          continue;
+        }
         const int64_t o = at[l];
         const Float4 c00 = lerp4(grad[o], grad[o + sx], fx[l]);
         const Float4 c10 = lerp4(grad[o + sy], grad[o + sy + sx], fx[l]);
@@ -338,7 +348,7 @@ class PacketMarcher {
     } else {
       for (int l = 0; l < kLanes; ++l) {
         const float f[3] = {fx[l], fy[l], fz[l]};
-        value[l] = m_.trilinear(at[l], f);
+        value[l] = dead >> l & 1 ? 0.0f : m_.trilinear(at[l], f);
       }
     }
   }
