@@ -4,8 +4,9 @@
 
 // The decoder's loops are simple enough that a wider vector unit speeds them up in proportion:
 // on x86-64 GCC builds an AVX2 copy beside the baseline (SSE2) one, picked at load time. Both
-// compute the same integers, so the output does not depend on the machine.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__)
+// compute the same integers, so the output does not depend on the machine. Not under
+// ThreadSanitizer: the loader runs the clones' resolvers before its runtime is up, and they crash.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__) && !defined(__SANITIZE_THREAD__)
 #define V4D_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
 #else
 #define V4D_VECTOR_CLONES

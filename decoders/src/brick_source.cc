@@ -4,6 +4,10 @@
 #include <cstring>
 #include <fstream>
 #include <optional>
+#include <system_error>
+#include <thread>
+
+#include "v4d/thread_pool.h"
 
 namespace render {
 namespace {
@@ -134,37 +138,100 @@ std::vector<VoxelBox> refine_changes(const v4d::Volume& a, const v4d::Volume& b,
   return out;
 }
 
-// A format reader's next() and seek(), with prefetch(): where the next step begins a GOV (its
-// first step for MVD, a key frame for DLLO), the reader decodes it ahead of the next() that
-// returns it (BrickSource::prefetch). Reader: mvd::Reader or dllo::Reader.
+// A format reader's next() and seek(), with the first step of each group of volumes (an MVD
+// GOV's first step, a DLLO key frame: several ordinary steps' worth of decoding) decoded ahead of
+// the next() that returns it. Reader: mvd::Reader or dllo::Reader.
+//
+// With a second reader of the same file (`spare`), a thread of its own decodes the next GOV's
+// first step as soon as a step of the GOV before it is returned, and next() takes that reader over
+// there (the current one becomes the spare). Decoded on the playback's decode thread instead, one
+// step ahead (prefetch()), such a step outlasted the render beside it and playback waited for it
+// with one core idle: 11–19 ms of the later steps of a 32-step vessels playback, all at GOV
+// starts. Without a spare, prefetch() does that.
 template <class Reader, class StepFrame>
 class PrefetchingReader {
  public:
-  explicit PrefetchingReader(Reader& reader) : reader_(reader) {}
+  // reader: the source's, which next() may swap with the spare (the source reads it only on the
+  // thread that calls next()).
+  PrefetchingReader(std::unique_ptr<Reader>& reader, std::unique_ptr<Reader> spare) : reader_(reader), spare_(std::move(spare)) {}
+  ~PrefetchingReader() { drop_lookahead(); }
+  PrefetchingReader(const PrefetchingReader&) = delete;
+  PrefetchingReader& operator=(const PrefetchingReader&) = delete;
 
   void prefetch() {
-    const auto& govs = reader_.info().govs;
-    const bool begins_gov = std::any_of(govs.begin(), govs.end(), [&](const auto& g) { return g.first_step == next_step_; });
-    if (!prefetched_ && next_step_ < reader_.info().step_count && begins_gov) prefetched_ = reader_.next();
+    if (lookahead_ && lookahead_step_ == next_step_) return;  // decoded beside
+    if (!prefetched_ && next_step_ < reader_->info().step_count && begins_gov(next_step_)) prefetched_ = reader_->next();
   }
   v4d::Status seek(uint32_t t) {
+    drop_lookahead();
     prefetched_.reset();
     next_step_ = UINT32_MAX;  // unknown until the seek succeeds
-    V4D_RETURN_IF_ERROR(reader_.seek(t));
+    V4D_RETURN_IF_ERROR(reader_->seek(t));
     next_step_ = t;
     return Status();
   }
   v4d::Result<const StepFrame*> next() {
-    v4d::Result<const StepFrame*> decoded = prefetched_ ? std::move(*prefetched_) : reader_.next();
+    std::optional<v4d::Result<const StepFrame*>> decoded;
+    if (lookahead_ && lookahead_step_ == next_step_) {
+      lookahead_->join();
+      lookahead_.reset();
+      // A failed look-ahead (a damaged GOV) leaves the current reader to meet the same error.
+      if (lookahead_result_->ok()) {
+        std::swap(reader_, spare_);
+        decoded = std::move(*lookahead_result_);
+      }
+      lookahead_result_.reset();
+    }
+    if (!decoded) decoded = prefetched_ ? std::move(*prefetched_) : reader_->next();
     prefetched_.reset();
-    next_step_ = decoded.ok() ? (*decoded)->step + 1 : UINT32_MAX;
-    return decoded;
+    next_step_ = decoded->ok() ? (**decoded)->step + 1 : UINT32_MAX;
+    if (decoded->ok()) start_lookahead();
+    return std::move(*decoded);
   }
 
  private:
-  Reader& reader_;
+  bool begins_gov(uint32_t step) const {
+    const auto& govs = reader_->info().govs;
+    return std::any_of(govs.begin(), govs.end(), [&](const auto& g) { return g.first_step == step; });
+  }
+  // Starts decoding, on the spare, the first step of the first GOV after the step next() returned
+  // last (when there is one and it is not being decoded already).
+  void start_lookahead() {
+    if (!spare_ || lookahead_) return;
+    uint32_t target = UINT32_MAX;
+    for (const auto& g : reader_->info().govs) {
+      if (g.first_step >= next_step_ && g.first_step > 0 && g.first_step < target) target = g.first_step;
+    }
+    if (target == UINT32_MAX || target == next_step_) return;  // none, or next() decodes it now
+    lookahead_step_ = target;
+    Reader* spare = spare_.get();
+    try {
+      lookahead_.emplace([this, spare, target] {
+        // Its decode stays on this thread (thread_pool.h: a decode that took the pool's workers
+        // would leave the render's parallel_for to run on one thread).
+        v4d::SerialOnThisThread serial;
+        const v4d::Status seeked = spare->seek(target);
+        lookahead_result_ = seeked.ok() ? spare->next() : v4d::Result<const StepFrame*>(seeked);
+      });
+    } catch (const std::system_error&) {  // no thread to be had: prefetch() decodes it
+      lookahead_.reset();
+    }
+  }
+  void drop_lookahead() {
+    if (!lookahead_) return;
+    lookahead_->join();
+    lookahead_.reset();
+    lookahead_result_.reset();
+  }
+
+  std::unique_ptr<Reader>& reader_;
+  std::unique_ptr<Reader> spare_;
   uint32_t next_step_ = 0;  // the step next() decodes (UINT32_MAX: unknown, after an error)
   std::optional<v4d::Result<const StepFrame*>> prefetched_;  // the reader's decode of it
+  // The look-ahead: its thread, the step it decodes on the spare and, once joined, its result.
+  std::optional<std::thread> lookahead_;
+  uint32_t lookahead_step_ = UINT32_MAX;
+  std::optional<v4d::Result<const StepFrame*>> lookahead_result_;
 };
 
 // What every source does around its format's decoding: keep the previous step, and turn "the
@@ -222,10 +289,12 @@ class SourceBase : public BrickSource {
 
 class MvdSource final : public SourceBase {
  public:
-  explicit MvdSource(std::unique_ptr<mvd::Reader> reader) : reader_(std::move(reader)) {}
+  MvdSource(std::unique_ptr<mvd::Reader> reader, std::unique_ptr<mvd::Reader> spare)
+      : reader_(std::move(reader)), info_(reader_->info()), steps_(reader_, std::move(spare)) {}
   std::string_view format() const override { return "mvd"; }
-  const v4d::VolumeInfo& info() const override { return reader_->info().volume; }
-  uint32_t step_count() const override { return reader_->info().step_count; }
+  // The file's, kept here: reader_ changes places with the look-ahead's reader (PrefetchingReader).
+  const v4d::VolumeInfo& info() const override { return info_.volume; }
+  uint32_t step_count() const override { return info_.step_count; }
   void prefetch() override { steps_.prefetch(); }
 
  protected:
@@ -275,17 +344,20 @@ class MvdSource final : public SourceBase {
     std::vector<uint32_t> table;
   };
   std::unique_ptr<mvd::Reader> reader_;
-  PrefetchingReader<mvd::Reader, mvd::StepFrame> steps_{*reader_};
+  const mvd::FileInfo info_;
+  PrefetchingReader<mvd::Reader, mvd::StepFrame> steps_;
   uint32_t last_gov_ = UINT32_MAX;
   Held held_[2];
 };
 
 class DlloSource final : public SourceBase {
  public:
-  explicit DlloSource(std::unique_ptr<dllo::Reader> reader) : reader_(std::move(reader)) {}
+  DlloSource(std::unique_ptr<dllo::Reader> reader, std::unique_ptr<dllo::Reader> spare)
+      : reader_(std::move(reader)), info_(reader_->info()), steps_(reader_, std::move(spare)) {}
   std::string_view format() const override { return "dllo"; }
-  const v4d::VolumeInfo& info() const override { return reader_->info().volume; }
-  uint32_t step_count() const override { return reader_->info().step_count; }
+  // The file's, kept here: reader_ changes places with the look-ahead's reader (PrefetchingReader).
+  const v4d::VolumeInfo& info() const override { return info_.volume; }
+  uint32_t step_count() const override { return info_.step_count; }
   void prefetch() override { steps_.prefetch(); }
 
  protected:
@@ -383,7 +455,8 @@ class DlloSource final : public SourceBase {
   }
 
   std::unique_ptr<dllo::Reader> reader_;
-  PrefetchingReader<dllo::Reader, dllo::StepFrame> steps_{*reader_};
+  const dllo::FileInfo info_;
+  PrefetchingReader<dllo::Reader, dllo::StepFrame> steps_;
   // The volume the next decode should go into, when it holds the step before the last one
   // decoded (held_), and the last decode's volume, whether it was a delta and what it changed.
   const v4d::Volume* held_ = nullptr;
@@ -421,11 +494,11 @@ class DenseSource final : public SourceBase {
 
 }  // namespace
 
-std::unique_ptr<BrickSource> mvd_brick_source(std::unique_ptr<mvd::Reader> reader) {
-  return std::make_unique<MvdSource>(std::move(reader));
+std::unique_ptr<BrickSource> mvd_brick_source(std::unique_ptr<mvd::Reader> reader, std::unique_ptr<mvd::Reader> lookahead) {
+  return std::make_unique<MvdSource>(std::move(reader), std::move(lookahead));
 }
-std::unique_ptr<BrickSource> dllo_brick_source(std::unique_ptr<dllo::Reader> reader) {
-  return std::make_unique<DlloSource>(std::move(reader));
+std::unique_ptr<BrickSource> dllo_brick_source(std::unique_ptr<dllo::Reader> reader, std::unique_ptr<dllo::Reader> lookahead) {
+  return std::make_unique<DlloSource>(std::move(reader), std::move(lookahead));
 }
 std::unique_ptr<BrickSource> dense_brick_source(std::unique_ptr<v4d::VolumeSequence> sequence) {
   return std::make_unique<DenseSource>(std::move(sequence));
@@ -438,11 +511,13 @@ v4d::Result<std::unique_ptr<BrickSource>> open_brick_source(const std::filesyste
   in.read(magic, 4);
   if (std::memcmp(magic, "\x89MVD", 4) == 0) {
     V4D_ASSIGN_OR_RETURN(auto reader, mvd::Reader::open(path));
-    return mvd_brick_source(std::move(reader));
+    auto lookahead = mvd::Reader::open(path);  // none: GOV starts are decoded one step ahead
+    return mvd_brick_source(std::move(reader), lookahead.ok() ? std::move(*lookahead) : nullptr);
   }
   if (std::memcmp(magic, "\x89" "DLO", 4) == 0) {
     V4D_ASSIGN_OR_RETURN(auto reader, dllo::Reader::open(path));
-    return dllo_brick_source(std::move(reader));
+    auto lookahead = dllo::Reader::open(path);
+    return dllo_brick_source(std::move(reader), lookahead.ok() ? std::move(*lookahead) : nullptr);
   }
   return Status(ErrorCode::kUnsupported, path.string() + " is neither an MVD nor a DLLO file");
 }

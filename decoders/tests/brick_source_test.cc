@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "dllo/encoder.h"
 #include "mvd/encoder.h"
 #include "render/ray_caster.h"
@@ -21,27 +23,73 @@ std::unique_ptr<v4d::VolumeSequence> vessels(uint32_t steps) {
   return std::move(*seq);
 }
 
-// Sources over the phantom encoded in memory, GOVs of gov_length steps.
-std::unique_ptr<BrickSource> mvd_source_of(v4d::VolumeSequence& input, uint32_t gov_length) {
+std::vector<uint8_t> mvd_bytes_of(v4d::VolumeSequence& input, uint32_t gov_length) {
   mvd::EncoderOptions o;
   o.gov_length = gov_length;
   o.mode = mvd::ErrorMode::kMaxAbs;
   o.error_bound = 40;
   auto bytes = mvd::encode_to_memory(input, o);
   EXPECT_TRUE(bytes.ok());
-  auto reader = mvd::Reader::open(v4d::make_memory_source(std::move(*bytes)));
-  EXPECT_TRUE(reader.ok());
-  return mvd_brick_source(std::move(*reader));
+  return bytes.ok() ? std::move(*bytes) : std::vector<uint8_t>{};
 }
-std::unique_ptr<BrickSource> dllo_source_of(v4d::VolumeSequence& input, uint32_t gov_length) {
+std::vector<uint8_t> dllo_bytes_of(v4d::VolumeSequence& input, uint32_t gov_length) {
   dllo::EncoderOptions o;
   o.gov_length = gov_length;
   o.min_leaf_level = 3;
   auto bytes = dllo::encode_to_memory(input, o);
   EXPECT_TRUE(bytes.ok());
-  auto reader = dllo::Reader::open(v4d::make_memory_source(std::move(*bytes)));
-  EXPECT_TRUE(reader.ok());
-  return dllo_brick_source(std::move(*reader));
+  return bytes.ok() ? std::move(*bytes) : std::vector<uint8_t>{};
+}
+// Sources over a file in memory; with `lookahead`, a second reader of it decodes GOV starts ahead.
+template <class Reader, class Make>
+std::unique_ptr<BrickSource> source_over(const std::vector<uint8_t>& bytes, bool lookahead, Make make) {
+  auto reader = Reader::open(v4d::make_memory_source(std::vector<uint8_t>(bytes)));
+  EXPECT_TRUE(reader.ok()) << reader.status().to_string();
+  if (!reader.ok()) return nullptr;
+  std::unique_ptr<Reader> spare;
+  if (lookahead) {
+    auto second = Reader::open(v4d::make_memory_source(std::vector<uint8_t>(bytes)));
+    EXPECT_TRUE(second.ok());
+    if (second.ok()) spare = std::move(*second);
+  }
+  return make(std::move(*reader), std::move(spare));
+}
+std::unique_ptr<BrickSource> mvd_source_over(const std::vector<uint8_t>& bytes, bool lookahead = false) {
+  return source_over<mvd::Reader>(bytes, lookahead, [](auto r, auto s) { return mvd_brick_source(std::move(r), std::move(s)); });
+}
+std::unique_ptr<BrickSource> dllo_source_over(const std::vector<uint8_t>& bytes, bool lookahead = false) {
+  return source_over<dllo::Reader>(bytes, lookahead, [](auto r, auto s) { return dllo_brick_source(std::move(r), std::move(s)); });
+}
+// Sources over the phantom encoded in memory, GOVs of gov_length steps.
+std::unique_ptr<BrickSource> mvd_source_of(v4d::VolumeSequence& input, uint32_t gov_length, bool lookahead = false) {
+  return mvd_source_over(mvd_bytes_of(input, gov_length), lookahead);
+}
+std::unique_ptr<BrickSource> dllo_source_of(v4d::VolumeSequence& input, uint32_t gov_length, bool lookahead = false) {
+  return dllo_source_over(dllo_bytes_of(input, gov_length), lookahead);
+}
+
+// The next frames of a and b are of `step` and equal: steps, volumes, bricks and changed regions.
+// With prefetch, b's prefetch() is called after its next(), as playback's decode thread does.
+void expect_same_next(BrickSource& a, BrickSource& b, uint32_t step, bool prefetch) {
+  auto fa = a.next();
+  auto fb = b.next();
+  ASSERT_TRUE(fa.ok() && fb.ok()) << b.format() << " step " << step;
+  if (prefetch) b.prefetch();
+  const BrickFrame& x = **fa;
+  const BrickFrame& y = **fb;
+  EXPECT_EQ(y.step, step) << b.format();
+  EXPECT_EQ(x.step, y.step);
+  EXPECT_EQ(x.all_changed, y.all_changed);
+  EXPECT_EQ(x.changed, y.changed) << b.format() << " step " << step;
+  ASSERT_EQ(x.bricks.size(), y.bricks.size());
+  for (size_t i = 0; i < x.bricks.size(); ++i) {
+    EXPECT_EQ(x.bricks[i].box, y.bricks[i].box);
+    EXPECT_EQ(x.bricks[i].kind, y.bricks[i].kind);
+    EXPECT_EQ(x.bricks[i].value, y.bricks[i].value);
+    EXPECT_EQ(x.bricks[i].changed, y.bricks[i].changed);
+  }
+  EXPECT_TRUE(std::equal(x.volume->bytes().begin(), x.volume->bytes().end(), y.volume->bytes().begin(), y.volume->bytes().end()))
+      << b.format() << " step " << step;
 }
 
 // Every voxel outside the frame's changed regions equals the previous frame's; the bricks cover
@@ -142,27 +190,7 @@ TEST(BrickSource, PrefetchLeavesEveryFrameAsItWas) {
   for (int format = 0; format < 2; ++format) {
     auto plain = format == 0 ? mvd_source_of(*input, 3) : dllo_source_of(*input, 3);
     auto ahead = format == 0 ? mvd_source_of(*input, 3) : dllo_source_of(*input, 3);
-    const auto expect_same_next = [&](uint32_t step) {
-      auto a = plain->next();
-      auto b = ahead->next();
-      ASSERT_TRUE(a.ok() && b.ok());
-      ahead->prefetch();
-      const BrickFrame& x = **a;
-      const BrickFrame& y = **b;
-      EXPECT_EQ(y.step, step) << ahead->format();
-      EXPECT_EQ(x.step, y.step);
-      EXPECT_EQ(x.all_changed, y.all_changed);
-      EXPECT_EQ(x.changed, y.changed) << ahead->format() << " step " << step;
-      ASSERT_EQ(x.bricks.size(), y.bricks.size());
-      for (size_t i = 0; i < x.bricks.size(); ++i) {
-        EXPECT_EQ(x.bricks[i].box, y.bricks[i].box);
-        EXPECT_EQ(x.bricks[i].kind, y.bricks[i].kind);
-        EXPECT_EQ(x.bricks[i].value, y.bricks[i].value);
-        EXPECT_EQ(x.bricks[i].changed, y.bricks[i].changed);
-      }
-      EXPECT_TRUE(std::equal(x.volume->bytes().begin(), x.volume->bytes().end(), y.volume->bytes().begin()))
-          << ahead->format() << " step " << step;
-    };
+    const auto expect_same_next = [&](uint32_t step) { render::expect_same_next(*plain, *ahead, step, true); };
     ASSERT_TRUE(plain->seek(0).ok() && ahead->seek(0).ok());
     for (uint32_t t = 0; t < 7; ++t) expect_same_next(t);
     // A seek drops what was prefetched: after step 2 the reader has decoded step 3 (a GOV start).
@@ -171,6 +199,73 @@ TEST(BrickSource, PrefetchLeavesEveryFrameAsItWas) {
     expect_same_next(2);
     ASSERT_TRUE(plain->seek(5).ok() && ahead->seek(5).ok());
     expect_same_next(5);
+  }
+}
+
+// A second reader decoding each GOV's first step ahead, on a thread of the source's own, changes
+// no frame either: across GOV starts, with and without prefetch(), and after seeks that land on a
+// GOV start, inside a GOV, or back before a look-ahead under way.
+TEST(BrickSource, LookaheadLeavesEveryFrameAsItWas) {
+  auto input = vessels(10);
+  for (int format = 0; format < 2; ++format) {
+    const std::vector<uint8_t> bytes = format == 0 ? mvd_bytes_of(*input, 3) : dllo_bytes_of(*input, 3);
+    const auto open = [&](bool lookahead) { return format == 0 ? mvd_source_over(bytes, lookahead) : dllo_source_over(bytes, lookahead); };
+    auto plain = open(false);
+    for (const bool prefetch : {false, true}) {
+      auto ahead = open(true);
+      ASSERT_TRUE(plain && ahead);
+      ASSERT_TRUE(plain->seek(0).ok() && ahead->seek(0).ok());
+      for (uint32_t t = 0; t < 10; ++t) expect_same_next(*plain, *ahead, t, prefetch);
+      EXPECT_EQ(ahead->next().status().code(), v4d::ErrorCode::kNotFound);
+      for (const uint32_t at : {6u, 4u, 1u, 8u}) {  // a GOV start, inside GOVs, one step before a GOV start
+        ASSERT_TRUE(plain->seek(at).ok() && ahead->seek(at).ok());
+        for (uint32_t t = at; t < std::min(at + 4, 10u); ++t) expect_same_next(*plain, *ahead, t, prefetch);
+      }
+      ASSERT_TRUE(ahead->seek(0).ok());  // dropped with a look-ahead of step 3 under way
+      ASSERT_TRUE(ahead->next().ok());
+    }
+  }
+}
+
+// Where a GOV is damaged, a source with a look-ahead yields what one without does: the same
+// frames of the intact GOVs and the same errors, step for step.
+TEST(BrickSource, LookaheadOverADamagedGovYieldsWhatTheReaderDoes) {
+  auto input = vessels(9);
+  for (int format = 0; format < 2; ++format) {
+    std::vector<uint8_t> bytes = format == 0 ? mvd_bytes_of(*input, 3) : dllo_bytes_of(*input, 3);
+    uint64_t offset = 0, size = 0;
+    if (format == 0) {
+      auto reader = mvd::Reader::open(v4d::make_memory_source(std::vector<uint8_t>(bytes)));
+      ASSERT_TRUE(reader.ok());
+      offset = (*reader)->info().govs[1].offset, size = (*reader)->info().govs[1].size;
+    } else {
+      auto reader = dllo::Reader::open(v4d::make_memory_source(std::vector<uint8_t>(bytes)));
+      ASSERT_TRUE(reader.ok());
+      offset = (*reader)->info().govs[1].offset, size = (*reader)->info().govs[1].size;
+    }
+    ASSERT_GT(size, 16u);
+    for (uint64_t i = offset + size / 2; i < offset + size / 2 + 8; ++i) bytes[i] ^= 0x5a;
+    auto plain = format == 0 ? mvd_source_over(bytes) : dllo_source_over(bytes);
+    auto ahead = format == 0 ? mvd_source_over(bytes, true) : dllo_source_over(bytes, true);
+    ASSERT_TRUE(plain && ahead);
+    int errors = 0;
+    for (int call = 0; call < 12; ++call) {
+      auto a = plain->next();
+      auto b = ahead->next();
+      ahead->prefetch();
+      ASSERT_EQ(a.ok(), b.ok()) << "call " << call;
+      if (!a.ok()) {
+        ++errors;
+        EXPECT_EQ(a.status().code(), b.status().code());
+        EXPECT_EQ(a.status().message(), b.status().message());
+        continue;
+      }
+      EXPECT_EQ((*a)->step, (*b)->step);
+      EXPECT_TRUE(std::equal((*a)->volume->bytes().begin(), (*a)->volume->bytes().end(), (*b)->volume->bytes().begin(),
+                             (*b)->volume->bytes().end()))
+          << "step " << (*a)->step;
+    }
+    EXPECT_GT(errors, 0) << "the damage shows";
   }
 }
 

@@ -170,7 +170,8 @@ int run_demo(int argc, char** argv) {
   }
   auto reader = mvd::Reader::open(make_memory_source(mvd_lossy));
   if (!reader.ok()) return fail(kName, reader.status());
-  auto source = render::mvd_brick_source(std::move(*reader));
+  auto spare = mvd::Reader::open(make_memory_source(mvd_lossy));  // decodes GOV starts ahead, as `v4d render` does
+  auto source = render::mvd_brick_source(std::move(*reader), spare.ok() ? std::move(*spare) : nullptr);
   render::RayCaster caster;
   std::vector<ImageRgba8> played;
   double played_ms = 0, first_ms = 0, worst_e_a = 0, inter_e_a = 0;

@@ -36,12 +36,16 @@ class BrickSource {
   // step begins a group of volumes (an MVD GOV, a DLLO key frame), the reader decodes it, and
   // next() is left to rebuild the volume. 4D playback calls it on its decode thread once a step
   // is handed over, so that such a step, which costs two or three ordinary ones to decode, is
-  // decoded while the step before it renders. The default does nothing.
+  // decoded while the step before it renders (unless a look-ahead reader decodes it already,
+  // mvd_brick_source). The default does nothing.
   virtual void prefetch() {}
 };
 
-std::unique_ptr<BrickSource> mvd_brick_source(std::unique_ptr<mvd::Reader> reader);
-std::unique_ptr<BrickSource> dllo_brick_source(std::unique_ptr<dllo::Reader> reader);
+// lookahead: a second reader of the same file, or null. With it, a thread of the source's own
+// decodes each group of volumes' first step (an MVD GOV's first step, a DLLO key frame) ahead,
+// beside the steps before it; without, prefetch() decodes it one step ahead.
+std::unique_ptr<BrickSource> mvd_brick_source(std::unique_ptr<mvd::Reader> reader, std::unique_ptr<mvd::Reader> lookahead = nullptr);
+std::unique_ptr<BrickSource> dllo_brick_source(std::unique_ptr<dllo::Reader> reader, std::unique_ptr<dllo::Reader> lookahead = nullptr);
 // Every step one voxel brick; changes found by comparing successive steps.
 std::unique_ptr<BrickSource> dense_brick_source(std::unique_ptr<v4d::VolumeSequence> sequence);
 
