@@ -4,6 +4,7 @@
 #include <cstring>
 #include <fstream>
 #include <optional>
+#include <span>
 #include <system_error>
 #include <thread>
 
@@ -314,7 +315,21 @@ class MvdSource final : public SourceBase {
     if (!slot) slot = held_[0].volume ? &held_[1] : &held_[0];
     Held& held = *slot;
     held.volume = nullptr;  // until the reconstruct below succeeds
-    V4D_RETURN_IF_ERROR(have ? reader_->reconstruct_over(volume, held.table, held.gov) : reader_->reconstruct(volume));
+    std::span<const uint32_t> over = held.table;
+    uint32_t over_gov = held.gov;
+    // The step after a GOV start goes into the volume of the step before that GOV, whose KeyBlock
+    // numbers name other voxels: reconstruct_over would rewrite every block (1.5 ms at
+    // 256×256×128, three times in 32 steps). But where the GOV start was compared with that step
+    // (its frame's changed regions), the blocks that meet no region and that this step left as the
+    // GOV start had them hold this step's voxels already: a table in this GOV's numbering that
+    // says so (as_held) has only the others rewritten.
+    if (have && held.gov != step->gov && step->gov == last_gov_) {
+      if (const BrickFrame* start = last_frame(); start && !start->all_changed) {
+        as_held(start->changed, *step, as_held_);
+        over = as_held_, over_gov = step->gov;
+      }
+    }
+    V4D_RETURN_IF_ERROR(have ? reader_->reconstruct_over(volume, over, over_gov) : reader_->reconstruct(volume));
     held.volume = &volume;
     held.gov = step->gov;
     held.table.assign(step->table.begin(), step->table.end());
@@ -337,6 +352,27 @@ class MvdSource final : public SourceBase {
   }
 
  private:
+  // The table, in `step`'s GOV numbering, of a volume that differs from the step before `step`
+  // only within `changed` (voxel boxes): step's entry for the blocks that meet no box and that
+  // step did not change, another value for the rest.
+  void as_held(const std::vector<VoxelBox>& changed, const mvd::StepFrame& step, std::vector<uint32_t>& out) const {
+    const v4d::Dims b = info_.block, d = info_.volume.dims;
+    const v4d::Dims grid{(d.x + b.x - 1) / b.x, (d.y + b.y - 1) / b.y, (d.z + b.z - 1) / b.z};
+    out.assign(step.table.begin(), step.table.end());
+    const auto rewrite = [&](uint64_t loc) { out[loc] = step.table[loc] + 1; };
+    for (const VoxelBox& box : changed) {
+      if (box.extent.voxel_count() == 0) continue;
+      for (uint32_t z = box.origin.z / b.z; z <= (box.origin.z + box.extent.z - 1) / b.z; ++z)
+        for (uint32_t y = box.origin.y / b.y; y <= (box.origin.y + box.extent.y - 1) / b.y; ++y)
+          for (uint32_t x = box.origin.x / b.x; x <= (box.origin.x + box.extent.x - 1) / b.x; ++x) {
+            rewrite((uint64_t{z} * grid.y + y) * grid.x + x);
+          }
+    }
+    for (uint64_t loc = 0; loc < step.changed.size(); ++loc) {
+      if (step.changed[loc]) rewrite(loc);
+    }
+  }
+
   // What each of SourceBase's volumes holds: the step reconstructed into it last.
   struct Held {
     const v4d::Volume* volume = nullptr;
@@ -348,6 +384,7 @@ class MvdSource final : public SourceBase {
   PrefetchingReader<mvd::Reader, mvd::StepFrame> steps_;
   uint32_t last_gov_ = UINT32_MAX;
   Held held_[2];
+  std::vector<uint32_t> as_held_;  // as_held's, kept for its memory
 };
 
 class DlloSource final : public SourceBase {

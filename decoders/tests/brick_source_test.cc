@@ -309,12 +309,9 @@ TEST(BrickSource, DlloPlaybackWithReuseEqualsFreshRenders) {
   EXPECT_LT(rendered, 4u * 56 * 48) << "a coherent series re-casts fewer pixels than full frames";
 }
 
-// The source rewrites only part of its volume where it can: a chain of deltas, and the delta
-// after a key frame, which also rewrites where the key frame differs from the step before it.
-// Here two regions change only at key frames (the deltas after them never name them), one
-// changes at every step, one only in the deltas after key frames. Every step's volume is the
-// reader's own reconstruction, with leaves of 4³ and 8³, and after a seek.
-TEST(BrickSource, DlloVolumesEqualTheReadersReconstructionAcrossKeyFrames) {
+// A 40×24×16 volume for GOVs of 3 steps: two regions change only at GOV starts (the steps after
+// them never name them), one changes at every step, one only in the steps after GOV starts.
+std::unique_ptr<v4d::VolumeSequence> changing_per_gov() {
   const v4d::Dims dims{40, 24, 16};
   v4d::VolumeInfo info;
   info.dims = dims;
@@ -328,7 +325,7 @@ TEST(BrickSource, DlloVolumesEqualTheReadersReconstructionAcrossKeyFrames) {
         for (uint32_t j = lo.y; j < hi.y; ++j)
           for (uint32_t i = lo.x; i < hi.x; ++i) x[v.index(i, j, k)] = static_cast<uint16_t>(value(i, j, k));
     };
-    const uint32_t gov = t / 3;  // key frames at 0, 3, 6, 9
+    const uint32_t gov = t / 3;  // GOV starts at 0, 3, 6, 9
     fill({2, 2, 2}, {9, 7, 6}, [&](uint32_t i, uint32_t j, uint32_t) { return 100 + 40 * gov + i + j; });
     fill({30, 13, 9}, {37, 22, 15}, [&](uint32_t i, uint32_t, uint32_t k) { return 300 + 25 * gov + i * k; });
     fill({18, 10, 6}, {26, 18, 14}, [&](uint32_t i, uint32_t j, uint32_t k) { return 1000 + (i * j + k * t) % 97; });
@@ -336,28 +333,55 @@ TEST(BrickSource, DlloVolumesEqualTheReadersReconstructionAcrossKeyFrames) {
     steps.push_back(std::move(v));
   }
   auto input = v4d::InMemorySequence::create(info, std::move(steps));
-  ASSERT_TRUE(input.ok());
-  for (const uint8_t leaf_level : {uint8_t{2}, uint8_t{3}}) {
-    dllo::EncoderOptions o;
-    o.min_leaf_level = leaf_level;
-    o.gov_length = 3;
-    auto bytes = dllo::encode_to_memory(**input, o);
-    ASSERT_TRUE(bytes.ok());
-    auto for_source = dllo::Reader::open(v4d::make_memory_source(*bytes));
-    auto reference = dllo::Reader::open(v4d::make_memory_source(std::move(*bytes)));
-    ASSERT_TRUE(for_source.ok() && reference.ok());
-    auto source = dllo_brick_source(std::move(*for_source));
-    for (const uint32_t first : {0u, 2u}) {
-      ASSERT_TRUE(source->seek(first).ok());
-      ASSERT_TRUE((*reference)->seek(first).ok());
-      for (uint32_t t = first; t < 10; ++t) {
-        auto frame = source->next();
-        ASSERT_TRUE(frame.ok()) << frame.status().to_string();
-        ASSERT_TRUE((*reference)->next().ok());
-        v4d::Volume expected;
-        ASSERT_TRUE((*reference)->reconstruct(expected).ok());
-        ASSERT_TRUE(*(*frame)->volume == expected) << "leaf level " << int(leaf_level) << ", step " << t << " after seek to " << first;
-      }
+  EXPECT_TRUE(input.ok());
+  return std::move(*input);
+}
+
+// Each frame's volume is the reader's own reconstruction of its step, from the first step and
+// after a seek into a GOV. A source rewrites only parts of its volumes: after a DLLO key frame,
+// where the key frame differs from the step before it; after an MVD GOV start, the blocks that
+// meet where the GOV start differs from the step before it.
+template <class Reader>
+void expect_volumes_are_the_readers(const std::vector<uint8_t>& bytes, BrickSource& source, const std::string& label) {
+  auto reference = Reader::open(v4d::make_memory_source(std::vector<uint8_t>(bytes)));
+  ASSERT_TRUE(reference.ok());
+  for (const uint32_t first : {0u, 2u}) {
+    ASSERT_TRUE(source.seek(first).ok());
+    ASSERT_TRUE((*reference)->seek(first).ok());
+    for (uint32_t t = first; t < 10; ++t) {
+      auto frame = source.next();
+      ASSERT_TRUE(frame.ok()) << frame.status().to_string();
+      source.prefetch();
+      ASSERT_TRUE((*reference)->next().ok());
+      v4d::Volume expected;
+      ASSERT_TRUE((*reference)->reconstruct(expected).ok());
+      ASSERT_TRUE(*(*frame)->volume == expected) << label << ", step " << t << " after seek to " << first;
+    }
+  }
+}
+
+TEST(BrickSource, VolumesAreTheReadersReconstructionAcrossGovStarts) {
+  auto input = changing_per_gov();
+  for (const bool lookahead : {false, true}) {
+    for (const uint8_t leaf_level : {uint8_t{2}, uint8_t{3}}) {
+      dllo::EncoderOptions o;
+      o.min_leaf_level = leaf_level;
+      o.gov_length = 3;
+      auto bytes = dllo::encode_to_memory(*input, o);
+      ASSERT_TRUE(bytes.ok());
+      auto source = dllo_source_over(*bytes, lookahead);
+      expect_volumes_are_the_readers<dllo::Reader>(*bytes, *source, "dllo, leaf level " + std::to_string(leaf_level));
+    }
+    for (const double bound : {0.0, 40.0}) {
+      mvd::EncoderOptions o;
+      o.gov_length = 3;
+      o.mode = bound > 0 ? mvd::ErrorMode::kMaxAbs : mvd::ErrorMode::kLossless;
+      o.error_bound = bound;
+      o.block = {8, 4, 8};  // not cubic
+      auto bytes = mvd::encode_to_memory(*input, o);
+      ASSERT_TRUE(bytes.ok());
+      auto source = mvd_source_over(*bytes, lookahead);
+      expect_volumes_are_the_readers<mvd::Reader>(*bytes, *source, "mvd, bound " + std::to_string(bound));
     }
   }
 }
