@@ -416,22 +416,22 @@ Head head_of(const RayGeometry::Ray& ray, const std::vector<KeptSegment>& segmen
   return head;
 }
 
-// What a packet of four re-cast pixels (tile-local indices local..local + 3) needs to walk its
+// What a packet of four re-cast pixels (tile-local indices local[0..3]) needs to walk its
 // segments: which blocks are dirty, the pixels' kept partials from the last frame, and where the
 // new ones go (PacketMarcher::composite_segments): `out`, per lane, emptied here (the caller keeps
 // them from packet to packet, so that no packet allocates).
 template <class Packets>
 struct PacketSegments {
   static constexpr uint32_t kLanes = Packets::kLanes;
-  PacketSegments(const RayGeometry::Ray* const* packet_rays, const TileCache& old_cache, bool have_old, uint32_t local,
+  PacketSegments(const RayGeometry::Ray* const* packet_rays, const TileCache& old_cache, bool have_old, const uint32_t (&local)[kLanes],
                  const DirtyRegion& dirty_region, const BlockLattice& block_lattice, const Tail (&lane_tails)[kLanes],
                  const Head (&lane_heads)[kLanes], std::vector<KeptSegment> (&lane_out)[kLanes])
       : old(old_cache), dirty(dirty_region), lattice(block_lattice), rays(packet_rays), out(lane_out) {
     for (uint32_t l = 0; l < kLanes; ++l) {
       out[l].clear();
-      old_at[l] = have_old ? old.begin[local + l] : 0;
-      old_end[l] = have_old ? old.begin[local + l + 1] : 0;
-      old_reached[l] = have_old ? reached_segments(old.reached[local + l]) : 0;
+      old_at[l] = have_old ? old.begin[local[l]] : 0;
+      old_end[l] = have_old ? old.begin[local[l] + 1] : 0;
+      old_reached[l] = have_old ? reached_segments(old.reached[local[l]]) : 0;
       tail[l] = lane_tails[l];
       head[l] = lane_heads[l];
       walking[l] = !head[l].applies();
@@ -672,12 +672,12 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
     const Marcher<T> marcher(p.ctx);
     const Packets packet_marcher(marcher);
     const bool use_packets = s.options.packets && mode == RenderMode::kComposite && Packets::can_use(p.ctx);
-    const auto all_dirty = [&](size_t at) {
-      for (uint32_t l = 0; l < kLanes; ++l) {
-        if (!dirty_pixel[at + l]) return false;
-      }
-      return true;
-    };
+    // Pixels to cast again go four neighbours of a row at a time as one packet, or three of four
+    // with the fourth lane's ray done from the start (it loads no corners): at the ends of the
+    // rows of pixels to cast, the one-ray code took 5 % of a later 4D frame's samples at 1.7 times
+    // a packet lane's cost per sample. Steps 20–31 of the vessels on one thread: 20.90 → 20.45 ms
+    // (two of four: 20.65).
+    constexpr uint32_t kMinLanes = 3;
     for_each_tile(camera, kKeptTile, pool, [&](uint32_t x0, uint32_t y0, uint32_t x1, uint32_t y1, size_t t) {
       // Most tiles of a later 4D frame hold no pixel to cast: a row's marks are compared whole.
       bool any = false;
@@ -725,39 +725,58 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
         return head_of(ray, old.segments, old.begin[at], old.begin[at + 1], s.first_sample[size_t{py} * width + px], lattice);
       };
       std::vector<KeptSegment>(&lane_out)[kLanes] = scratch->lane_out;  // a packet's new segments, per lane
+      // A pixel not cast again keeps its lists.
+      const auto keep = [&](uint32_t at) {
+        fresh.segments.insert(fresh.segments.end(), old.segments.begin() + old.begin[at], old.segments.begin() + old.begin[at + 1]);
+        fresh.reached.push_back(old.reached[at]);
+        fresh.begin.push_back(static_cast<uint32_t>(fresh.segments.size()));
+      };
       uint32_t local = 0;
       for (uint32_t y = y0; y < y1; ++y) {
         for (uint32_t x = x0; x < x1; ++x, ++local) {
-          // Four neighbouring pixels to cast again go as one packet (packet_march.h), walking
-          // their segments exactly as the loop below does for one.
-          if (use_packets && x + kLanes <= x1 && all_dirty(size_t{y} * width + x)) {
+          // The packet walks its lanes' segments exactly as the loop below does for one ray.
+          const uint8_t* row_marks = dirty_pixel.data() + size_t{y} * width;
+          const uint32_t window = std::min(kLanes, x1 - x);
+          if (use_packets && row_marks[x] &&
+              static_cast<uint32_t>(std::count(row_marks + x, row_marks + x + window, uint8_t{1})) >= kMinLanes) {
             RayGeometry::Ray spare[kLanes];
             const RayGeometry::Ray* lanes[kLanes];
-            for (uint32_t l = 0; l < kLanes; ++l) lanes[l] = &ray_at(x + l, y, local + l, spare[l]);
+            bool cast_lane[kLanes];
+            uint32_t lane_local[kLanes];
             Tail lane_tails[kLanes];
             Head lane_heads[kLanes];
             for (uint32_t l = 0; l < kLanes; ++l) {
-              lane_tails[l] = tail_of(x + l, y, local + l);
-              lane_heads[l] = head_of_pixel(*lanes[l], x + l, y, local + l);
+              cast_lane[l] = l < window && row_marks[x + l];
+              lane_local[l] = cast_lane[l] ? local + l : local;
+              if (cast_lane[l]) {
+                lanes[l] = &ray_at(x + l, y, local + l, spare[l]);
+                lane_tails[l] = tail_of(x + l, y, local + l);
+                lane_heads[l] = head_of_pixel(*lanes[l], x + l, y, local + l);
+              } else {
+                spare[l] = *lanes[0];  // pixel x is cast: lane 0 is set
+                spare[l].first = 1, spare[l].last = 0;
+                lanes[l] = &spare[l];
+              }
             }
-            PacketSegments<Packets> segments(lanes, old, have_old, local, dirty, lattice, lane_tails, lane_heads, lane_out);
+            PacketSegments<Packets> segments(lanes, old, have_old, lane_local, dirty, lattice, lane_tails, lane_heads, lane_out);
             Partial acc[kLanes];
             packet_marcher.composite_segments(lanes, p.ert, segments, acc, count);
-            for (uint32_t l = 0; l < kLanes; ++l) {
+            for (uint32_t l = 0; l < window; ++l) {
+              if (!cast_lane[l]) {
+                keep(local + l);
+                continue;
+              }
               fresh.segments.insert(fresh.segments.end(), segments.out[l].begin(), segments.out[l].end());
               fresh.reached.push_back(segments.reached_count[l]);
               fresh.begin.push_back(static_cast<uint32_t>(fresh.segments.size()));
               finish_pixel(p, mode, acc[l], lanes[l]->first <= lanes[l]->last, s.image.at(x + l, y));
+              ++cast;
             }
-            cast += kLanes;
-            x += kLanes - 1, local += kLanes - 1;
+            x += window - 1, local += window - 1;
             continue;
           }
-          if (!dirty_pixel[size_t{y} * width + x]) {
-            fresh.segments.insert(fresh.segments.end(), old.segments.begin() + old.begin[local],
-                                  old.segments.begin() + old.begin[local + 1]);
-            fresh.reached.push_back(old.reached[local]);
-            fresh.begin.push_back(static_cast<uint32_t>(fresh.segments.size()));
+          if (!row_marks[x]) {
+            keep(local);
             continue;
           }
           ++cast;
