@@ -139,6 +139,16 @@ std::vector<VoxelBox> refine_changes(const v4d::Volume& a, const v4d::Volume& b,
   return out;
 }
 
+// Calls f(x, y, z) for every cell of a grid of `edge` voxels per axis (from the origin) that
+// holds a voxel of `box`; nothing for an empty box.
+template <class F>
+void for_each_cell_meeting(const VoxelBox& box, v4d::Dims edge, F&& f) {
+  if (box.extent.voxel_count() == 0) return;
+  for (uint32_t z = box.origin.z / edge.z; z <= (box.origin.z + box.extent.z - 1) / edge.z; ++z)
+    for (uint32_t y = box.origin.y / edge.y; y <= (box.origin.y + box.extent.y - 1) / edge.y; ++y)
+      for (uint32_t x = box.origin.x / edge.x; x <= (box.origin.x + box.extent.x - 1) / edge.x; ++x) f(x, y, z);
+}
+
 // A format reader's next() and seek(), with the first step of each group of volumes (an MVD
 // GOV's first step, a DLLO key frame: several ordinary steps' worth of decoding) decoded ahead of
 // the next() that returns it. Reader: mvd::Reader or dllo::Reader.
@@ -361,12 +371,7 @@ class MvdSource final : public SourceBase {
     out.assign(step.table.begin(), step.table.end());
     const auto rewrite = [&](uint64_t loc) { out[loc] = step.table[loc] + 1; };
     for (const VoxelBox& box : changed) {
-      if (box.extent.voxel_count() == 0) continue;
-      for (uint32_t z = box.origin.z / b.z; z <= (box.origin.z + box.extent.z - 1) / b.z; ++z)
-        for (uint32_t y = box.origin.y / b.y; y <= (box.origin.y + box.extent.y - 1) / b.y; ++y)
-          for (uint32_t x = box.origin.x / b.x; x <= (box.origin.x + box.extent.x - 1) / b.x; ++x) {
-            rewrite((uint64_t{z} * grid.y + y) * grid.x + x);
-          }
+      for_each_cell_meeting(box, b, [&](uint32_t x, uint32_t y, uint32_t z) { rewrite((uint64_t{z} * grid.y + y) * grid.x + x); });
     }
     for (uint64_t loc = 0; loc < step.changed.size(); ++loc) {
       if (step.changed[loc]) rewrite(loc);
@@ -476,14 +481,11 @@ class DlloSource final : public SourceBase {
     const uint32_t edge = forest.edge(depth), root_edge = forest.root_edge();
     const v4d::Dims grid = forest.root_grid();
     for (const VoxelBox& b : boxes) {
-      if (b.extent.voxel_count() == 0) continue;
-      for (uint32_t z = b.origin.z / edge; z <= (b.origin.z + b.extent.z - 1) / edge; ++z)
-        for (uint32_t y = b.origin.y / edge; y <= (b.origin.y + b.extent.y - 1) / edge; ++y)
-          for (uint32_t x = b.origin.x / edge; x <= (b.origin.x + b.extent.x - 1) / edge; ++x) {
-            const uint32_t vx = x * edge, vy = y * edge, vz = z * edge;
-            const uint32_t root = vx / root_edge + grid.x * (vy / root_edge + grid.y * (vz / root_edge));
-            nodes.push_back({root, depth, (vx % root_edge) / edge, (vy % root_edge) / edge, (vz % root_edge) / edge});
-          }
+      for_each_cell_meeting(b, {edge, edge, edge}, [&](uint32_t x, uint32_t y, uint32_t z) {
+        const uint32_t vx = x * edge, vy = y * edge, vz = z * edge;
+        const uint32_t root = vx / root_edge + grid.x * (vy / root_edge + grid.y * (vz / root_edge));
+        nodes.push_back({root, depth, (vx % root_edge) / edge, (vy % root_edge) / edge, (vz % root_edge) / edge});
+      });
     }
     const auto before = [&](const dllo::OctantKey& a, const dllo::OctantKey& b) { return forest.order(a) < forest.order(b); };
     std::sort(nodes.begin(), nodes.end(), before);

@@ -733,9 +733,9 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
       };
       uint32_t local = 0;
       for (uint32_t y = y0; y < y1; ++y) {
+        const uint8_t* row_marks = dirty_pixel.data() + size_t{y} * width;
         for (uint32_t x = x0; x < x1; ++x, ++local) {
           // The packet walks its lanes' segments exactly as the loop below does for one ray.
-          const uint8_t* row_marks = dirty_pixel.data() + size_t{y} * width;
           const uint32_t window = std::min(kLanes, x1 - x);
           if (use_packets && row_marks[x] &&
               static_cast<uint32_t>(std::count(row_marks + x, row_marks + x + window, uint8_t{1})) >= kMinLanes) {
