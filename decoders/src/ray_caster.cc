@@ -256,19 +256,61 @@ struct KeptSegment {
   int32_t start;     // its first sample (where a walk can resume: Head)
   Partial partial;
 };
+// A tile's kept lists. Each pixel's list sits in a room of its own in `segments`: a pixel cast
+// again rewrites it in place where the new list fits, and moves it to the end where it does not;
+// the pixels not cast again are left as they are. A later step of the 32-step vessels touches
+// about 50 tiles of some 4,000 segments each (94 KB) and casts again 57 % of their pixels.
+// Rebuilt whole per tile and copied back, their lists were copied twice over, some 9 MB a step:
+// steps 20–31 on one thread 21.55 → 20.35 ms (MVD), 18.45 → 18.05 ms (DLLO).
 struct TileCache {
-  std::vector<uint32_t> begin;        // per pixel (+1): its segments
+  std::vector<uint32_t> first;        // per pixel: where its segments begin in `segments`
+  std::vector<uint32_t> count;        // per pixel: how many it has
+  std::vector<uint32_t> room;         // per pixel: how many fit where they begin
   std::vector<uint32_t> reached;      // per pixel: segments walked (ERT may stop early), | kRayEnded
-  std::vector<KeptSegment> segments;  // by pixel, then ordinal
+  std::vector<KeptSegment> segments;  // the pixels' rooms, each list in order of ordinal
+  uint32_t begin(uint32_t at) const { return first[at]; }
+  uint32_t end(uint32_t at) const { return first[at] + count[at]; }
+  // Empties the lists of a tile of `pixels` (keeping their memory).
+  void reset(uint32_t pixels) {
+    first.assign(pixels, 0), count.assign(pixels, 0), room.assign(pixels, 0), reached.assign(pixels, 0);
+    segments.clear();
+  }
+  // Sets the list of pixel `at`: in its room where it fits, else in a new one at the end.
+  void store(uint32_t at, const KeptSegment* list, uint32_t n, uint32_t reach) {
+    if (n > room[at]) {
+      first[at] = static_cast<uint32_t>(segments.size());
+      room[at] = n;
+      segments.insert(segments.end(), list, list + n);
+    } else {
+      std::copy(list, list + n, segments.begin() + first[at]);
+    }
+    count[at] = n;
+    reached[at] = reach;
+  }
+  // Where the rooms left empty hold more than the lists, the lists are moved together, into
+  // `spare`'s memory (which takes the old in exchange): a tile's memory stays within twice its
+  // lists.
+  void compact(std::vector<KeptSegment>& spare) {
+    uint64_t live = 0;
+    for (uint32_t n : count) live += n;
+    if (segments.size() <= 2 * live) return;
+    spare.clear();
+    spare.reserve(live);
+    for (size_t at = 0; at < first.size(); ++at) {
+      const uint32_t from = first[at];
+      first[at] = static_cast<uint32_t>(spare.size());
+      room[at] = count[at];
+      spare.insert(spare.end(), segments.begin() + from, segments.begin() + from + count[at]);
+    }
+    std::swap(segments, spare);
+  }
 };
-// Where a frame builds a tile's lists before they replace the kept ones, and a packet's new
-// segments per lane: one per tile being rendered at a time, so about one per thread, reused from
-// tile to tile and frame to frame. A second set of lists per tile would be written for the first
-// time only when its tile is first touched again: as changes spread from frame to frame, fresh
-// memory faulted in page by page, about a millisecond of each later 4D step.
+// Where a one-ray cast and a packet's lanes put their new segments before they are stored in the
+// tile's lists: one per tile being rendered at a time, so about one per thread, reused from tile
+// to tile and frame to frame, so that no cast allocates.
 constexpr uint32_t kPacketLanes = 4;
 struct TileScratch {
-  TileCache lists;
+  std::vector<KeptSegment> out;  // a one-ray cast's new segments; compact()'s spare memory
   std::vector<KeptSegment> lane_out[kPacketLanes];
 };
 class TileScratchPool {
@@ -429,8 +471,8 @@ struct PacketSegments {
       : old(old_cache), dirty(dirty_region), lattice(block_lattice), rays(packet_rays), out(lane_out) {
     for (uint32_t l = 0; l < kLanes; ++l) {
       out[l].clear();
-      old_at[l] = have_old ? old.begin[local[l]] : 0;
-      old_end[l] = have_old ? old.begin[local[l] + 1] : 0;
+      old_at[l] = have_old ? old.begin(local[l]) : 0;
+      old_end[l] = have_old ? old.end(local[l]) : 0;
       old_reached[l] = have_old ? reached_segments(old.reached[local[l]]) : 0;
       tail[l] = lane_tails[l];
       head[l] = lane_heads[l];
@@ -700,16 +742,12 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
         return spare = p.geometry.ray(x, y);
       };
       std::unique_ptr<TileScratch> scratch = s.scratch.take();
-      TileCache& fresh = scratch->lists;
-      fresh.begin.clear(), fresh.reached.clear(), fresh.segments.clear();
       MarchCounters count;  // local: neighbouring tiles' counters share cache lines
       uint64_t cast = 0;
       const uint32_t pixels = (x1 - x0) * (y1 - y0);
-      fresh.begin.reserve(pixels + 1);
-      fresh.reached.reserve(pixels);
-      fresh.segments.reserve(old.segments.size());
-      fresh.begin.push_back(0);
-      const bool have_old = !old.begin.empty();
+      // A frame rendered afresh casts every pixel: the tile's lists are written anew.
+      const bool have_old = incremental && old.first.size() == pixels;
+      if (!have_old) old.reset(pixels);
       // A pixel's tail (Tail), where this frame reuses and composites.
       const auto tail_of = [&](uint32_t px, uint32_t py, uint32_t at) {
         Tail tail;
@@ -722,15 +760,10 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
       // A pixel's head (Head), likewise.
       const auto head_of_pixel = [&](const RayGeometry::Ray& ray, uint32_t px, uint32_t py, uint32_t at) {
         if (!tails || !have_old) return Head{};
-        return head_of(ray, old.segments, old.begin[at], old.begin[at + 1], s.first_sample[size_t{py} * width + px], lattice);
+        return head_of(ray, old.segments, old.begin(at), old.end(at), s.first_sample[size_t{py} * width + px], lattice);
       };
       std::vector<KeptSegment>(&lane_out)[kLanes] = scratch->lane_out;  // a packet's new segments, per lane
-      // A pixel not cast again keeps its lists.
-      const auto keep = [&](uint32_t at) {
-        fresh.segments.insert(fresh.segments.end(), old.segments.begin() + old.begin[at], old.segments.begin() + old.begin[at + 1]);
-        fresh.reached.push_back(old.reached[at]);
-        fresh.begin.push_back(static_cast<uint32_t>(fresh.segments.size()));
-      };
+      std::vector<KeptSegment>& fresh = scratch->out;                    // a one-ray cast's
       uint32_t local = 0;
       for (uint32_t y = y0; y < y1; ++y) {
         const uint8_t* row_marks = dirty_pixel.data() + size_t{y} * width;
@@ -762,29 +795,22 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
             Partial acc[kLanes];
             packet_marcher.composite_segments(lanes, p.ert, segments, acc, count);
             for (uint32_t l = 0; l < window; ++l) {
-              if (!cast_lane[l]) {
-                keep(local + l);
-                continue;
-              }
-              fresh.segments.insert(fresh.segments.end(), segments.out[l].begin(), segments.out[l].end());
-              fresh.reached.push_back(segments.reached_count[l]);
-              fresh.begin.push_back(static_cast<uint32_t>(fresh.segments.size()));
+              if (!cast_lane[l]) continue;  // a pixel not cast again keeps its list
+              old.store(local + l, segments.out[l].data(), static_cast<uint32_t>(segments.out[l].size()), segments.reached_count[l]);
               finish_pixel(p, mode, acc[l], lanes[l]->first <= lanes[l]->last, s.image.at(x + l, y));
               ++cast;
             }
             x += window - 1, local += window - 1;
             continue;
           }
-          if (!row_marks[x]) {
-            keep(local);
-            continue;
-          }
+          if (!row_marks[x]) continue;  // a pixel not cast again keeps its list
           ++cast;
+          fresh.clear();
           RayGeometry::Ray spare;
           const RayGeometry::Ray& ray = ray_at(x, y, local, spare);
           Partial acc = internal::empty_partial(mode);
-          uint32_t old_at = have_old ? old.begin[local] : 0;
-          const uint32_t old_end = have_old ? old.begin[local + 1] : 0;
+          uint32_t old_at = have_old ? old.begin(local) : 0;
+          const uint32_t old_end = have_old ? old.end(local) : 0;
           const uint32_t old_reached = have_old ? reached_segments(old.reached[local]) : 0;
           const Tail tail = tail_of(x, y, local);
           uint32_t ordinal = 0;
@@ -800,7 +826,7 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
           if (const Head head = head_of_pixel(ray, x, y, local); head.applies()) {
             for (; old_at < head.kept_end && !opaque; ++old_at) {
               const KeptSegment k = old.segments[old_at];
-              fresh.segments.push_back(k);
+              fresh.push_back(k);
               if (over(k.partial)) ordinal = k.ordinal + 1, ended = false, opaque = true;
             }
             if (!opaque) n = head.resume, ordinal = head.ordinal;
@@ -814,7 +840,7 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
               ordinal = old_reached;
               for (; old_at < old_end; ++old_at) {
                 const KeptSegment k = old.segments[old_at];
-                fresh.segments.push_back(k);
+                fresh.push_back(k);
                 if (over(k.partial)) {
                   ordinal = k.ordinal + 1, ended = false;
                   break;
@@ -833,7 +859,7 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
               marcher.composite(ray, n, end - 1, part, p.ert, count);
             }
             const bool adds = mode == RenderMode::kMip ? part.r > -std::numeric_limits<float>::infinity() : part.a > 0;
-            if (adds) fresh.segments.push_back({ordinal, n, part});
+            if (adds) fresh.push_back({ordinal, n, part});
             n = end;
             if (mode == RenderMode::kMip) {
               acc.r = std::max(acc.r, part.r);
@@ -842,21 +868,11 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
               break;
             }
           }
-          fresh.reached.push_back(reached_value(ordinal, ended));
-          fresh.begin.push_back(static_cast<uint32_t>(fresh.segments.size()));
+          old.store(local, fresh.data(), static_cast<uint32_t>(fresh.size()), reached_value(ordinal, ended));
           finish_pixel(p, mode, acc, ray.first <= ray.last, s.image.at(x, y));
         }
       }
-      // Into the kept lists' memory where it holds them; otherwise the scratch's memory (a tile
-      // the frame before did not keep) goes to the tile.
-      if (old.segments.capacity() >= fresh.segments.size() && old.begin.capacity() >= fresh.begin.size() &&
-          old.reached.capacity() >= fresh.reached.size()) {
-        old.begin.assign(fresh.begin.begin(), fresh.begin.end());
-        old.reached.assign(fresh.reached.begin(), fresh.reached.end());
-        old.segments.assign(fresh.segments.begin(), fresh.segments.end());
-      } else {
-        std::swap(old, fresh);
-      }
+      old.compact(fresh);
       s.scratch.give(std::move(scratch));
       counters[t] = count;
       rendered[t] = cast;

@@ -285,6 +285,46 @@ TEST(RayCaster, ReuseEqualsFreshRenderOnCoherentVessels) {
   EXPECT_LT(count.pixels, count.fresh_pixels * 3 / 4);
 }
 
+// A ball that swells and shrinks: the rays through its rim cross more render blocks with
+// something in them from step to step and then fewer, so the lists of kept segments that reuse
+// rewrites grow out of their rooms, move to the ends of their tiles' memory and are moved
+// together again when the rooms left empty outgrow them (TileCache in ray_caster.cc). Every frame
+// must still equal one rendered afresh.
+TEST(RayCaster, ReuseEqualsFreshRenderAsKeptListsGrowAndShrink) {
+  v4d::VolumeInfo info;
+  info.dims = {40, 40, 40};
+  std::vector<v4d::Volume> steps;
+  for (const double radius : {5.0, 8.0, 11.0, 14.0, 17.0, 14.0, 11.0, 8.0, 5.0, 9.0, 13.0, 17.0, 12.0, 7.0}) {
+    v4d::Volume volume(info.dims, v4d::VoxelType::kU16);
+    for (uint32_t z = 0; z < 40; ++z)
+      for (uint32_t y = 0; y < 40; ++y)
+        for (uint32_t x = 0; x < 40; ++x) {
+          const double d = std::sqrt((x - 19.5) * (x - 19.5) + (y - 19.5) * (y - 19.5) + (z - 19.5) * (z - 19.5));
+          volume.voxels<uint16_t>()[volume.index(x, y, z)] = d < radius ? static_cast<uint16_t>(1500 + 40 * (radius - d)) : 0;
+        }
+    steps.push_back(std::move(volume));
+  }
+  auto sequence = v4d::InMemorySequence::create(info, std::move(steps));
+  ASSERT_TRUE(sequence.ok());
+  auto source = dense_brick_source(std::move(*sequence));
+  RenderSettings s = settings_for("grey", 0, 4095, 72);
+  s.camera.azimuth = 35, s.camera.elevation = 25;
+  RayCaster playing({8, true, true, true, 1.0});
+  for (uint32_t t = 0; t < source->step_count(); ++t) {
+    auto frame = source->next();
+    ASSERT_TRUE(frame.ok()) << frame.status().to_string();
+    auto played = playing.render(**frame, s);
+    ASSERT_TRUE(played.ok());
+    if (t > 0) {
+      EXPECT_TRUE(playing.last_stats().reused) << "step " << t;
+    }
+    RayCaster fresh({8, true, true});
+    auto expected = fresh.render(dense_frame(*(*frame)->volume, info), s);
+    ASSERT_TRUE(expected.ok());
+    EXPECT_EQ(*played, *expected) << "step " << t;
+  }
+}
+
 // Reuse casts again only the segments that pass near a changed voxel, or through a cell whose
 // class or closed-form value changed. With τ > 0 a cell composites at its mean: one changed voxel
 // in a corner changes the whole cell, far beyond the stencil's reach of it, and every ray through
