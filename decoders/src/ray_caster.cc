@@ -465,15 +465,15 @@ Head head_of(const RayGeometry::Ray& ray, const std::vector<KeptSegment>& segmen
 template <class Packets>
 struct PacketSegments {
   static constexpr uint32_t kLanes = Packets::kLanes;
-  PacketSegments(const RayGeometry::Ray* const* packet_rays, const TileCache& old_cache, bool have_old, const uint32_t (&local)[kLanes],
+  PacketSegments(const RayGeometry::Ray* const* packet_rays, const TileCache& old_cache, const uint32_t (&local)[kLanes],
                  const DirtyRegion& dirty_region, const BlockLattice& block_lattice, const Tail (&lane_tails)[kLanes],
                  const Head (&lane_heads)[kLanes], std::vector<KeptSegment> (&lane_out)[kLanes])
       : old(old_cache), dirty(dirty_region), lattice(block_lattice), rays(packet_rays), out(lane_out) {
     for (uint32_t l = 0; l < kLanes; ++l) {
       out[l].clear();
-      old_at[l] = have_old ? old.begin(local[l]) : 0;
-      old_end[l] = have_old ? old.end(local[l]) : 0;
-      old_reached[l] = have_old ? reached_segments(old.reached[local[l]]) : 0;
+      old_at[l] = old.begin(local[l]);
+      old_end[l] = old.end(local[l]);
+      old_reached[l] = reached_segments(old.reached[local[l]]);
       tail[l] = lane_tails[l];
       head[l] = lane_heads[l];
       walking[l] = !head[l].applies();
@@ -745,13 +745,13 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
       MarchCounters count;  // local: neighbouring tiles' counters share cache lines
       uint64_t cast = 0;
       const uint32_t pixels = (x1 - x0) * (y1 - y0);
-      // A frame rendered afresh casts every pixel: the tile's lists are written anew.
-      const bool have_old = incremental && old.first.size() == pixels;
-      if (!have_old) old.reset(pixels);
+      // A frame rendered afresh casts every pixel: the tile's lists are written anew, and until
+      // then each pixel's is empty (no partials, no tail, no head).
+      if (!incremental || old.first.size() != pixels) old.reset(pixels);
       // A pixel's tail (Tail), where this frame reuses and composites.
       const auto tail_of = [&](uint32_t px, uint32_t py, uint32_t at) {
         Tail tail;
-        if (!tails || !have_old || !(old.reached[at] & kRayEnded)) return tail;
+        if (!tails || !(old.reached[at] & kRayEnded)) return tail;
         const int32_t last = s.last_sample[size_t{py} * width + px];
         tail.from = last == std::numeric_limits<int32_t>::max() ? last : last + 1;
         tail.ended = true;
@@ -759,7 +759,7 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
       };
       // A pixel's head (Head), likewise.
       const auto head_of_pixel = [&](const RayGeometry::Ray& ray, uint32_t px, uint32_t py, uint32_t at) {
-        if (!tails || !have_old) return Head{};
+        if (!tails) return Head{};
         return head_of(ray, old.segments, old.begin(at), old.end(at), s.first_sample[size_t{py} * width + px], lattice);
       };
       std::vector<KeptSegment>(&lane_out)[kLanes] = scratch->lane_out;  // a packet's new segments, per lane
@@ -791,7 +791,7 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
                 lanes[l] = &spare[l];
               }
             }
-            PacketSegments<Packets> segments(lanes, old, have_old, lane_local, dirty, lattice, lane_tails, lane_heads, lane_out);
+            PacketSegments<Packets> segments(lanes, old, lane_local, dirty, lattice, lane_tails, lane_heads, lane_out);
             Partial acc[kLanes];
             packet_marcher.composite_segments(lanes, p.ert, segments, acc, count);
             for (uint32_t l = 0; l < window; ++l) {
@@ -809,9 +809,9 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
           RayGeometry::Ray spare;
           const RayGeometry::Ray& ray = ray_at(x, y, local, spare);
           Partial acc = internal::empty_partial(mode);
-          uint32_t old_at = have_old ? old.begin(local) : 0;
-          const uint32_t old_end = have_old ? old.end(local) : 0;
-          const uint32_t old_reached = have_old ? reached_segments(old.reached[local]) : 0;
+          uint32_t old_at = old.begin(local);
+          const uint32_t old_end = old.end(local);
+          const uint32_t old_reached = reached_segments(old.reached[local]);
           const Tail tail = tail_of(x, y, local);
           uint32_t ordinal = 0;
           bool ended = true;  // walked to the ray's end, not stopped by ERT

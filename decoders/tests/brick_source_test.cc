@@ -227,22 +227,22 @@ TEST(BrickSource, LookaheadLeavesEveryFrameAsItWas) {
   }
 }
 
+// Where GOV `gov` of a file lies: its offset and size in bytes ({0, 0} where it cannot be read).
+template <class Reader>
+std::pair<uint64_t, uint64_t> gov_bytes(const std::vector<uint8_t>& bytes, size_t gov) {
+  auto reader = Reader::open(v4d::make_memory_source(std::vector<uint8_t>(bytes)));
+  EXPECT_TRUE(reader.ok());
+  if (!reader.ok() || (*reader)->info().govs.size() <= gov) return {0, 0};
+  return {(*reader)->info().govs[gov].offset, (*reader)->info().govs[gov].size};
+}
+
 // Where a GOV is damaged, a source with a look-ahead yields what one without does: the same
 // frames of the intact GOVs and the same errors, step for step.
 TEST(BrickSource, LookaheadOverADamagedGovYieldsWhatTheReaderDoes) {
   auto input = vessels(9);
   for (int format = 0; format < 2; ++format) {
     std::vector<uint8_t> bytes = format == 0 ? mvd_bytes_of(*input, 3) : dllo_bytes_of(*input, 3);
-    uint64_t offset = 0, size = 0;
-    if (format == 0) {
-      auto reader = mvd::Reader::open(v4d::make_memory_source(std::vector<uint8_t>(bytes)));
-      ASSERT_TRUE(reader.ok());
-      offset = (*reader)->info().govs[1].offset, size = (*reader)->info().govs[1].size;
-    } else {
-      auto reader = dllo::Reader::open(v4d::make_memory_source(std::vector<uint8_t>(bytes)));
-      ASSERT_TRUE(reader.ok());
-      offset = (*reader)->info().govs[1].offset, size = (*reader)->info().govs[1].size;
-    }
+    const auto [offset, size] = format == 0 ? gov_bytes<mvd::Reader>(bytes, 1) : gov_bytes<dllo::Reader>(bytes, 1);
     ASSERT_GT(size, 16u);
     for (uint64_t i = offset + size / 2; i < offset + size / 2 + 8; ++i) bytes[i] ^= 0x5a;
     auto plain = format == 0 ? mvd_source_over(bytes) : dllo_source_over(bytes);
