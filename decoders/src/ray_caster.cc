@@ -714,11 +714,11 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
     const Marcher<T> marcher(p.ctx);
     const Packets packet_marcher(marcher);
     const bool use_packets = s.options.packets && mode == RenderMode::kComposite && Packets::can_use(p.ctx);
-    // Pixels to cast again go four neighbours of a row at a time as one packet, or three of four
-    // with the fourth lane's ray done from the start (it loads no corners): at the ends of the
-    // rows of pixels to cast, the one-ray code took 5 % of a later 4D frame's samples at 1.7 times
-    // a packet lane's cost per sample. Steps 20–31 of the vessels on one thread: 20.90 → 20.45 ms
-    // (two of four: 20.65).
+    // A packet casts three or four pixels, the fourth lane's ray done from the start (it loads no
+    // corners): the one-ray code costs 1.7 times a packet lane per sample, and with four pixels
+    // in a row to a packet it took 5 % of a later 4D frame's samples at the ends of the rows of
+    // pixels to cast (steps 20–31 of the vessels on one thread, packets of three too: 20.90 →
+    // 20.45 ms; of two: 20.65).
     constexpr uint32_t kMinLanes = 3;
     for_each_tile(camera, kKeptTile, pool, [&](uint32_t x0, uint32_t y0, uint32_t x1, uint32_t y1, size_t t) {
       // Most tiles of a later 4D frame hold no pixel to cast: a row's marks are compared whole.
@@ -764,113 +764,141 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
       };
       std::vector<KeptSegment>(&lane_out)[kLanes] = scratch->lane_out;  // a packet's new segments, per lane
       std::vector<KeptSegment>& fresh = scratch->out;                    // a one-ray cast's
-      uint32_t local = 0;
-      for (uint32_t y = y0; y < y1; ++y) {
-        const uint8_t* row_marks = dirty_pixel.data() + size_t{y} * width;
-        for (uint32_t x = x0; x < x1; ++x, ++local) {
-          // The packet walks its lanes' segments exactly as the loop below does for one ray.
-          const uint32_t window = std::min(kLanes, x1 - x);
-          if (use_packets && row_marks[x] &&
-              static_cast<uint32_t>(std::count(row_marks + x, row_marks + x + window, uint8_t{1})) >= kMinLanes) {
-            RayGeometry::Ray spare[kLanes];
-            const RayGeometry::Ray* lanes[kLanes];
-            bool cast_lane[kLanes];
-            uint32_t lane_local[kLanes];
-            Tail lane_tails[kLanes];
-            Head lane_heads[kLanes];
-            for (uint32_t l = 0; l < kLanes; ++l) {
-              cast_lane[l] = l < window && row_marks[x + l];
-              lane_local[l] = cast_lane[l] ? local + l : local;
-              if (cast_lane[l]) {
-                lanes[l] = &ray_at(x + l, y, local + l, spare[l]);
-                lane_tails[l] = tail_of(x + l, y, local + l);
-                lane_heads[l] = head_of_pixel(*lanes[l], x + l, y, local + l);
-              } else {
-                spare[l] = *lanes[0];  // pixel x is cast: lane 0 is set
-                spare[l].first = 1, spare[l].last = 0;
-                lanes[l] = &spare[l];
-              }
-            }
-            PacketSegments<Packets> segments(lanes, old, lane_local, dirty, lattice, lane_tails, lane_heads, lane_out);
-            Partial acc[kLanes];
-            packet_marcher.composite_segments(lanes, p.ert, segments, acc, count);
-            for (uint32_t l = 0; l < window; ++l) {
-              if (!cast_lane[l]) continue;  // a pixel not cast again keeps its list
-              old.store(local + l, segments.out[l].data(), static_cast<uint32_t>(segments.out[l].size()), segments.reached_count[l]);
-              finish_pixel(p, mode, acc[l], lanes[l]->first <= lanes[l]->last, s.image.at(x + l, y));
-              ++cast;
-            }
-            x += window - 1, local += window - 1;
-            continue;
+      // A pixel at (x, y), tile-local index `local`, cast alone.
+      const auto cast_one = [&](uint32_t x, uint32_t y, uint32_t local) {
+        ++cast;
+        fresh.clear();
+        RayGeometry::Ray spare;
+        const RayGeometry::Ray& ray = ray_at(x, y, local, spare);
+        Partial acc = internal::empty_partial(mode);
+        uint32_t old_at = old.begin(local);
+        const uint32_t old_end = old.end(local);
+        const uint32_t old_reached = reached_segments(old.reached[local]);
+        const Tail tail = tail_of(x, y, local);
+        uint32_t ordinal = 0;
+        bool ended = true;  // walked to the ray's end, not stopped by ERT
+        // Composites a segment's partial over acc; whether the ray is now opaque (ERT).
+        const auto over = [&](const Partial& part) {
+          const float w = 1.0f - acc.a;
+          acc.r += w * part.r, acc.g += w * part.g, acc.b += w * part.b, acc.a += w * part.a;
+          return acc.a >= p.ert;
+        };
+        int32_t n = ray.first;
+        bool opaque = false;
+        if (const Head head = head_of_pixel(ray, x, y, local); head.applies()) {
+          for (; old_at < head.kept_end && !opaque; ++old_at) {
+            const KeptSegment k = old.segments[old_at];
+            fresh.push_back(k);
+            if (over(k.partial)) ordinal = k.ordinal + 1, ended = false, opaque = true;
           }
-          if (!row_marks[x]) continue;  // a pixel not cast again keeps its list
-          ++cast;
-          fresh.clear();
-          RayGeometry::Ray spare;
-          const RayGeometry::Ray& ray = ray_at(x, y, local, spare);
-          Partial acc = internal::empty_partial(mode);
-          uint32_t old_at = old.begin(local);
-          const uint32_t old_end = old.end(local);
-          const uint32_t old_reached = reached_segments(old.reached[local]);
-          const Tail tail = tail_of(x, y, local);
-          uint32_t ordinal = 0;
-          bool ended = true;  // walked to the ray's end, not stopped by ERT
-          // Composites a segment's partial over acc; whether the ray is now opaque (ERT).
-          const auto over = [&](const Partial& part) {
-            const float w = 1.0f - acc.a;
-            acc.r += w * part.r, acc.g += w * part.g, acc.b += w * part.b, acc.a += w * part.a;
-            return acc.a >= p.ert;
-          };
-          int32_t n = ray.first;
-          bool opaque = false;
-          if (const Head head = head_of_pixel(ray, x, y, local); head.applies()) {
-            for (; old_at < head.kept_end && !opaque; ++old_at) {
+          if (!opaque) n = head.resume, ordinal = head.ordinal;
+        }
+        BlockWalk walk;
+        if (!opaque && n <= ray.last) walk.start(ray, n, lattice);
+        for (; !opaque && n <= ray.last; ++ordinal) {
+          if (tail.applies(n, ordinal, old_reached)) {
+            // The kept segments left in the list, as PacketSegments closes a tail.
+            while (old_at < old_end && old.segments[old_at].ordinal < ordinal) ++old_at;
+            ordinal = old_reached;
+            for (; old_at < old_end; ++old_at) {
               const KeptSegment k = old.segments[old_at];
               fresh.push_back(k);
-              if (over(k.partial)) ordinal = k.ordinal + 1, ended = false, opaque = true;
-            }
-            if (!opaque) n = head.resume, ordinal = head.ordinal;
-          }
-          BlockWalk walk;
-          if (!opaque && n <= ray.last) walk.start(ray, n, lattice);
-          for (; !opaque && n <= ray.last; ++ordinal) {
-            if (tail.applies(n, ordinal, old_reached)) {
-              // The kept segments left in the list, as PacketSegments closes a tail.
-              while (old_at < old_end && old.segments[old_at].ordinal < ordinal) ++old_at;
-              ordinal = old_reached;
-              for (; old_at < old_end; ++old_at) {
-                const KeptSegment k = old.segments[old_at];
-                fresh.push_back(k);
-                if (over(k.partial)) {
-                  ordinal = k.ordinal + 1, ended = false;
-                  break;
-                }
+              if (over(k.partial)) {
+                ordinal = k.ordinal + 1, ended = false;
+                break;
               }
-              break;
             }
-            const auto [block, end] = walk.next();
-            while (old_at < old_end && old.segments[old_at].ordinal < ordinal) ++old_at;
-            Partial part = internal::empty_partial(mode);
-            if (ordinal < old_reached && !dirty.segment_dirty(block, ray, n, end - 1)) {
-              if (old_at < old_end && old.segments[old_at].ordinal == ordinal) part = old.segments[old_at].partial;
-            } else if (mode == RenderMode::kMip) {
-              marcher.maximum(ray, n, end - 1, part, count);
-            } else {
-              marcher.composite(ray, n, end - 1, part, p.ert, count);
-            }
-            const bool adds = mode == RenderMode::kMip ? part.r > -std::numeric_limits<float>::infinity() : part.a > 0;
-            if (adds) fresh.push_back({ordinal, n, part});
-            n = end;
-            if (mode == RenderMode::kMip) {
-              acc.r = std::max(acc.r, part.r);
-            } else if (over(part)) {
-              ++ordinal, ended = false;
-              break;
-            }
+            break;
           }
-          old.store(local, fresh.data(), static_cast<uint32_t>(fresh.size()), reached_value(ordinal, ended));
-          finish_pixel(p, mode, acc, ray.first <= ray.last, s.image.at(x, y));
+          const auto [block, end] = walk.next();
+          while (old_at < old_end && old.segments[old_at].ordinal < ordinal) ++old_at;
+          Partial part = internal::empty_partial(mode);
+          if (ordinal < old_reached && !dirty.segment_dirty(block, ray, n, end - 1)) {
+            if (old_at < old_end && old.segments[old_at].ordinal == ordinal) part = old.segments[old_at].partial;
+          } else if (mode == RenderMode::kMip) {
+            marcher.maximum(ray, n, end - 1, part, count);
+          } else {
+            marcher.composite(ray, n, end - 1, part, p.ert, count);
+          }
+          const bool adds = mode == RenderMode::kMip ? part.r > -std::numeric_limits<float>::infinity() : part.a > 0;
+          if (adds) fresh.push_back({ordinal, n, part});
+          n = end;
+          if (mode == RenderMode::kMip) {
+            acc.r = std::max(acc.r, part.r);
+          } else if (over(part)) {
+            ++ordinal, ended = false;
+            break;
+          }
         }
+        old.store(local, fresh.data(), static_cast<uint32_t>(fresh.size()), reached_value(ordinal, ended));
+        finish_pixel(p, mode, acc, ray.first <= ray.last, s.image.at(x, y));
+      };
+      // Pixels (px[l], py[l]), tile-local index at[l], l < used, cast as one packet (the lanes
+      // past them idle). Its lanes walk their segments exactly as cast_one does one ray's.
+      const auto cast_packet = [&](const uint32_t (&px)[kLanes], const uint32_t (&py)[kLanes], const uint32_t (&at)[kLanes], uint32_t used) {
+        RayGeometry::Ray spare[kLanes];
+        const RayGeometry::Ray* lanes[kLanes];
+        uint32_t lane_local[kLanes];
+        Tail lane_tails[kLanes];
+        Head lane_heads[kLanes];
+        for (uint32_t l = 0; l < kLanes; ++l) {
+          lane_local[l] = at[l < used ? l : 0];
+          if (l < used) {
+            lanes[l] = &ray_at(px[l], py[l], at[l], spare[l]);
+            lane_tails[l] = tail_of(px[l], py[l], at[l]);
+            lane_heads[l] = head_of_pixel(*lanes[l], px[l], py[l], at[l]);
+          } else {
+            spare[l] = *lanes[0];
+            spare[l].first = 1, spare[l].last = 0;
+            lanes[l] = &spare[l];
+          }
+        }
+        PacketSegments<Packets> segments(lanes, old, lane_local, dirty, lattice, lane_tails, lane_heads, lane_out);
+        Partial acc[kLanes];
+        packet_marcher.composite_segments(lanes, p.ert, segments, acc, count);
+        for (uint32_t l = 0; l < used; ++l) {
+          old.store(at[l], segments.out[l].data(), static_cast<uint32_t>(segments.out[l].size()), segments.reached_count[l]);
+          finish_pixel(p, mode, acc[l], lanes[l]->first <= lanes[l]->last, s.image.at(px[l], py[l]));
+          ++cast;
+        }
+      };
+      // Pixels to cast again go as packets of the 2×2 quads that hold three or four of them:
+      // neighbours in both directions cross the same blocks and regions more alike than four in
+      // a row, so that fewer lanes idle while the others sample (85 → 88 % of a later vessels
+      // step's lane steps sample). The pixels of the other quads of two rows gather into packets
+      // of their own while they lie within kGather columns of the first; the rest go alone.
+      // Steps 16–31 of the vessels on one thread: 17.45 → 17.05 ms (quads alone: 17.20).
+      constexpr uint32_t kGather = 4;
+      const uint32_t tile_width = x1 - x0;
+      for (uint32_t y = y0; y < y1; y += 2) {
+        uint32_t gx[kLanes], gy[kLanes], gat[kLanes], gathered = 0;
+        const auto flush = [&] {
+          if (use_packets && gathered >= kMinLanes) {
+            cast_packet(gx, gy, gat, gathered);
+          } else {
+            for (uint32_t l = 0; l < gathered; ++l) cast_one(gx[l], gy[l], gat[l]);
+          }
+          gathered = 0;
+        };
+        for (uint32_t x = x0; x < x1; x += 2) {
+          uint32_t px[kLanes], py[kLanes], at[kLanes], marked = 0;
+          for (uint32_t dy = 0; dy < 2 && y + dy < y1; ++dy)
+            for (uint32_t dx = 0; dx < 2 && x + dx < x1; ++dx) {
+              if (!dirty_pixel[size_t{y + dy} * width + x + dx]) continue;  // a pixel not cast again keeps its list
+              px[marked] = x + dx, py[marked] = y + dy, at[marked] = (y + dy - y0) * tile_width + (x + dx - x0);
+              ++marked;
+            }
+          if (use_packets && marked >= kMinLanes) {
+            cast_packet(px, py, at, marked);
+            continue;
+          }
+          for (uint32_t l = 0; l < marked; ++l) {
+            if (gathered > 0 && px[l] >= gx[0] + kGather) flush();
+            gx[gathered] = px[l], gy[gathered] = py[l], gat[gathered] = at[l];
+            if (++gathered == kLanes) flush();
+          }
+        }
+        flush();
       }
       old.compact(fresh);
       s.scratch.give(std::move(scratch));
