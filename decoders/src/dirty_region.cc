@@ -1,5 +1,7 @@
 #include "dirty_region.h"
 
+#include <xmmintrin.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -231,9 +233,7 @@ bool DirtyRegion::crosses(uint32_t first, uint32_t last, const std::array<float,
       t1 = select4(far < t1, far, t1);
     }
     inside &= t0 <= t1;
-    for (int l = 0; l < kGroup; ++l) {
-      if (inside[l]) return true;
-    }
+    if (_mm_movemask_ps(reinterpret_cast<__m128>(inside))) return true;  // one test for the group's four boxes
   }
   return false;
 }
