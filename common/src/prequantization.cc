@@ -2,6 +2,10 @@
 
 #include <cstring>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 // The decoder's loops are simple enough that a wider vector unit speeds them up in proportion:
 // on x86-64 GCC builds an AVX2 copy beside the baseline (SSE2) one, picked at load time. Both
 // compute the same integers, so the output does not depend on the machine. Not under
@@ -104,10 +108,47 @@ void difference(const uint32_t* m, Dims s, uint8_t axes, uint32_t* r) {
   }
 }
 
+#if defined(__SSE2__)
+namespace {
+
+// The prefix sums along x of the four rows at `r`, `stride` apart. A row's sum is one chain of
+// dependent additions, a voxel at a time: here 4×4 tiles of the rows are transposed, so that the
+// additions run between registers, four rows side by side, and the chain takes a step per four
+// voxels. Integer additions wrap, so the order changes nothing. MVD's KeyBlocks of 32×32×16
+// spent 70 % of their integration in the chains.
+[[gnu::always_inline]] inline void integrate_four_rows(uint32_t* r, size_t stride, size_t sx) {
+  uint32_t* rows[4] = {r, r + stride, r + 2 * stride, r + 3 * stride};
+  __m128i sum = _mm_setzero_si128();  // lane i: row i's sum so far
+  size_t x = 0;
+  for (; x + 4 <= sx; x += 4) {
+    __m128 t[4];
+    for (int i = 0; i < 4; ++i) t[i] = _mm_castsi128_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(rows[i] + x)));
+    _MM_TRANSPOSE4_PS(t[0], t[1], t[2], t[3]);  // t[j]: voxel x + j of the four rows
+    for (int j = 0; j < 4; ++j) {
+      sum = _mm_add_epi32(sum, _mm_castps_si128(t[j]));
+      t[j] = _mm_castsi128_ps(sum);
+    }
+    _MM_TRANSPOSE4_PS(t[0], t[1], t[2], t[3]);
+    for (int i = 0; i < 4; ++i) _mm_storeu_si128(reinterpret_cast<__m128i*>(rows[i] + x), _mm_castps_si128(t[i]));
+  }
+  if (x == sx) return;
+  alignas(16) uint32_t acc[4];
+  _mm_store_si128(reinterpret_cast<__m128i*>(acc), sum);
+  for (int i = 0; i < 4; ++i)
+    for (size_t k = x; k < sx; ++k) rows[i][k] = acc[i] += rows[i][k];
+}
+
+}  // namespace
+#endif
+
 V4D_VECTOR_CLONES void integrate(uint32_t* r, Dims s, uint8_t axes) {
   const size_t sx = s.x, sy = s.y, slice = sx * sy, n = slice * s.z;
   if (axes & kAxisX) {
-    for (size_t row = 0; row < n; row += sx) {
+    size_t row = 0;
+#if defined(__SSE2__)
+    for (; row + 4 * sx <= n; row += 4 * sx) integrate_four_rows(r + row, sx, sx);
+#endif
+    for (; row < n; row += sx) {
       uint32_t acc = r[row];
       for (size_t x = 1; x < sx; ++x) r[row + x] = acc += r[row + x];
     }

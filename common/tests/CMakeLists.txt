@@ -17,6 +17,7 @@ v4d_add_test(v4d_common_test
     metrics_test.cc
     nifti_io_test.cc
     phantom_test.cc
+    prequantization_test.cc
     raw_io_test.cc
     read_ahead_test.cc
     status_test.cc
@@ -24,6 +25,7 @@ v4d_add_test(v4d_common_test
     volume_test.cc
     zstd_frame_test.cc
   LIBS v4d::common v4d_test_util NIFTI2::nifti2)
+target_include_directories(v4d_common_test PRIVATE ../src)  # the internals some tests reach
 
 # Real NIfTI files from Debian's python3-nibabel, fetched into a git-ignored cache by the
 # fixture below; the tests fail (not skip) when the files are missing.
