@@ -176,22 +176,42 @@ void DirtyRegion::build(const std::vector<VoxelBox>& changed, const std::vector<
       for (uint32_t y = y0; y <= y1; ++y)
         for (uint32_t x = x0; x <= x1; ++x) visit((uint64_t{z} * blocks.y + y) * blocks.x + x);
   };
-  // Per block, its boxes in groups of kGroup (the last one padded with boxes no segment meets).
+  // Per block, its boxes in groups of kGroup (the last one padded with boxes no segment meets),
+  // those that fill most of the block first: crosses() stops at the first box a segment meets,
+  // and a segment through the block meets a box that fills it more often than one that clips a
+  // corner.
+  std::vector<BlockBox>& placed = placed_;
+  placed.clear();
+  const auto overlap = [&](const Box& b, uint64_t block) {
+    const uint32_t at[3] = {static_cast<uint32_t>(block % blocks.x), static_cast<uint32_t>((block / blocks.x) % blocks.y),
+                            static_cast<uint32_t>(block / (uint64_t{blocks.x} * blocks.y))};
+    float volume = 1;
+    for (int a = 0; a < 3; ++a) {
+      const float lo = float(at[a] * edge) - 0.5f, hi = float((at[a] + 1) * edge) - 0.5f;
+      volume *= std::max(0.0f, std::min(hi, b.hi[a]) - std::max(lo, b.lo[a]));
+    }
+    return volume;
+  };
+  for (uint32_t r = 0; r < regions_.size(); ++r) {
+    for_blocks(regions_[r], [&](uint64_t block) { placed.push_back({block, overlap(regions_[r], block), r}); });
+  }
+  std::sort(placed.begin(), placed.end(), [](const BlockBox& a, const BlockBox& b) {
+    return a.block != b.block ? a.block < b.block : a.overlap != b.overlap ? a.overlap > b.overlap : a.region < b.region;
+  });
   std::vector<uint32_t>& filled = filled_;
   filled.assign(blocks.voxel_count(), 0);
-  for (const Box& b : regions_) for_blocks(b, [&](uint64_t block) { ++filled[block]; });
+  for (const BlockBox& p : placed) ++filled[p.block];
   for (size_t i = 0; i < filled.size(); ++i) begin_[i + 1] = begin_[i] + (filled[i] + kGroup - 1) / kGroup;
   BoxGroup never;
   for (int a = 0; a < 3; ++a)
     for (int l = 0; l < kGroup; ++l) never.lo[a][l] = never.hi[a][l] = kNowhere;
   groups_.assign(begin_.back(), never);
   std::fill(filled.begin(), filled.end(), 0);
-  for (const Box& b : regions_) {
-    for_blocks(b, [&](uint64_t block) {
-      const uint32_t k = filled[block]++;
-      BoxGroup& g = groups_[begin_[block] + k / kGroup];
-      for (int a = 0; a < 3; ++a) g.lo[a][k % kGroup] = b.lo[a], g.hi[a][k % kGroup] = b.hi[a];
-    });
+  for (const BlockBox& p : placed) {
+    const Box& b = regions_[p.region];
+    const uint32_t k = filled[p.block]++;
+    BoxGroup& g = groups_[begin_[p.block] + k / kGroup];
+    for (int a = 0; a < 3; ++a) g.lo[a][k % kGroup] = b.lo[a], g.hi[a][k % kGroup] = b.hi[a];
   }
 }
 

@@ -89,6 +89,12 @@ class DirtyRegion {
   std::vector<uint32_t> filled_;  // build's count of boxes per block (kept for its memory)
   std::vector<Box> regions_;      // every region once (for the pixels)
   std::vector<VoxelBox> runs_;    // build's merged boxes (kept for their memory)
+  struct BlockBox {
+    uint64_t block;
+    float overlap;  // of the region's box with the block, in voxels
+    uint32_t region;
+  };
+  std::vector<BlockBox> placed_;  // build's regions by block (kept for their memory)
 };
 
 }  // namespace render::internal
