@@ -106,9 +106,25 @@ void DirtyRegion::set_all(uint64_t block_count) {
   regions_.clear();
 }
 
+// Calls visit(block) for every render block whose samples (its points, within rounding) the
+// region b can hold.
+template <class Visit>
+void DirtyRegion::for_each_block(const Box& b, Visit&& visit) const {
+  const uint32_t count[3] = {blocks_.x, blocks_.y, blocks_.z};
+  uint32_t from[3], to[3];
+  for (int a = 0; a < 3; ++a) {
+    const auto at = [&](float p) { return std::clamp<int64_t>(static_cast<int64_t>(std::floor((p + 0.5f) / float(edge_))), 0, count[a] - 1); };
+    from[a] = static_cast<uint32_t>(at(b.lo[a] - kMargin)), to[a] = static_cast<uint32_t>(at(b.hi[a] + kMargin));
+  }
+  for (uint32_t z = from[2]; z <= to[2]; ++z)
+    for (uint32_t y = from[1]; y <= to[1]; ++y)
+      for (uint32_t x = from[0]; x <= to[0]; ++x) visit((uint64_t{z} * blocks_.y + y) * blocks_.x + x);
+}
+
 void DirtyRegion::build(const std::vector<VoxelBox>& changed, const std::vector<uint8_t>& cells_changed, v4d::Dims dims,
                         uint32_t edge) {
   all_ = false;
+  placed_ = false;
   dims_ = dims;
   edge_ = edge;
   groups_.clear();
@@ -162,27 +178,27 @@ void DirtyRegion::build(const std::vector<VoxelBox>& changed, const std::vector<
   // Each region goes to every block whose samples (its points, within rounding) it can hold.
   blocks_ = {count_along(dims.x, edge), count_along(dims.y, edge), count_along(dims.z, edge)};
   const v4d::Dims& blocks = blocks_;
-  const uint32_t count[3] = {blocks.x, blocks.y, blocks.z};
-  const auto block_range = [&](const Box& b, int a) {
-    const auto at = [&](float p) { return std::clamp<int64_t>(static_cast<int64_t>(std::floor((p + 0.5f) / float(edge))), 0, count[a] - 1); };
-    return std::pair<uint32_t, uint32_t>{static_cast<uint32_t>(at(b.lo[a] - kMargin)), static_cast<uint32_t>(at(b.hi[a] + kMargin))};
-  };
   begin_.assign(blocks.voxel_count() + 1, 0);
-  const auto for_blocks = [&](const Box& b, auto&& visit) {
-    const auto [x0, x1] = block_range(b, 0);
-    const auto [y0, y1] = block_range(b, 1);
-    const auto [z0, z1] = block_range(b, 2);
-    for (uint32_t z = z0; z <= z1; ++z)
-      for (uint32_t y = y0; y <= y1; ++y)
-        for (uint32_t x = x0; x <= x1; ++x) visit((uint64_t{z} * blocks.y + y) * blocks.x + x);
-  };
+  // Per block, how many groups of kGroup boxes it gets (place_segments() fills them).
+  std::vector<uint32_t>& filled = filled_;
+  filled.assign(blocks.voxel_count(), 0);
+  for (const Box& b : regions_) for_each_block(b, [&](uint64_t block) { ++filled[block]; });
+  for (size_t i = 0; i < filled.size(); ++i) begin_[i + 1] = begin_[i] + (filled[i] + kGroup - 1) / kGroup;
+}
+
+void DirtyRegion::place_segments() {
+  if (all_ || placed_) return;
+  placed_ = true;
+  const v4d::Dims& blocks = blocks_;
+  const uint32_t edge = edge_;
   // Per block, its boxes in groups of kGroup (the last one padded with boxes no segment meets),
-  // those that fill most of the block first: crosses() stops at the first box a segment meets,
-  // and a segment through the block meets a box that fills it more often than one that clips a
-  // corner.
-  std::vector<BlockBox>& placed = placed_;
-  placed.clear();
-  const auto overlap = [&](const Box& b, uint64_t block) {
+  // those that fill an eighth of the block or more first: crosses() stops at the first box a
+  // segment meets, and a segment through the block meets a box that fills much of it more often
+  // than one that clips a corner. A later vessels playback tested 1.55 → 1.32 M groups for the
+  // same 0.80 M answers (a sort by the overlap, 1.19 M, cost a frame of the noisy abdomen 1.4 %:
+  // thousands of boxes).
+  const float much = float(edge) * float(edge) * float(edge) / 8;
+  const auto fills_much = [&](const Box& b, uint64_t block) {
     const uint32_t at[3] = {static_cast<uint32_t>(block % blocks.x), static_cast<uint32_t>((block / blocks.x) % blocks.y),
                             static_cast<uint32_t>(block / (uint64_t{blocks.x} * blocks.y))};
     float volume = 1;
@@ -190,28 +206,23 @@ void DirtyRegion::build(const std::vector<VoxelBox>& changed, const std::vector<
       const float lo = float(at[a] * edge) - 0.5f, hi = float((at[a] + 1) * edge) - 0.5f;
       volume *= std::max(0.0f, std::min(hi, b.hi[a]) - std::max(lo, b.lo[a]));
     }
-    return volume;
+    return volume >= much;
   };
-  for (uint32_t r = 0; r < regions_.size(); ++r) {
-    for_blocks(regions_[r], [&](uint64_t block) { placed.push_back({block, overlap(regions_[r], block), r}); });
-  }
-  std::sort(placed.begin(), placed.end(), [](const BlockBox& a, const BlockBox& b) {
-    return a.block != b.block ? a.block < b.block : a.overlap != b.overlap ? a.overlap > b.overlap : a.region < b.region;
-  });
   std::vector<uint32_t>& filled = filled_;
-  filled.assign(blocks.voxel_count(), 0);
-  for (const BlockBox& p : placed) ++filled[p.block];
-  for (size_t i = 0; i < filled.size(); ++i) begin_[i + 1] = begin_[i] + (filled[i] + kGroup - 1) / kGroup;
   BoxGroup never;
   for (int a = 0; a < 3; ++a)
     for (int l = 0; l < kGroup; ++l) never.lo[a][l] = never.hi[a][l] = kNowhere;
   groups_.assign(begin_.back(), never);
   std::fill(filled.begin(), filled.end(), 0);
-  for (const BlockBox& p : placed) {
-    const Box& b = regions_[p.region];
-    const uint32_t k = filled[p.block]++;
-    BoxGroup& g = groups_[begin_[p.block] + k / kGroup];
-    for (int a = 0; a < 3; ++a) g.lo[a][k % kGroup] = b.lo[a], g.hi[a][k % kGroup] = b.hi[a];
+  for (const bool first_pass : {true, false}) {
+    for (const Box& b : regions_) {
+      for_each_block(b, [&](uint64_t block) {
+        if (fills_much(b, block) != first_pass) return;
+        const uint32_t k = filled[block]++;
+        BoxGroup& g = groups_[begin_[block] + k / kGroup];
+        for (int a = 0; a < 3; ++a) g.lo[a][k % kGroup] = b.lo[a], g.hi[a][k % kGroup] = b.hi[a];
+      });
+    }
   }
 }
 

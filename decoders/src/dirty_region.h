@@ -35,7 +35,11 @@ class DirtyRegion {
   // The regions of `changed` (voxel boxes, each grown by the stencil's reach) and of the cells
   // marked in `cells_changed` (over the min–max grid of a volume of `dims`; may be empty), for
   // render blocks of `edge` voxels.
+  // segment_dirty() needs place_segments() after it: a frame that marches whole rays asks only
+  // which blocks and pixels the regions reach.
   void build(const std::vector<VoxelBox>& changed, const std::vector<uint8_t>& cells_changed, v4d::Dims dims, uint32_t edge);
+  // Gives each block the regions its segments are tested against (segment_dirty).
+  void place_segments();
 
   bool all() const { return all_; }
   uint64_t dirty_blocks() const;
@@ -43,7 +47,7 @@ class DirtyRegion {
   // Whether a sample of n0..n1 of `ray`, a segment the block walk gave `block`, can lie in a dirty
   // region (then the segment is composited again).
   bool segment_dirty(uint64_t block, const RayGeometry::Ray& ray, int32_t n0, int32_t n1) const {
-    if (all_) return true;
+    if (all_ || !placed_) return true;  // not placed: every segment counts as dirty
     const uint32_t first = begin_[block], last = begin_[block + 1];
     if (first == last) return false;
     return crosses(first, last, RayGeometry::sample_point(ray, n0), RayGeometry::sample_point(ray, n1));
@@ -74,6 +78,8 @@ class DirtyRegion {
   };
   static constexpr float kNowhere = 1e30f;  // where padding boxes lie
   bool crosses(uint32_t first, uint32_t last, const std::array<float, 3>& p0, const std::array<float, 3>& p1) const;
+  template <class Visit>
+  void for_each_block(const Box& b, Visit&& visit) const;
   // Sets `pixels` in the footprint of the index-space box [lo, hi] clipped to the volume's domain
   // (and the bounds, as mark_pixels); returns how many were not set before. The footprint is the
   // pixels whose centres lie on the box's projected outline (`outline`) or near its bounding
@@ -82,6 +88,7 @@ class DirtyRegion {
                           std::vector<int32_t>* last_sample, std::vector<int32_t>* first_sample, bool outline) const;
 
   bool all_ = true;
+  bool placed_ = false;  // place_segments() ran since build()
   v4d::Dims dims_{0, 0, 0}, blocks_{0, 0, 0};
   uint32_t edge_ = 0;
   std::vector<uint32_t> begin_;   // per block (+1): its groups in groups_
@@ -89,12 +96,6 @@ class DirtyRegion {
   std::vector<uint32_t> filled_;  // build's count of boxes per block (kept for its memory)
   std::vector<Box> regions_;      // every region once (for the pixels)
   std::vector<VoxelBox> runs_;    // build's merged boxes (kept for their memory)
-  struct BlockBox {
-    uint64_t block;
-    float overlap;  // of the region's box with the block, in voxels
-    uint32_t region;
-  };
-  std::vector<BlockBox> placed_;  // build's regions by block (kept for their memory)
 };
 
 }  // namespace render::internal

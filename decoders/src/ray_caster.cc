@@ -682,6 +682,7 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
   std::vector<uint8_t>& dirty_pixel = s.dirty_pixel;
   dirty_pixel.assign(image_pixels, incremental ? 0 : 1);
   if (incremental && s.stats.blocks_dirty > 0) {
+    dirty.place_segments();
     // Set for the dirty pixels, the only ones they are read for.
     s.last_sample.resize(image_pixels);
     s.first_sample.resize(image_pixels);

@@ -37,6 +37,7 @@ TEST(DirtyRegion, ASegmentIsDirtyWhereItsSamplesCanReadAChangedVoxel) {
   const v4d::Dims dims{32, 32, 32};
   DirtyRegion dirty;
   dirty.build({VoxelBox{{10, 10, 10}, {1, 1, 1}}}, {}, dims, 16);
+  dirty.place_segments();
   EXPECT_FALSE(dirty.all());
   EXPECT_EQ(dirty.dirty_blocks(), 1u);  // x, y, z 7.5 .. 12.5 lie in block 0 only
   EXPECT_TRUE(dirty.block_dirty(0));
@@ -61,6 +62,7 @@ TEST(DirtyRegion, ACellWhoseClassChangedIsDirtyWhole) {
   changed_cells[(uint64_t{1} * cells.y + 1) * cells.x + 3] = 1;  // cell (3, 1, 1): points x 23.5 .. 31.5
   DirtyRegion dirty;
   dirty.build({}, changed_cells, dims, 16);
+  dirty.place_segments();
   // Blocks of 2×2×2: the cell lies in block (1, 0, 0) and touches the faces it shares with
   // (1, 1, 0), (1, 0, 1) and (1, 1, 1) (y, z 7 .. 16 grown), whose samples by rounding it can hold.
   EXPECT_FALSE(dirty.block_dirty(0));
@@ -84,6 +86,7 @@ TEST(DirtyRegion, EveryRegionOfABlockCounts) {
   for (uint32_t k = 0; k < 7; ++k) changed.push_back(VoxelBox{{3 + k, 3 + k, 1 + 2 * k}, {1, 1, 1}});
   DirtyRegion dirty;
   dirty.build(changed, {}, dims, 16);
+  dirty.place_segments();
   for (uint32_t k = 0; k < 7; ++k) {
     const float x = 3.0f + k, y = 3.0f + k;
     // Along z beside voxel k only (2.4 from it in x; the others are ≥ 1 more away in x and y).
@@ -129,6 +132,7 @@ TEST(DirtyRegion, MarkedPixelsHoldEveryRayThatReadsAChange) {
     ASSERT_TRUE(geometry.ok());
     DirtyRegion dirty;
     dirty.build(changed, {}, info.dims, 8);
+    dirty.place_segments();
     std::vector<uint8_t> marked(size_t{camera.width} * camera.height, 0);
     // The bounds need no filling: every marked pixel's are set (the others are not read).
     std::vector<int32_t> last_sample(marked.size(), 12345), first_sample(marked.size(), -12345);

@@ -242,6 +242,7 @@ TEST(RayCaster, RegularRayCasterRendersEveryStepIntoOneImage) {
 // renderer marches whole rays instead, equal within rounding.
 struct PlaybackCount {
   uint64_t reused_frames = 0, whole_ray_frames = 0, pixels = 0, fresh_pixels = 0;
+  uint64_t later_samples = 0, fresh_later_samples = 0;  // of the frames after the first
 };
 
 PlaybackCount expect_reuse_equals_fresh(BrickSource& source, const RenderSettings& s, double reuse_limit = 1.0) {
@@ -264,6 +265,7 @@ PlaybackCount expect_reuse_equals_fresh(BrickSource& source, const RenderSetting
     auto expected = fresh.render(dense_frame(*(*frame)->volume, source.info()), s);
     EXPECT_TRUE(expected.ok());
     count.fresh_pixels += fresh.last_stats().pixels_rendered;
+    if (t > 0) count.later_samples += stats.samples, count.fresh_later_samples += fresh.last_stats().samples;
     if (stats.whole_rays) {
       EXPECT_LE(max_channel_difference(*played, *expected), 1e-5f) << "step " << t;
     } else {
@@ -283,6 +285,9 @@ TEST(RayCaster, ReuseEqualsFreshRenderOnCoherentVessels) {
   const PlaybackCount count = expect_reuse_equals_fresh(*source, s);
   EXPECT_EQ(count.reused_frames, 4u);
   EXPECT_LT(count.pixels, count.fresh_pixels * 3 / 4);
+  // And samples again only the segments a region meets: under a quarter of the fresh frames'
+  // samples (23 %; 32 % with every segment of the pixels cast again sampled).
+  EXPECT_LT(count.later_samples * 4, count.fresh_later_samples);
 }
 
 // A ball that swells and shrinks: the rays through its rim cross more render blocks with
