@@ -1,5 +1,7 @@
 #include "render/ray_caster.h"
 
+#include <xmmintrin.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -882,6 +884,22 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
           gathered = 0;
         };
         for (uint32_t x = x0; x < x1; x += 2) {
+          // The next quad's kept lists and rays are fetched while this one's packet runs: a
+          // pixel's list (some 15 segments, 6 cache lines) was last touched a frame ago, and its
+          // first reads (head_of) waited for memory. Two threads, later vessels MVD cycles,
+          // medians of 8: 6.55 → 6.30 ms. Fetched at the tile's start instead, they came too
+          // early to help.
+          if (incremental && x + 2 < x1) {
+            for (uint32_t dy = 0; dy < 2 && y + dy < y1; ++dy)
+              for (uint32_t dx = 2; dx < 4 && x + dx < x1; ++dx) {
+                if (!dirty_pixel[size_t{y + dy} * width + x + dx]) continue;
+                const uint32_t a = (y + dy - y0) * tile_width + (x + dx - x0);
+                const auto* from = reinterpret_cast<const char*>(old.segments.data() + old.begin(a));
+                const auto* to = reinterpret_cast<const char*>(old.segments.data() + old.end(a));
+                for (; from < to; from += 64) _mm_prefetch(from, _MM_HINT_T0);
+                _mm_prefetch(reinterpret_cast<const char*>(&tile_rays[a]), _MM_HINT_T0);
+              }
+          }
           uint32_t px[kLanes], py[kLanes], at[kLanes], marked = 0;
           for (uint32_t dy = 0; dy < 2 && y + dy < y1; ++dy)
             for (uint32_t dx = 0; dx < 2 && x + dx < x1; ++dx) {
