@@ -111,13 +111,13 @@ void difference(const uint32_t* m, Dims s, uint8_t axes, uint32_t* r) {
 #if defined(__SSE2__)
 namespace {
 
-// The prefix sums along x of the four rows at `r`, `stride` apart. A row's sum is one chain of
+// The prefix sums along x of the four rows of sx voxels from `r`. A row's sum is one chain of
 // dependent additions, a voxel at a time: here 4×4 tiles of the rows are transposed, so that the
 // additions run between registers, four rows side by side, and the chain takes a step per four
 // voxels. Integer additions wrap, so the order changes nothing. MVD's KeyBlocks of 32×32×16
 // spent 70 % of their integration in the chains.
-[[gnu::always_inline]] inline void integrate_four_rows(uint32_t* r, size_t stride, size_t sx) {
-  uint32_t* rows[4] = {r, r + stride, r + 2 * stride, r + 3 * stride};
+[[gnu::always_inline]] inline void integrate_four_rows(uint32_t* r, size_t sx) {
+  uint32_t* rows[4] = {r, r + sx, r + 2 * sx, r + 3 * sx};
   __m128i sum = _mm_setzero_si128();  // lane i: row i's sum so far
   size_t x = 0;
   for (; x + 4 <= sx; x += 4) {
@@ -146,7 +146,7 @@ V4D_VECTOR_CLONES void integrate(uint32_t* r, Dims s, uint8_t axes) {
   if (axes & kAxisX) {
     size_t row = 0;
 #if defined(__SSE2__)
-    for (; row + 4 * sx <= n; row += 4 * sx) integrate_four_rows(r + row, sx, sx);
+    for (; row + 4 * sx <= n; row += 4 * sx) integrate_four_rows(r + row, sx);
 #endif
     for (; row < n; row += sx) {
       uint32_t acc = r[row];

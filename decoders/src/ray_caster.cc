@@ -873,6 +873,13 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
       // Steps 16–31 of the vessels on one thread: 17.45 → 17.05 ms (quads alone: 17.20).
       constexpr uint32_t kGather = 4;
       const uint32_t tile_width = x1 - x0;
+      // Calls visit(x, y, tile-local index) for the pixels to cast of the quad at (qx, qy).
+      const auto for_quad_pixels = [&](uint32_t qx, uint32_t qy, auto&& visit) {
+        for (uint32_t y = qy; y < std::min(qy + 2, y1); ++y)
+          for (uint32_t x = qx; x < std::min(qx + 2, x1); ++x) {
+            if (dirty_pixel[size_t{y} * width + x]) visit(x, y, (y - y0) * tile_width + (x - x0));  // the others keep their lists
+          }
+      };
       for (uint32_t y = y0; y < y1; y += 2) {
         uint32_t gx[kLanes], gy[kLanes], gat[kLanes], gathered = 0;
         const auto flush = [&] {
@@ -890,23 +897,15 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
           // medians of 8: 6.55 → 6.30 ms. Fetched at the tile's start instead, they came too
           // early to help.
           if (incremental && x + 2 < x1) {
-            for (uint32_t dy = 0; dy < 2 && y + dy < y1; ++dy)
-              for (uint32_t dx = 2; dx < 4 && x + dx < x1; ++dx) {
-                if (!dirty_pixel[size_t{y + dy} * width + x + dx]) continue;
-                const uint32_t a = (y + dy - y0) * tile_width + (x + dx - x0);
-                const auto* from = reinterpret_cast<const char*>(old.segments.data() + old.begin(a));
-                const auto* to = reinterpret_cast<const char*>(old.segments.data() + old.end(a));
-                for (; from < to; from += 64) _mm_prefetch(from, _MM_HINT_T0);
-                _mm_prefetch(reinterpret_cast<const char*>(&tile_rays[a]), _MM_HINT_T0);
-              }
+            for_quad_pixels(x + 2, y, [&](uint32_t, uint32_t, uint32_t a) {
+              const auto* from = reinterpret_cast<const char*>(old.segments.data() + old.begin(a));
+              const auto* to = reinterpret_cast<const char*>(old.segments.data() + old.end(a));
+              for (; from < to; from += 64) _mm_prefetch(from, _MM_HINT_T0);
+              _mm_prefetch(reinterpret_cast<const char*>(&tile_rays[a]), _MM_HINT_T0);
+            });
           }
           uint32_t px[kLanes], py[kLanes], at[kLanes], marked = 0;
-          for (uint32_t dy = 0; dy < 2 && y + dy < y1; ++dy)
-            for (uint32_t dx = 0; dx < 2 && x + dx < x1; ++dx) {
-              if (!dirty_pixel[size_t{y + dy} * width + x + dx]) continue;  // a pixel not cast again keeps its list
-              px[marked] = x + dx, py[marked] = y + dy, at[marked] = (y + dy - y0) * tile_width + (x + dx - x0);
-              ++marked;
-            }
+          for_quad_pixels(x, y, [&](uint32_t qx, uint32_t qy, uint32_t a) { px[marked] = qx, py[marked] = qy, at[marked++] = a; });
           if (use_packets && marked >= kMinLanes) {
             cast_packet(px, py, at, marked);
             continue;
