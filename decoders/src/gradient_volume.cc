@@ -176,6 +176,25 @@ void GradientVolume::compute_rows(const v4d::Volume& volume, uint32_t z, uint32_
     const T* v = volume.voxels<T>().data();
     const uint64_t sy = d.x, sz = uint64_t{d.x} * d.y;
     const uint32_t zm = z > 0 ? z - 1 : 0, zp = std::min(z + 1, d.z - 1);
+    const auto& m = to_world_;
+    // Voxel x of a row: its value and world gradient from the central differences.
+    const auto one = [&](const T* row, const T* row_ym, const T* row_yp, const T* row_zm, const T* row_zp, uint32_t x) {
+      const uint32_t xm = x > 0 ? x - 1 : 0, xp = std::min(x + 1, d.x - 1);
+      const float gx = 0.5f * (float(row[xp]) - float(row[xm]));
+      const float gy = 0.5f * (float(row_yp[x]) - float(row_ym[x]));
+      const float gz = 0.5f * (float(row_zp[x]) - float(row_zm[x]));
+      return Float4{float(row[x]), m[0] * gx + m[1] * gy + m[2] * gz, m[3] * gx + m[4] * gy + m[5] * gz,
+                    m[6] * gx + m[7] * gy + m[8] * gz};
+    };
+    // Four voxels' values at p[0..3] as floats.
+    const auto four = [](const T* p) { return Float4{float(p[0]), float(p[1]), float(p[2]), float(p[3])}; };
+    Float4 mw[9];
+    for (int i = 0; i < 9; ++i) mw[i] = Float4{} + m[i];
+    const Float4 half = Float4{} + 0.5f;
+    // The voxels whose x neighbours both lie inside the row go four at a time, with the same
+    // operations in the same order per lane as one(): a later 4D frame patches the gradients
+    // of some 600 pieces, and voxel by voxel that took 8 % of a later vessels frame.
+    const uint32_t inner_lo = std::max(x0, 1u), inner_hi = std::min(x1, d.x - 1);
     for (uint32_t y = y0; y < y1; ++y) {
       const uint32_t ym = y > 0 ? y - 1 : 0, yp = std::min(y + 1, d.y - 1);
       const T* row = v + z * sz + y * sy;
@@ -184,15 +203,20 @@ void GradientVolume::compute_rows(const v4d::Volume& volume, uint32_t z, uint32_
       const T* row_zm = v + zm * sz + y * sy;
       const T* row_zp = v + zp * sz + y * sy;
       Float4* out = data_.get() + z * sz + y * sy;
-      for (uint32_t x = x0; x < x1; ++x) {
-        const uint32_t xm = x > 0 ? x - 1 : 0, xp = std::min(x + 1, d.x - 1);
-        const float gx = 0.5f * (float(row[xp]) - float(row[xm]));
-        const float gy = 0.5f * (float(row_yp[x]) - float(row_ym[x]));
-        const float gz = 0.5f * (float(row_zp[x]) - float(row_zm[x]));
-        const auto& m = to_world_;
-        out[x] = Float4{float(row[x]), m[0] * gx + m[1] * gy + m[2] * gz, m[3] * gx + m[4] * gy + m[5] * gz,
-                        m[6] * gx + m[7] * gy + m[8] * gz};
+      uint32_t x = x0;
+      for (; x < x1 && x < inner_lo; ++x) out[x] = one(row, row_ym, row_yp, row_zm, row_zp, x);
+      for (; x + 4 <= inner_hi; x += 4) {
+        const Float4 gx = half * (four(row + x + 1) - four(row + x - 1));
+        const Float4 gy = half * (four(row_yp + x) - four(row_ym + x));
+        const Float4 gz = half * (four(row_zp + x) - four(row_zm + x));
+        Float4 value = four(row + x);
+        Float4 wx = mw[0] * gx + mw[1] * gy + mw[2] * gz;
+        Float4 wy = mw[3] * gx + mw[4] * gy + mw[5] * gz;
+        Float4 wz = mw[6] * gx + mw[7] * gy + mw[8] * gz;
+        _MM_TRANSPOSE4_PS(value, wx, wy, wz);
+        out[x] = value, out[x + 1] = wx, out[x + 2] = wy, out[x + 3] = wz;
       }
+      for (; x < x1; ++x) out[x] = one(row, row_ym, row_yp, row_zm, row_zp, x);
     }
   });
 }

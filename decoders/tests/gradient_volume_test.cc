@@ -1,5 +1,6 @@
 #include "gradient_volume.h"
 
+#include <algorithm>
 #include <cstring>
 
 #include <gtest/gtest.h>
@@ -43,6 +44,54 @@ void expect_sampled_neighbourhoods_match(const GradientVolume& lazy, const Gradi
               ASSERT_TRUE(same(lazy.data()[i], whole.data()[i])) << "voxel " << x << "," << y << "," << z;
             }
       }
+}
+
+// Voxel (x, y, z) as spec/rendering.md §3 defines it: its value and J⁻ᵀ times its central
+// differences, indices clamped to the volume, in the operation order the renderer uses.
+template <class T>
+Float4 expected_voxel(const v4d::Volume& v, const std::array<float, 9>& m, uint32_t x, uint32_t y, uint32_t z) {
+  const v4d::Dims d = v.dims();
+  const auto at = [&](int64_t i, int64_t j, int64_t k) {
+    i = std::clamp<int64_t>(i, 0, d.x - 1), j = std::clamp<int64_t>(j, 0, d.y - 1), k = std::clamp<int64_t>(k, 0, d.z - 1);
+    return float(v.voxels<T>()[(uint64_t(k) * d.y + uint64_t(j)) * d.x + uint64_t(i)]);
+  };
+  const float gx = 0.5f * (at(x + 1, y, z) - at(int64_t{x} - 1, y, z));
+  const float gy = 0.5f * (at(x, y + 1, z) - at(x, int64_t{y} - 1, z));
+  const float gz = 0.5f * (at(x, y, z + 1) - at(x, y, int64_t{z} - 1));
+  return Float4{at(x, y, z), m[0] * gx + m[1] * gy + m[2] * gz, m[3] * gx + m[4] * gy + m[5] * gz, m[6] * gx + m[7] * gy + m[8] * gz};
+}
+
+template <class T>
+void expect_every_voxel_matches_the_definition(const v4d::Volume& volume) {
+  // Not diagonal, so that each world component mixes all three differences.
+  const std::array<float, 9> to_world{0.9f, -0.3f, 0.2f, 0.1f, 0.7f, -0.4f, 0.3f, 0.2f, 1.1f};
+  v4d::ThreadPool pool(2);
+  GradientVolume whole;
+  ASSERT_TRUE(whole.build(volume, to_world, pool, uint64_t{1} << 30).ok());
+  const v4d::Dims d = volume.dims();
+  for (uint32_t z = 0; z < d.z; ++z)
+    for (uint32_t y = 0; y < d.y; ++y)
+      for (uint32_t x = 0; x < d.x; ++x) {
+        const Float4 want = expected_voxel<T>(volume, to_world, x, y, z);
+        ASSERT_TRUE(same(whole.data()[(uint64_t{z} * d.y + y) * d.x + x], want)) << "voxel " << x << "," << y << "," << z;
+      }
+}
+
+// The rows go four voxels at a time where both x neighbours lie inside, voxel by voxel at their
+// ends: widths around a multiple of four, one and two voxels wide, and every voxel type.
+TEST(GradientVolume, EveryVoxelIsItsValueAndWorldCentralDifferences) {
+  expect_every_voxel_matches_the_definition<uint16_t>(phantom_step(1));
+  uint32_t seed = 12345;
+  const auto next = [&] { return seed = seed * 1103515245u + 12345u, seed >> 8; };
+  for (const v4d::Dims dims : {v4d::Dims{1, 3, 2}, v4d::Dims{2, 2, 2}, v4d::Dims{5, 3, 2}, v4d::Dims{8, 2, 3}, v4d::Dims{13, 4, 3}}) {
+    v4d::Volume u8(dims, v4d::VoxelType::kU8), s16(dims, v4d::VoxelType::kI16), f32(dims, v4d::VoxelType::kF32);
+    for (auto& v : u8.voxels<uint8_t>()) v = static_cast<uint8_t>(next());
+    for (auto& v : s16.voxels<int16_t>()) v = static_cast<int16_t>(next());
+    for (auto& v : f32.voxels<float>()) v = static_cast<float>(next() % 100000) * 0.37f - 9000.0f;
+    expect_every_voxel_matches_the_definition<uint8_t>(u8);
+    expect_every_voxel_matches_the_definition<int16_t>(s16);
+    expect_every_voxel_matches_the_definition<float>(f32);
+  }
 }
 
 TEST(GradientVolume, ComputesWhatSampledCellsReadAndNothingFarFromThem) {
