@@ -108,18 +108,20 @@ struct Playback {
   double mean(size_t from = 0) const { return mean_from(cycle_ms, from); }
 };
 
+// The regular ray-caster on the NIfTI steps, played as reuse is (the next step read beside this
+// one's render), the steps not compared (it draws each afresh).
 Playback play_regular(const Dataset& d, const render::RenderSettings& settings) {
   Playback p;
-  auto sequence = must(v4d::open_nifti(d.nifti));
-  v4d::Volume volume;
+  auto source = render::dense_brick_source(must(v4d::open_nifti(d.nifti)), /*compare_steps=*/false);
   render::RegularRayCaster regular;
-  for (uint32_t t = 0; t < d.steps; ++t) {
-    const auto start = Clock::now();
-    must(sequence->read_step(t, volume));
-    auto image = must(regular.render(volume, d.info, settings));
-    p.cycle_ms.push_back(ms_since(start));
-    p.images.push_back(v4d::to_rgba8(image));
-  }
+  auto cycle_start = Clock::now();
+  must(render::play(*source, regular, settings, 0, d.steps,
+                    [&](const render::BrickFrame&, const v4d::ImageRgbaF& image, const render::PlaybackTiming&) {
+                      p.cycle_ms.push_back(ms_since(cycle_start));
+                      p.images.push_back(v4d::to_rgba8(image));
+                      cycle_start = Clock::now();  // keeping the image is not part of a cycle
+                      return v4d::Status();
+                    }));
   return p;
 }
 

@@ -269,7 +269,7 @@ class SourceBase : public BrickSource {
       have_previous_ = false;
       return status;
     }
-    if (!have_previous_) {
+    if (!have_previous_ || !compares_steps()) {
       frame.all_changed = true;
       frame.changed.assign(1, VoxelBox{{0, 0, 0}, info().dims});
     } else {
@@ -287,6 +287,8 @@ class SourceBase : public BrickSource {
   virtual v4d::Status seek_format(uint32_t t) = 0;
   // Decodes into `volume`, fills bricks and, where the format tracks them, changed (tracked=true).
   virtual v4d::Status decode_next(v4d::Volume& volume, BrickFrame& frame, bool& tracked) = 0;
+  // false: every frame is all_changed (no regions found, none compared).
+  virtual bool compares_steps() const { return true; }
   // During decode_next: the frame returned last, if the one before it was returned too (so its
   // `changed` says where the two differ, unless all_changed).
   const BrickFrame* last_frame() const { return have_previous_ ? &frames_[last_] : nullptr; }
@@ -506,7 +508,8 @@ class DlloSource final : public SourceBase {
 
 class DenseSource final : public SourceBase {
  public:
-  explicit DenseSource(std::unique_ptr<v4d::VolumeSequence> sequence) : sequence_(std::move(sequence)) {}
+  DenseSource(std::unique_ptr<v4d::VolumeSequence> sequence, bool compare_steps)
+      : sequence_(std::move(sequence)), compare_steps_(compare_steps) {}
   std::string_view format() const override { return "dense"; }
   const v4d::VolumeInfo& info() const override { return sequence_->info(); }
   uint32_t step_count() const override { return sequence_->step_count(); }
@@ -525,9 +528,11 @@ class DenseSource final : public SourceBase {
     tracked = false;
     return Status();
   }
+  bool compares_steps() const override { return compare_steps_; }
 
  private:
   std::unique_ptr<v4d::VolumeSequence> sequence_;
+  bool compare_steps_;
   uint32_t next_ = 0;
 };
 
@@ -539,8 +544,8 @@ std::unique_ptr<BrickSource> mvd_brick_source(std::unique_ptr<mvd::Reader> reade
 std::unique_ptr<BrickSource> dllo_brick_source(std::unique_ptr<dllo::Reader> reader, std::unique_ptr<dllo::Reader> lookahead) {
   return std::make_unique<DlloSource>(std::move(reader), std::move(lookahead));
 }
-std::unique_ptr<BrickSource> dense_brick_source(std::unique_ptr<v4d::VolumeSequence> sequence) {
-  return std::make_unique<DenseSource>(std::move(sequence));
+std::unique_ptr<BrickSource> dense_brick_source(std::unique_ptr<v4d::VolumeSequence> sequence, bool compare_steps) {
+  return std::make_unique<DenseSource>(std::move(sequence), compare_steps);
 }
 
 v4d::Result<std::unique_ptr<BrickSource>> open_brick_source(const std::filesystem::path& path) {

@@ -958,6 +958,16 @@ v4d::Status RegularRayCaster::render_into(const v4d::Volume& volume, const v4d::
   return v4d::Status();
 }
 
+v4d::Result<v4d::ImageRgbaF> RegularRayCaster::render(const BrickFrame& frame, const RenderSettings& settings) {
+  if (!frame.volume || !frame.info) return Status(ErrorCode::kInvalidArgument, "regular: the frame has no volume");
+  return render(*frame.volume, *frame.info, settings);
+}
+
+v4d::Status RegularRayCaster::render_into(const BrickFrame& frame, const RenderSettings& settings, v4d::ImageRgbaF& out) {
+  if (!frame.volume || !frame.info) return Status(ErrorCode::kInvalidArgument, "regular: the frame has no volume");
+  return render_into(*frame.volume, *frame.info, settings, out);
+}
+
 v4d::Result<v4d::ImageRgbaF> render_fused(const v4d::Volume& first, const v4d::Volume& second, const v4d::VolumeInfo& info,
                                           const RenderSettings& settings, const Fusion& fusion, RenderStats* stats) {
   V4D_RETURN_IF_ERROR(check_volume(first, info));

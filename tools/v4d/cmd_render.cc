@@ -45,10 +45,13 @@ std::array<double, 2> value_range(const Volume& volume) {
   return {lo, hi};
 }
 
-Result<std::unique_ptr<render::BrickSource>> open_source(const std::string& input, const std::optional<std::string>& size) {
+// regular: for the regular ray-caster, which draws every step afresh: a dense input's steps are
+// not compared.
+Result<std::unique_ptr<render::BrickSource>> open_source(const std::string& input, const std::optional<std::string>& size,
+                                                         bool regular = false) {
   if (is_mvd_path(input) || is_dllo_path(input)) return render::open_brick_source(input);
   V4D_ASSIGN_OR_RETURN(auto sequence, open_input(input, size));
-  return render::dense_brick_source(std::move(sequence));
+  return render::dense_brick_source(std::move(sequence), !regular);
 }
 
 struct Range {
@@ -190,7 +193,7 @@ int run_render(int argc, char** argv) {
   const bool regular = args->has("--regular");
   const bool quiet = args->has("--quiet");
 
-  auto source = open_source(input, args->value("--phantom-size"));
+  auto source = open_source(input, args->value("--phantom-size"), regular);
   if (!source.ok()) return fail(kName, source.status());
   const VolumeInfo& info = (*source)->info();
   auto range = parse_range(*args, (*source)->step_count());
@@ -223,7 +226,8 @@ int run_render(int argc, char** argv) {
   // The first step's share on its own: it renders afresh, and an average over all steps would
   // hide what a later step costs.
   uint64_t first_pixels_cast = 0, first_samples = 0;
-  render::RenderStats regular_stats;
+  // The baseline: every step decoded to a dense volume and ray cast whole, from scratch.
+  render::RegularRayCaster regular_caster;
   uint32_t done = 0;
   // Cycle times: from the start of playback (or the previous step's end) to each step's image,
   // decoding and reading included: the thesis's cycle time.
@@ -237,8 +241,8 @@ int run_render(int argc, char** argv) {
     total_render_ms += timing.render_ms;
     total_decode_ms += timing.decode_ms;
     if (regular) {
-      samples += regular_stats.samples;
-      shaded += regular_stats.shaded_samples;
+      samples += regular_caster.last_stats().samples;
+      shaded += regular_caster.last_stats().shaded_samples;
     } else if (auto* caster = dynamic_cast<render::RayCaster*>(renderer.get())) {
       pixels_cast += caster->last_stats().pixels_rendered;
       samples += caster->last_stats().samples;
@@ -347,24 +351,8 @@ int run_render(int argc, char** argv) {
       status = image.ok() ? sink(**a, *image, timing) : image.status();
     }
   } else if (regular) {
-    // The baseline: every step decoded to a dense volume and ray cast whole, from scratch.
-    render::RegularRayCaster regular_caster;
-    ImageRgbaF image;  // every step into this memory, as reuse's playback renders
-    status = (*source)->seek(range->first);
-    for (uint32_t i = 0; status.ok() && i < range->count; ++i) {
-      auto start = std::chrono::steady_clock::now();
-      auto frame = (*source)->next();
-      if (!frame.ok()) {
-        status = frame.status();
-        break;
-      }
-      render::PlaybackTiming timing;
-      timing.decode_ms = ms_since(start);
-      start = std::chrono::steady_clock::now();
-      status = regular_caster.render_into(*(*frame)->volume, info, settings, image, &regular_stats);
-      timing.render_ms = ms_since(start);
-      if (status.ok()) status = sink(**frame, image, timing);
-    }
+    // Played as reuse is: the next step is read (or decoded) beside this one's render.
+    status = render::play(**source, regular_caster, settings, range->first, range->count, sink);
   } else {
     status = render::play(**source, *renderer, settings, range->first, range->count, sink);
   }

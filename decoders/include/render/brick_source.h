@@ -46,8 +46,10 @@ class BrickSource {
 // beside the steps before it; without, prefetch() decodes it one step ahead.
 std::unique_ptr<BrickSource> mvd_brick_source(std::unique_ptr<mvd::Reader> reader, std::unique_ptr<mvd::Reader> lookahead = nullptr);
 std::unique_ptr<BrickSource> dllo_brick_source(std::unique_ptr<dllo::Reader> reader, std::unique_ptr<dllo::Reader> lookahead = nullptr);
-// Every step one voxel brick; changes found by comparing successive steps.
-std::unique_ptr<BrickSource> dense_brick_source(std::unique_ptr<v4d::VolumeSequence> sequence);
+// Every step one voxel brick; changes found by comparing successive steps. compare_steps = false
+// leaves the comparison out and marks every frame all_changed: for a renderer that draws each
+// step afresh (RegularRayCaster), whose cycle it would lengthen by a pass over two volumes.
+std::unique_ptr<BrickSource> dense_brick_source(std::unique_ptr<v4d::VolumeSequence> sequence, bool compare_steps = true);
 
 // An .mvd or .dllo file (by its magic bytes).
 v4d::Result<std::unique_ptr<BrickSource>> open_brick_source(const std::filesystem::path& path);

@@ -102,16 +102,22 @@ v4d::Result<v4d::ImageRgbaF> render_regular(const v4d::Volume& volume, const v4d
 // The same for the steps of a series, one after the other: each computed from scratch like
 // render_regular, with the memory of its grid, gradients and image kept from step to step, as any
 // renderer playing a series keeps it (a fresh 16 bytes per voxel of gradients is faulted in by
-// the kernel page by page, every step).
-class RegularRayCaster {
+// the kernel page by page, every step). As a Renderer it draws each frame's volume whole and
+// ignores what the frame says changed, so that 4D playback (render/playback.h) gives the
+// baseline the pipeline it gives reuse: the next step read beside this one's render.
+class RegularRayCaster final : public Renderer {
  public:
   RegularRayCaster();
+  std::string_view name() const override { return "regular"; }
+  v4d::Result<v4d::ImageRgbaF> render(const BrickFrame& frame, const RenderSettings& settings) override;
+  v4d::Status render_into(const BrickFrame& frame, const RenderSettings& settings, v4d::ImageRgbaF& out) override;
   v4d::Result<v4d::ImageRgbaF> render(const v4d::Volume& volume, const v4d::VolumeInfo& info, const RenderSettings& settings,
                                       RenderStats* stats = nullptr);
   // The same into `out`, whose memory is reused (Renderer::render_into): a series played into one
   // image is not faulted in afresh every step, as reuse's playback is not.
   v4d::Status render_into(const v4d::Volume& volume, const v4d::VolumeInfo& info, const RenderSettings& settings,
                           v4d::ImageRgbaF& out, RenderStats* stats = nullptr);
+  const RenderStats& last_stats() const { return caster_.last_stats(); }
 
  private:
   RayCaster caster_;
