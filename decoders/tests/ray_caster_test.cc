@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "render/brick_source.h"
+#include "render/playback.h"
 #include "test_util.h"
 
 namespace render {
@@ -235,6 +236,28 @@ TEST(RayCaster, RegularRayCasterRendersEveryStepIntoOneImage) {
     if (t == 0) memory = image.pixels.data();
     EXPECT_EQ(image.pixels.data(), memory);
   }
+}
+
+// Played as a Renderer (v4d render --regular), the baseline reads each step beside the last
+// one's render from a dense source that compares no steps: every frame says all changed, and each
+// image is render_regular's of its step, whatever the frame before.
+TEST(RayCaster, RegularRayCasterPlaysASeriesFromASourceThatComparesNoSteps) {
+  const RenderSettings s = settings_for("vessels", 0, 4095);
+  auto steps = phantom(v4d::PhantomKind::kVessels, {32, 32, 16}, 4);
+  auto source = dense_brick_source(phantom(v4d::PhantomKind::kVessels, {32, 32, 16}, 4), /*compare_steps=*/false);
+  RegularRayCaster regular;
+  uint32_t played = 0;
+  ASSERT_TRUE(play(*source, regular, s, 0, 4, [&](const BrickFrame& frame, const v4d::ImageRgbaF& image, const PlaybackTiming&) {
+                EXPECT_TRUE(frame.all_changed) << "step " << frame.step;
+                v4d::Volume volume;
+                EXPECT_TRUE(steps->read_step(frame.step, volume).ok());
+                auto alone = render_regular(volume, steps->info(), s);
+                EXPECT_TRUE(alone.ok() && image == *alone) << "step " << frame.step;
+                EXPECT_GT(regular.last_stats().samples, 0u);
+                ++played;
+                return v4d::Status();
+              }).ok());
+  EXPECT_EQ(played, 4u);
 }
 
 // 4D playback: reusing the partials of unchanged blocks gives the very same image as rendering
