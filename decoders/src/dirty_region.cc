@@ -355,14 +355,15 @@ uint64_t DirtyRegion::mark_pixels(const RayGeometry& geometry, uint32_t width, s
   return marked;
 }
 
-uint64_t DirtyRegion::mark_block_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& pixels) const {
+uint64_t DirtyRegion::mark_block_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& pixels,
+                                        uint64_t enough) const {
   if (all_) {
     const uint64_t marked = static_cast<uint64_t>(std::count(pixels.begin(), pixels.end(), 0));
     std::fill(pixels.begin(), pixels.end(), 1);
     return marked;
   }
   uint64_t marked = 0;
-  for (uint64_t b = 0; b + 1 < begin_.size(); ++b) {
+  for (uint64_t b = 0; b + 1 < begin_.size() && marked <= enough; ++b) {
     if (!block_dirty(b)) continue;
     const uint64_t c[3] = {b % blocks_.x, (b / blocks_.x) % blocks_.y, b / (uint64_t{blocks_.x} * blocks_.y)};
     double lo[3], hi[3];

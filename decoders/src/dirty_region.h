@@ -15,6 +15,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -64,8 +65,10 @@ class DirtyRegion {
   uint64_t mark_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& dirty_pixel,
                        std::vector<int32_t>* last_sample = nullptr, std::vector<int32_t>* first_sample = nullptr) const;
   // The same for every pixel whose ray can cross a block with a region: what decides whether
-  // reuse pays (ray_caster.cc).
-  uint64_t mark_block_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& pixels) const;
+  // reuse pays (ray_caster.cc). Stops once more than `enough` are marked (then not all are):
+  // where noise changes every block, the decision is made after a fraction of their footprints.
+  uint64_t mark_block_pixels(const RayGeometry& geometry, uint32_t width, std::vector<uint8_t>& pixels,
+                             uint64_t enough = std::numeric_limits<uint64_t>::max()) const;
 
  private:
   struct Box {

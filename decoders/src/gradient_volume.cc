@@ -33,6 +33,17 @@ v4d::Status GradientVolume::reset(const v4d::Volume& volume, const std::array<fl
 v4d::Status GradientVolume::invalidate(const v4d::Volume& volume, const std::array<float, 9>& to_world,
                                        const std::vector<VoxelBox>& changed, uint64_t max_bytes) {
   if (volume.dims() != dims_ || size_ == 0 || to_world != to_world_) return reset(volume, to_world, max_bytes);
+  // Changes that, grown by a voxel, hold half the volume or more (noise that changes every
+  // piece) make every piece stale, to be computed whole where sampled: their thousands of boxes
+  // would make patches over whole pieces (which apply_patches makes stale too), and merging
+  // them took 1.3 ms a frame of the noisy abdomen.
+  uint64_t grown = 0;
+  for (const VoxelBox& box : changed) grown += uint64_t{box.extent.x + 2} * (box.extent.y + 2) * (box.extent.z + 2);
+  if (2 * grown >= volume.voxel_count()) {
+    std::fill(state_.begin(), state_.end(), kStale);
+    patched_.clear();
+    return v4d::Status();
+  }
   const uint32_t d[3] = {dims_.x, dims_.y, dims_.z};
   for (const VoxelBox& box : changed) {
     const uint32_t o[3] = {box.origin.x, box.origin.y, box.origin.z}, e[3] = {box.extent.x, box.extent.y, box.extent.z};
@@ -121,7 +132,13 @@ void GradientVolume::apply_patches(const v4d::Volume& volume, const std::vector<
   std::vector<uint64_t> now;
   now.reserve(patched_.size());
   for (uint64_t i : patched_) {
-    if (wanted[i]) {
+    // A patch over half its piece or more makes the piece stale, to be computed whole with its
+    // stale neighbours in rows the width of the run (compute()): where noise changes every
+    // piece, patched piece by piece in rows of 8 to 10 voxels, the noisy abdomen's gradients took
+    // 16-18 ms a frame against 7-11 computed whole.
+    const Patch& patch = patch_[i];
+    const uint64_t patched = uint64_t{patch.hi.x - patch.lo.x} * (patch.hi.y - patch.lo.y) * (patch.hi.z - patch.lo.z);
+    if (wanted[i] && 2 * patched < uint64_t{kPieceEdge} * kPieceEdge * kPieceEdge) {
       now.push_back(i);
     } else {
       state_[i] = kStale;

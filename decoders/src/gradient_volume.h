@@ -39,7 +39,8 @@ class GradientVolume {
   // computed again: a computed piece it overlaps is patched over that overlap by the next
   // ensure (when a sample can read it then; otherwise it goes stale), not computed whole. An
   // 8³ box of changes is 10³ voxels to compute again, not the 27 pieces (13,824 voxels) it
-  // touches.
+  // touches. A patch over half its piece or more makes the piece stale instead (apply_patches),
+  // and so do changes over half the volume, all pieces at once.
   v4d::Status invalidate(const v4d::Volume& volume, const std::array<float, 9>& to_world, const std::vector<VoxelBox>& changed,
                          uint64_t max_bytes);
   // Computes the stale pieces a sample of a kSampleCell cell can read (the cell's piece and its

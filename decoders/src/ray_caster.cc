@@ -650,7 +650,7 @@ v4d::Result<const v4d::ImageRgbaF*> RayCaster::render_kept(const BrickFrame& fra
   const auto block_pixels = [&](const DirtyRegion& region) {
     std::vector<uint8_t>& pixels = s.block_pixel;
     pixels.assign(image_pixels, 0);
-    return region.mark_block_pixels(p.geometry, width, pixels);
+    return region.mark_block_pixels(p.geometry, width, pixels, pixel_limit);
   };
   const bool coherent = !same || s.stats.blocks_dirty == 0 || block_pixels(dirty) <= pixel_limit;
   bool use_partials = s.options.partials && (coherent || !s.options.reuse);
