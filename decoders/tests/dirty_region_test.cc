@@ -53,6 +53,24 @@ TEST(DirtyRegion, ASegmentIsDirtyWhereItsSamplesCanReadAChangedVoxel) {
   });
 }
 
+// A region that reaches into a block by a sliver (here 1/64 of a voxel past its face) goes to
+// that block too, however little of it the block holds: a sample within rounding of the face may
+// be counted in either block, and one owned by voxel 15 reads voxel 13.
+TEST(DirtyRegion, ARegionReachingABlockByASliverCountsThere) {
+  const v4d::Dims dims{32, 32, 32};
+  DirtyRegion dirty;
+  dirty.build({VoxelBox{{13, 10, 10}, {1, 1, 1}}}, {}, dims, 16);  // x 10.5 .. 15.5, grown
+  dirty.place_segments();
+  EXPECT_TRUE(dirty.block_dirty(0));
+  EXPECT_TRUE(dirty.block_dirty(1));
+  expect_segments(dirty, {
+      {"block 1, along x from just before its face", 1, {15.49f, 10, 10}, {1, 0, 0}, 0, 10, true},
+      {"block 1, along y through the sliver", 1, {15.51f, 0, 10}, {0, 1, 0}, 0, 15, true},
+      {"block 1, along y past the sliver", 1, {15.6f, 0, 10}, {0, 1, 0}, 0, 15, false},
+      {"block 1, along x from past the sliver", 1, {15.6f, 10, 10}, {1, 0, 0}, 0, 10, false},
+  });
+}
+
 // A cell whose class or closed-form value changed is dirty as a whole (grown by half a voxel),
 // wherever the changed voxels are; it goes to the blocks whose samples it can hold.
 TEST(DirtyRegion, ACellWhoseClassChangedIsDirtyWhole) {
