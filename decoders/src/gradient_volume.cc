@@ -38,7 +38,7 @@ v4d::Status GradientVolume::invalidate(const v4d::Volume& volume, const std::arr
   // would make patches over whole pieces (which apply_patches makes stale too), and merging
   // them took 1.3 ms a frame of the noisy abdomen.
   uint64_t grown = 0;
-  for (const VoxelBox& box : changed) grown += uint64_t{box.extent.x + 2} * (box.extent.y + 2) * (box.extent.z + 2);
+  for (const VoxelBox& box : changed) grown += (uint64_t{box.extent.x} + 2) * (uint64_t{box.extent.y} + 2) * (uint64_t{box.extent.z} + 2);
   if (2 * grown >= volume.voxel_count()) {
     std::fill(state_.begin(), state_.end(), kStale);
     patched_.clear();
