@@ -303,7 +303,7 @@ TEST(BrickSource, DlloPlaybackWithReuseEqualsFreshRenders) {
     auto image = playing.render(**frame, s);
     ASSERT_TRUE(image.ok());
     if (t > 0) rendered += playing.last_stats().pixels_rendered;
-    RayCaster fresh;
+    RayCaster fresh({32, true, true});  // the playing caster's blocks
     ASSERT_EQ(*image, *fresh.render(dense_frame(*(*frame)->volume, source->info()), s)) << "step " << t;
   }
   EXPECT_LT(rendered, 4u * 56 * 48) << "a coherent series re-casts fewer pixels than full frames";

@@ -159,10 +159,12 @@ TEST(Playback, CoherentFirstFrameKeepsPartialsForTheNext) {
 
 // Every step is shown from one image (Renderer::render_view, the ray-caster's kept image): its
 // memory is not allocated again per step, and each step's pixels are the ray-caster's render()
-// of it.
+// of it. One render block of 32 holds the volume: then playback's look-ahead never has a frame
+// march whole rays where render() keeps partials (equal only within rounding).
 TEST(Playback, RendersEveryStepIntoOneImage) {
   auto source = phantom_source(v4d::PhantomKind::kVessels, {32, 32, 16}, 4, 0);
-  RayCaster caster, reference;
+  const RayCasterOptions one_block{32, true, true};
+  RayCaster caster(one_block), reference(one_block);
   const RenderSettings s = small_settings("vessels");
   std::vector<const float*> memory;
   const auto status = play(*source, caster, s, 0, 4, [&](const BrickFrame& frame, const v4d::ImageRgbaF& image, const PlaybackTiming&) {

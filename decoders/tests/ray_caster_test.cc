@@ -284,7 +284,7 @@ PlaybackCount expect_reuse_equals_fresh(BrickSource& source, const RenderSetting
     count.reused_frames += stats.reused;
     count.whole_ray_frames += stats.whole_rays;
     count.pixels += stats.pixels_rendered;
-    RayCaster fresh;
+    RayCaster fresh({32, true, true});  // the playing caster's blocks
     auto expected = fresh.render(dense_frame(*(*frame)->volume, source.info()), s);
     EXPECT_TRUE(expected.ok());
     count.fresh_pixels += fresh.last_stats().pixels_rendered;

@@ -124,7 +124,7 @@ constexpr Command kCommands[] = {
      "  --ert T            early ray termination threshold (default 0.99; 1 = off)\n"
      "  --regular          the regular ray-caster baseline: every step rendered whole\n"
      "  --no-reuse         render every step afresh (no partial images kept between steps)\n"
-     "  --block EDGE       render-block edge for reuse, a multiple of 8 (default 32)\n"
+     "  --block EDGE       render-block edge for reuse, a multiple of 8 (default 16)\n"
      "  --tau V            adaptive rendering: 8³ regions whose voxel variance is at most V (stored\n"
      "                     units squared) render as their mean, in closed form (default 0: exact)\n"
      "  --renderer NAME    a registered renderer other than the ray-caster (e.g. xray)\n"

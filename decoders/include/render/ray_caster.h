@@ -38,7 +38,11 @@
 namespace render {
 
 struct RayCasterOptions {
-  uint32_t block_edge = 32;  // render-block edge in voxels: a multiple of 8, 8..256
+  // Render-block edge in voxels: a multiple of 8, 8..256. 16 rather than 32: on the 32-step
+  // phantoms at 256×256×128 (2 threads) later vessels cycles 7.9 → 6.9 ms, the heart's 14.7 →
+  // 14.1, the abdomen's the same; `v4d demo --noise 0` (128×128×64) 22 → 5 ms. Blocks of 8
+  // sample 28 % less than 16 but cost more in segments walked and kept.
+  uint32_t block_edge = 16;
   // false: march every ray whole, no partial images (the regular ray-caster; with closed_form
   // off, render_regular). The min–max grid and gradients are kept between frames either way and
   // updated from the frame's changes, so frames of one volume under a moving camera pay for them
