@@ -149,16 +149,32 @@ void for_each_cell_meeting(const VoxelBox& box, v4d::Dims edge, F&& f) {
       for (uint32_t x = box.origin.x / edge.x; x <= (box.origin.x + box.extent.x - 1) / edge.x; ++x) f(x, y, z);
 }
 
+// Whether a reader that reads on from a step like `f` into the next GOV is likely to decode that
+// GOV's first step at about the cost of `f`: MVD carries over the KeyBlocks that repeat across
+// the boundary (mvd::StepFrame::content), which on a series where a step changes at most half of
+// its locations are most of them. A DLLO key frame is a whole octree, decoded whole.
+bool reads_on_cheaply(const mvd::StepFrame& f) {
+  size_t changed = 0, held = 0;
+  for (size_t i = 0; i < f.changed.size(); ++i) {
+    changed += f.changed[i];
+    held += f.content[i] != mvd::kEmptyContent;
+  }
+  return 2 * changed <= held;
+}
+bool reads_on_cheaply(const dllo::StepFrame&) { return false; }
+
 // A format reader's next() and seek(), with the first step of each group of volumes (an MVD
 // GOV's first step, a DLLO key frame: several ordinary steps' worth of decoding) decoded ahead of
 // the next() that returns it. Reader: mvd::Reader or dllo::Reader.
 //
 // With a second reader of the same file (`spare`), a thread of its own decodes the next GOV's
-// first step as soon as a step of the GOV before it is returned, and next() takes that reader over
+// first step once a step of the GOV before it is returned, and next() takes that reader over
 // there (the current one becomes the spare). Decoded on the playback's decode thread instead, one
 // step ahead (prefetch()), such a step outlasted the render beside it and playback waited for it
 // with one core idle: 11–19 ms of the later steps of a 32-step vessels playback, all at GOV
-// starts. Without a spare, prefetch() does that.
+// starts. Without a spare, prefetch() does that. But where the reader can read on into the next
+// GOV cheaply (reads_on_cheaply, judged by the last step it read on to), the look-ahead's
+// decode from scratch would only take CPU time from the render: prefetch() does it then too.
 template <class Reader, class StepFrame>
 class PrefetchingReader {
  public:
@@ -176,6 +192,7 @@ class PrefetchingReader {
   v4d::Status seek(uint32_t t) {
     drop_lookahead();
     prefetched_.reset();
+    read_on_ = false;
     next_step_ = UINT32_MAX;  // unknown until the seek succeeds
     V4D_RETURN_IF_ERROR(reader_->seek(t));
     next_step_ = t;
@@ -183,6 +200,7 @@ class PrefetchingReader {
   }
   v4d::Result<const StepFrame*> next() {
     std::optional<v4d::Result<const StepFrame*>> decoded;
+    swapped_ = false;
     if (lookahead_ && lookahead_step_ == next_step_) {
       lookahead_->join();
       lookahead_.reset();
@@ -190,15 +208,25 @@ class PrefetchingReader {
       if (lookahead_result_->ok()) {
         std::swap(reader_, spare_);
         decoded = std::move(*lookahead_result_);
+        swapped_ = true;
       }
       lookahead_result_.reset();
     }
     if (!decoded) decoded = prefetched_ ? std::move(*prefetched_) : reader_->next();
     prefetched_.reset();
     next_step_ = decoded->ok() ? (**decoded)->step + 1 : UINT32_MAX;
-    if (decoded->ok()) start_lookahead();
+    if (decoded->ok()) {
+      if (read_on_ && !swapped_) cheap_gov_starts_ = reads_on_cheaply(***decoded);
+      read_on_ = true;
+      if (!cheap_gov_starts_) start_lookahead();
+    } else {
+      read_on_ = false;
+    }
     return std::move(*decoded);
   }
+  // Whether the last next() returned the look-ahead's decode: its reader's first step since a
+  // seek, whose changed flags compare with no step before it.
+  bool swapped() const { return swapped_; }
 
  private:
   bool begins_gov(uint32_t step) const {
@@ -239,6 +267,11 @@ class PrefetchingReader {
   std::unique_ptr<Reader> spare_;
   uint32_t next_step_ = 0;  // the step next() decodes (UINT32_MAX: unknown, after an error)
   std::optional<v4d::Result<const StepFrame*>> prefetched_;  // the reader's decode of it
+  bool swapped_ = false;
+  bool read_on_ = false;  // reader_ returned the step before next_step_, and nothing came between
+  // What the last step that reader_ read on to says of the next GOV start (none yet: cheap, until
+  // the second step read says otherwise).
+  bool cheap_gov_starts_ = true;
   // The look-ahead: its thread, the step it decodes on the spare and, once joined, its result.
   std::optional<std::thread> lookahead_;
   uint32_t lookahead_step_ = UINT32_MAX;
@@ -311,14 +344,14 @@ class MvdSource final : public SourceBase {
   void prefetch() override { steps_.prefetch(); }
 
  protected:
-  v4d::Status seek_format(uint32_t t) override {
-    last_gov_ = UINT32_MAX;
-    return steps_.seek(t);
-  }
+  v4d::Status seek_format(uint32_t t) override { return steps_.seek(t); }
   v4d::Status decode_next(v4d::Volume& volume, BrickFrame& frame, bool& tracked) override {
     V4D_ASSIGN_OR_RETURN(const mvd::StepFrame* step, steps_.next());
+    // The reader's changed flags compare with the step returned before, unless this step is the
+    // look-ahead's, whose reader returned none before it.
+    tracked = !steps_.swapped();
     // The source decodes into its two volumes in turn: `volume` holds the step before last,
-    // whose table is kept, so within a GOV only the blocks that differ since are rewritten.
+    // whose content is kept, so that only the blocks whose content differs since are rewritten.
     Held* slot = nullptr;
     for (Held& h : held_) {
       if (h.volume == &volume) slot = &h;
@@ -327,29 +360,25 @@ class MvdSource final : public SourceBase {
     if (!slot) slot = held_[0].volume ? &held_[1] : &held_[0];
     Held& held = *slot;
     held.volume = nullptr;  // until the reconstruct below succeeds
-    std::span<const uint32_t> over = held.table;
-    uint32_t over_gov = held.gov;
-    // The step after a GOV start goes into the volume of the step before that GOV, whose KeyBlock
-    // numbers name other voxels: reconstruct_over would rewrite every block (1.5 ms at
-    // 256×256×128, three times in 32 steps). But where the GOV start was compared with that step
-    // (its frame's changed regions), the blocks that meet no region and that this step left as the
-    // GOV start had them hold this step's voxels already: a table in this GOV's numbering that
+    std::span<const uint64_t> over = held.content;
+    // The step after the look-ahead's goes into the volume of the step before that one, where
+    // no content id of the look-ahead's GOV, decoded from scratch, was held: reconstruct_over
+    // would rewrite every block (1.5 ms at 256×256×128). But where the look-ahead's step was
+    // compared with that volume (its frame's changed regions), the blocks that meet no region
+    // and that this step did not change hold this step's voxels already: a content table that
     // says so (as_held) has only the others rewritten.
-    if (have && held.gov != step->gov && step->gov == last_gov_) {
+    if (have && tracked && last_untracked_) {
       if (const BrickFrame* start = last_frame(); start && !start->all_changed) {
-        as_held(start->changed, *step, as_held_);
-        over = as_held_, over_gov = step->gov;
+        as_held(start->changed, held.content, *step, as_held_);
+        over = as_held_;
       }
     }
-    V4D_RETURN_IF_ERROR(have ? reader_->reconstruct_over(volume, over, over_gov) : reader_->reconstruct(volume));
+    V4D_RETURN_IF_ERROR(have ? reader_->reconstruct_over(volume, over) : reader_->reconstruct(volume));
     held.volume = &volume;
-    held.gov = step->gov;
-    held.table.assign(step->table.begin(), step->table.end());
+    held.content.assign(step->content.begin(), step->content.end());
+    last_untracked_ = !tracked;
     frame.step = step->step;
     frame.background = 0;
-    // Within a GOV the table says which blocks changed; a new GOV renumbers its KeyBlocks.
-    tracked = step->gov == last_gov_;
-    last_gov_ = step->gov;
     for (uint64_t loc = 0; loc < step->table.size(); ++loc) {
       const VoxelBox box = VoxelBox{reader_->block_origin(loc), reader_->block_shape(loc)};
       const bool changed = step->changed[loc] != 0;
@@ -364,34 +393,36 @@ class MvdSource final : public SourceBase {
   }
 
  private:
-  // The table, in `step`'s GOV numbering, of a volume that differs from the step before `step`
-  // only within `changed` (voxel boxes): step's entry for the blocks that meet no box and that
-  // step did not change, another value for the rest.
-  void as_held(const std::vector<VoxelBox>& changed, const mvd::StepFrame& step, std::vector<uint32_t>& out) const {
+  // The content table, in `step`'s ids, of a volume whose content table was `held` and which
+  // differs from the step before `step` only within `changed` (voxel boxes): step's id where the
+  // two tables agree, or where the block meets no box and step did not change it; another id
+  // for the rest.
+  void as_held(const std::vector<VoxelBox>& changed, std::span<const uint64_t> held, const mvd::StepFrame& step,
+               std::vector<uint64_t>& out) {
     const v4d::Dims b = info_.block, d = info_.volume.dims;
     const v4d::Dims grid{(d.x + b.x - 1) / b.x, (d.y + b.y - 1) / b.y, (d.z + b.z - 1) / b.z};
-    out.assign(step.table.begin(), step.table.end());
-    const auto rewrite = [&](uint64_t loc) { out[loc] = step.table[loc] + 1; };
+    rewrite_.assign(step.changed.begin(), step.changed.end());
     for (const VoxelBox& box : changed) {
-      for_each_cell_meeting(box, b, [&](uint32_t x, uint32_t y, uint32_t z) { rewrite((uint64_t{z} * grid.y + y) * grid.x + x); });
+      for_each_cell_meeting(box, b, [&](uint32_t x, uint32_t y, uint32_t z) { rewrite_[(uint64_t{z} * grid.y + y) * grid.x + x] = 1; });
     }
-    for (uint64_t loc = 0; loc < step.changed.size(); ++loc) {
-      if (step.changed[loc]) rewrite(loc);
+    out.assign(step.content.begin(), step.content.end());
+    for (uint64_t loc = 0; loc < out.size(); ++loc) {
+      if (rewrite_[loc] && (held.size() != out.size() || held[loc] != out[loc])) out[loc] ^= 1;
     }
   }
 
   // What each of SourceBase's volumes holds: the step reconstructed into it last.
   struct Held {
     const v4d::Volume* volume = nullptr;
-    uint32_t gov = 0;
-    std::vector<uint32_t> table;
+    std::vector<uint64_t> content;
   };
   std::unique_ptr<mvd::Reader> reader_;
   const mvd::FileInfo info_;
   PrefetchingReader<mvd::Reader, mvd::StepFrame> steps_;
-  uint32_t last_gov_ = UINT32_MAX;
+  bool last_untracked_ = false;  // the last step's changed flags compared with no step before it
   Held held_[2];
-  std::vector<uint32_t> as_held_;  // as_held's, kept for its memory
+  std::vector<uint64_t> as_held_;  // as_held's, kept for its memory
+  std::vector<uint8_t> rewrite_;
 };
 
 class DlloSource final : public SourceBase {

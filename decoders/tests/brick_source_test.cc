@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <tuple>
 
 #include "dllo/encoder.h"
 #include "mvd/encoder.h"
@@ -68,7 +69,20 @@ std::unique_ptr<BrickSource> dllo_source_of(v4d::VolumeSequence& input, uint32_t
   return dllo_source_over(dllo_bytes_of(input, gov_length), lookahead);
 }
 
-// The next frames of a and b are of `step` and equal: steps, volumes, bricks and changed regions.
+// The boxes in a canonical order: a source that compares a whole volume finds the same boxes as
+// one that compares its blocks one by one (both cut them on the volume's grid of 8³ pieces
+// where the blocks are multiples of 8), in another order.
+std::vector<VoxelBox> sorted(std::vector<VoxelBox> boxes) {
+  const auto key = [](const VoxelBox& b) {
+    return std::tuple(b.origin.z, b.origin.y, b.origin.x, b.extent.z, b.extent.y, b.extent.x);
+  };
+  std::sort(boxes.begin(), boxes.end(), [&](const VoxelBox& p, const VoxelBox& q) { return key(p) < key(q); });
+  return boxes;
+}
+
+// The next frames of a and b are of `step` and equal: steps, volumes, bricks and changed regions,
+// but that b may flag as changed a brick that a does not (a source that took a look-ahead's
+// step over compares its reader's first step with none before it).
 // With prefetch, b's prefetch() is called after its next(), as playback's decode thread does.
 void expect_same_next(BrickSource& a, BrickSource& b, uint32_t step, bool prefetch) {
   auto fa = a.next();
@@ -80,20 +94,20 @@ void expect_same_next(BrickSource& a, BrickSource& b, uint32_t step, bool prefet
   EXPECT_EQ(y.step, step) << b.format();
   EXPECT_EQ(x.step, y.step);
   EXPECT_EQ(x.all_changed, y.all_changed);
-  EXPECT_EQ(x.changed, y.changed) << b.format() << " step " << step;
+  EXPECT_EQ(sorted(x.changed), sorted(y.changed)) << b.format() << " step " << step;
   ASSERT_EQ(x.bricks.size(), y.bricks.size());
   for (size_t i = 0; i < x.bricks.size(); ++i) {
     EXPECT_EQ(x.bricks[i].box, y.bricks[i].box);
     EXPECT_EQ(x.bricks[i].kind, y.bricks[i].kind);
     EXPECT_EQ(x.bricks[i].value, y.bricks[i].value);
-    EXPECT_EQ(x.bricks[i].changed, y.bricks[i].changed);
+    EXPECT_TRUE(y.bricks[i].changed || !x.bricks[i].changed) << b.format() << " step " << step << " brick " << i;
   }
   EXPECT_TRUE(std::equal(x.volume->bytes().begin(), x.volume->bytes().end(), y.volume->bytes().begin(), y.volume->bytes().end()))
       << b.format() << " step " << step;
 }
 
-// Every voxel outside the frame's changed regions equals the previous frame's; the bricks cover
-// every voxel that is not background.
+// Every voxel outside the frame's changed regions, or in a brick not flagged changed, equals the
+// previous frame's; the bricks cover every voxel that is not background.
 void expect_frames_consistent(BrickSource& source) {
   v4d::Volume previous;
   for (uint32_t t = 0; t < source.step_count(); ++t) {
@@ -110,11 +124,16 @@ void expect_frames_consistent(BrickSource& source) {
     };
     for (const Brick& b : f.bricks) paint(b.box, covered);
     for (const VoxelBox& b : f.changed) paint(b, changed);
+    // A brick flagged unchanged holds the previous frame's voxels.
+    std::vector<uint8_t> kept(t > 0 ? v.voxel_count() : 0, 0);
+    for (const Brick& b : f.bricks) {
+      if (t > 0 && !b.changed) paint(b.box, kept);
+    }
     for (uint64_t i = 0; i < v.voxel_count(); ++i) {
       if (!covered[i]) {
         ASSERT_EQ(v.value_at(i), f.background) << "step " << t << " voxel " << i;
       }
-      if (t > 0 && !changed[i]) {
+      if (t > 0 && (!changed[i] || kept[i])) {
         ASSERT_EQ(v.value_at(i), previous.value_at(i)) << "step " << t << " voxel " << i;
       }
     }
@@ -223,6 +242,38 @@ TEST(BrickSource, LookaheadLeavesEveryFrameAsItWas) {
       }
       ASSERT_TRUE(ahead->seek(0).ok());  // dropped with a look-ahead of step 3 under way
       ASSERT_TRUE(ahead->next().ok());
+    }
+  }
+}
+
+// On a coherent series the MVD source reads on into each GOV, whose repeated KeyBlocks it need not
+// decode (mvd::StepFrame::carried), rather than take the look-ahead's decode of it from scratch:
+// so the GOV starts flag as unchanged the bricks whose voxels stayed, with a spare reader or not.
+TEST(BrickSource, MvdSourceReadsOnIntoTheGovsOfACoherentSeries) {
+  v4d::PhantomOptions p;
+  p.dims = {64, 64, 32};
+  p.steps = 12;
+  p.noise = 0;
+  auto input = v4d::make_phantom(p);
+  ASSERT_TRUE(input.ok());
+  mvd::EncoderOptions o;
+  o.gov_length = 4;
+  o.mode = mvd::ErrorMode::kMaxAbs;
+  o.error_bound = 40;
+  o.block = {8, 8, 8};
+  auto bytes = mvd::encode_to_memory(**input, o);
+  ASSERT_TRUE(bytes.ok());
+  for (const bool lookahead : {false, true}) {
+    auto source = mvd_source_over(*bytes, lookahead);
+    ASSERT_TRUE(source);
+    for (uint32_t t = 0; t < 12; ++t) {
+      auto frame = source->next();
+      ASSERT_TRUE(frame.ok());
+      source->prefetch();
+      if (t == 0 || t % 4 != 0) continue;
+      const auto& bricks = (*frame)->bricks;
+      EXPECT_TRUE(std::any_of(bricks.begin(), bricks.end(), [](const Brick& b) { return !b.changed; }))
+          << "step " << t << (lookahead ? " with" : " without") << " a look-ahead";
     }
   }
 }

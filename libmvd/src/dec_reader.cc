@@ -26,10 +26,20 @@ struct LiveKeyBlock {
   v4d::Dims shape;
   double value = 0;
   v4d::ByteBuffer voxels;
+  // kVoxels: how they were coded, kept so that the next GOV's KeyBlocks can be recognized as
+  // this one (carry_from).
+  v4d::BlockCoding coding = v4d::BlockCoding::kRaw;
+  v4d::ByteBuffer payload;
+  uint64_t content = kEmptyContent;  // StepFrame::content
   uint32_t first_use = 0;
   uint32_t last_volume_number = 0;
   bool live = false;
 };
+
+// The content id of KeyBlock `index` of the GOV whose first step is `first_step`, decoded from
+// its own payload (StepFrame::content).
+uint64_t content_id(uint32_t first_step, uint32_t index) { return uint64_t{first_step} << 32 | index; }
+constexpr uint32_t kNoKeyBlock = 0xFFFFFFFF;
 
 }  // namespace
 
@@ -45,11 +55,20 @@ struct Reader::State {
   uint64_t record_offset = 0;  // file offset of the next step record
   uint32_t next_step = 0;
   bool have_frame = false;    // `table` holds a decoded step
-  bool frame_in_gov = false;  // that step is in the loaded GOV (changed flags compare within it)
   std::vector<LiveKeyBlock> keyblocks;
   uint32_t defined = 0;  // KeyBlocks defined so far in the loaded GOV
   std::vector<uint32_t> table, previous_table;
+  std::vector<uint64_t> content, previous_content;
   std::vector<uint8_t> changed;
+  // While next() reads on from one GOV into the next: the GOV before's KeyBlocks and the table
+  // of its last step, whose decoded voxels the new GOV's first KeyBlocks may carry over
+  // (carry_from). Empty otherwise.
+  struct Before {
+    std::vector<LiveKeyBlock> keyblocks;
+    std::vector<uint32_t> table;
+    std::vector<uint32_t> taken_by;  // per KeyBlock: the new one its voxels moved to, or kNoKeyBlock
+  } before;
+  std::vector<uint64_t> first_location;  // per new KeyBlock of the record being read
   StepFrame frame;
   // Buffers of released KeyBlocks, handed to new ones: streaming then neither churns the
   // allocator nor gives pages back to the kernel only to fault them in again. Together with the
@@ -61,6 +80,12 @@ struct Reader::State {
     if (b.capacity() > 0) spare.push_back(std::move(b));
     b = v4d::ByteBuffer();
   }
+  void drop_before() {
+    for (LiveKeyBlock& k : before.keyblocks) recycle(k.voxels);
+    before.keyblocks.clear();
+    before.table.clear();
+  }
+  bool carry_from(uint64_t location, uint32_t k, const format::KeyBlockRecordHeader& h, std::span<const uint8_t> payload);
   v4d::ByteBuffer take_buffer(size_t bytes) {
     v4d::ByteBuffer b;
     if (!spare.empty()) {
@@ -117,7 +142,6 @@ Status Reader::State::load_gov(size_t g) {
   gov = static_cast<int64_t>(g);
   record_offset = info_g.offset + format::kGovHeaderSize;
   next_step = h.first_step;
-  frame_in_gov = false;
   return v4d::ok_status();
 }
 
@@ -125,6 +149,11 @@ Status Reader::State::load_gov(size_t g) {
 // before `live_from` are validated but their payloads skipped (a seek that will not need them);
 // 0 decodes every payload.
 Status Reader::State::read_step_record(uint32_t live_from) {
+  // `before` serves this record only (next() fills it for a GOV's first step).
+  struct DropBefore {
+    State& s;
+    ~DropBefore() { s.drop_before(); }
+  } drop_before_on_return{*this};
   const GovInfo& g = info.govs[static_cast<size_t>(gov)];
   const uint64_t gov_end = g.offset + g.size;
   const uint64_t at = record_offset;
@@ -195,17 +224,20 @@ Status Reader::State::read_step_record(uint32_t live_from) {
     if (k.live && k.last_volume_number < s.step) {
       k.live = false;
       recycle(k.voxels);
+      k.payload = v4d::ByteBuffer();
     }
   }
 
   // Table entries: empty, a live KeyBlock, or the next new one in order of first use.
   const uint32_t first_new = defined, end_new = defined + s.new_keyblock_count;
   uint32_t expected_new = first_new;
+  first_location.resize(s.new_keyblock_count);
   for (uint64_t i = 0; i < nb; ++i) {
     const uint32_t e = table[i];
     if (e == format::kEmptyBlock) continue;
     if (e >= first_new) {
       if (e == expected_new && e < end_new) {
+        first_location[e - first_new] = i;
         ++expected_new;
         continue;
       }
@@ -233,6 +265,7 @@ Status Reader::State::read_step_record(uint32_t live_from) {
     uint64_t offset;
   };
   std::vector<PendingPayload> pending;
+  uint32_t carried = 0;
   for (uint32_t k = first_new; k < end_new; ++k) {
     const uint64_t record_at = r.offset();
     format::KeyBlockRecordHeader h = format::read_keyblock_record_header(r, info.block);
@@ -252,6 +285,8 @@ Status Reader::State::read_step_record(uint32_t live_from) {
                           "homogeneous value is not a voxel value", static_cast<int64_t>(record_at + 16),
                           "keyblock_value");
       kb.value = h.value;
+      kb.content = content_id(g.first_step, k);
+      carried += carry_from(first_location[k - first_new], k, h, {});
     } else {
       V4D_RETURN_ERROR_IF(h.payload_size > r.remaining(), ErrorCode::kCorrupt,
                           "KeyBlock payload runs past its step record", static_cast<int64_t>(record_at + 16),
@@ -261,13 +296,19 @@ Status Reader::State::read_step_record(uint32_t live_from) {
                           ErrorCode::kCorrupt, "KeyBlock payload too small for its shape",
                           static_cast<int64_t>(record_at + 16), "payload_size");
       auto bytes = r.bytes(static_cast<size_t>(h.payload_size), "payload");
-      // A seek skips the payloads of KeyBlocks released before its target step: they stay live
-      // (for validating the tables on the way) but are never decoded.
-      if (h.last_volume_number >= live_from) {
+      kb.coding = h.coding;
+      kb.payload.assign(bytes.begin(), bytes.end());
+      kb.content = content_id(g.first_step, k);
+      if (carry_from(first_location[k - first_new], k, h, bytes)) {
+        ++carried;
+      } else if (h.last_volume_number >= live_from) {
+        // A seek skips the payloads of KeyBlocks released before its target step: they stay
+        // live (for validating the tables on the way) but are never decoded.
         pending.push_back({k, h.coding, bytes, record_at + format::kKeyBlockRecordHeaderSize});
       }
     }
   }
+  drop_before();  // the voxels not carried over, for the buffers of the payloads to decode
   std::vector<Status> decoded(pending.size());
   for (const PendingPayload& p : pending) {
     LiveKeyBlock& kb = keyblocks[p.keyblock];
@@ -283,6 +324,7 @@ Status Reader::State::read_step_record(uint32_t live_from) {
                       static_cast<int64_t>(r.offset()), "keyblocks_size");
   defined = end_new;
   frame.record_size = format::kStepRecordHeaderSize + s.table_size + s.keyblocks_size;
+  frame.carried = carried;
   frame.new_homogeneous = frame.new_voxels = 0;
   for (uint32_t k = first_new; k < end_new; ++k) {
     (keyblocks[k].kind == KeyBlockKind::kHomogeneous ? frame.new_homogeneous : frame.new_voxels)++;
@@ -297,9 +339,44 @@ Status Reader::State::read_step_record(uint32_t live_from) {
                             " has another shape than its block",
                         static_cast<int64_t>(body), "table");
   }
+  previous_content.swap(content);
+  content.resize(nb);
+  for (uint64_t i = 0; i < nb; ++i) content[i] = table[i] == format::kEmptyBlock ? kEmptyContent : keyblocks[table[i]].content;
   record_offset = body + s.table_size + s.keyblocks_size;
   ++next_step;
   return v4d::ok_status();
+}
+
+// Whether new KeyBlock k (record header h, payload bytes), first used at `location`, is the
+// KeyBlock of the GOV before that the step before showed there: of the same kind and shape, and
+// of the same value or of the same coding and payload bytes, which decode to the same voxels.
+// Then it takes that one's content id and decoded voxels instead of decoding its payload. On a
+// coherent series most KeyBlocks of a GOV's first step are so (the reference encoder codes the
+// same voxels to the same bytes), and reading on into a GOV then costs what a step within it does.
+bool Reader::State::carry_from(uint64_t location, uint32_t k, const format::KeyBlockRecordHeader& h,
+                               std::span<const uint8_t> payload) {
+  if (before.table.empty()) return false;
+  const uint32_t e = before.table[location];
+  if (e == format::kEmptyBlock) return false;
+  LiveKeyBlock& old = before.keyblocks[e];  // checked live when the step before was read
+  LiveKeyBlock& kb = keyblocks[k];
+  if (!old.live || old.kind != kb.kind || old.shape != kb.shape) return false;
+  if (kb.kind == KeyBlockKind::kHomogeneous) {
+    if (std::memcmp(&old.value, &kb.value, sizeof kb.value) != 0) return false;
+  } else {
+    if (old.coding != h.coding || !std::equal(payload.begin(), payload.end(), old.payload.begin(), old.payload.end())) {
+      return false;
+    }
+    if (uint32_t taker = before.taken_by[e]; taker != kNoKeyBlock) {
+      kb.voxels = keyblocks[taker].voxels;  // a second KeyBlock repeats it: only a hostile file
+    } else {
+      if (old.voxels.size() != kb.shape.voxel_count() * voxel_size) return false;
+      kb.voxels = std::move(old.voxels);
+      before.taken_by[e] = k;
+    }
+  }
+  kb.content = old.content;
+  return true;
 }
 
 Reader::Reader(std::unique_ptr<State> state) : state_(std::move(state)) {}
@@ -370,7 +447,6 @@ Status Reader::seek(uint32_t t) {
       return read;
     }
     s.have_frame = true;
-    s.frame_in_gov = true;
   }
   return v4d::ok_status();
 }
@@ -385,11 +461,19 @@ v4d::Result<const StepFrame*> Reader::next() {
   if (!in_gov) {
     const uint32_t t = s.next_step;
     const bool had_frame = s.have_frame;
-    V4D_RETURN_IF_ERROR(seek(t));
+    // Reading on from the step before, the last of its GOV: its KeyBlocks stay for carry_from.
+    if (had_frame && s.gov >= 0) {
+      s.before.keyblocks.swap(s.keyblocks);
+      s.before.table = s.table;
+      s.before.taken_by.assign(s.before.keyblocks.size(), kNoKeyBlock);
+    }
+    if (Status sought = seek(t); !sought.ok()) {
+      s.drop_before();
+      return sought;
+    }
     s.have_frame = had_frame;  // the previous table stays, for the changed flags
   }
   const bool compare = s.have_frame;
-  const bool same_gov = s.frame_in_gov;
   Status read = s.read_step_record(0);
   if (!read.ok()) {
     s.invalidate();
@@ -398,16 +482,13 @@ v4d::Result<const StepFrame*> Reader::next() {
   const uint64_t nb = s.grid->block_count();
   s.changed.assign(nb, 1);
   if (compare) {
-    for (uint64_t i = 0; i < nb; ++i) {
-      const bool both_empty = s.table[i] == kEmptyBlock && s.previous_table[i] == kEmptyBlock;
-      s.changed[i] = !(both_empty || (same_gov && s.table[i] == s.previous_table[i]));
-    }
+    for (uint64_t i = 0; i < nb; ++i) s.changed[i] = s.content[i] != s.previous_content[i];
   }
   s.have_frame = true;
-  s.frame_in_gov = true;
   s.frame.step = s.next_step - 1;
   s.frame.gov = static_cast<uint32_t>(s.gov);
   s.frame.table = s.table;
+  s.frame.content = s.content;
   s.frame.changed = s.changed;
   return &s.frame;
 }
@@ -430,15 +511,13 @@ inline void copy_row(uint8_t* dst, const uint8_t* src, size_t n) {
 }
 }  // namespace
 
-Status Reader::reconstruct(v4d::Volume& out) const { return reconstruct_over(out, {}, 0); }
+Status Reader::reconstruct(v4d::Volume& out) const { return reconstruct_over(out, {}); }
 
-Status Reader::reconstruct_over(v4d::Volume& out, std::span<const uint32_t> held, uint32_t held_gov) const {
+Status Reader::reconstruct_over(v4d::Volume& out, std::span<const uint64_t> held) const {
   const State& s = *state_;
   V4D_RETURN_ERROR_IF(!s.have_frame || s.gov < 0, ErrorCode::kInvalidArgument, "no step decoded yet");
   const v4d::VolumeInfo& info = s.info.volume;
-  // KeyBlock indices name the same voxels only within one GOV (spec/mvd.md: numbered per GOV).
-  const bool over = out.dims() == info.dims && out.type() == info.type && held.size() == s.grid->block_count() &&
-                    held_gov == static_cast<uint64_t>(s.gov);
+  const bool over = out.dims() == info.dims && out.type() == info.type && held.size() == s.grid->block_count();
   if (!over) out.reshape(info.dims, info.type);
   const size_t vs = s.voxel_size;
   uint8_t* dst = out.bytes().data();
@@ -473,7 +552,7 @@ Status Reader::reconstruct_over(v4d::Volume& out, std::span<const uint32_t> held
   // the other core would cross between the cores' caches. Measured on 2 cores: 18 % faster
   // decoding of a 128×96×24 series than with the thread pool, and no slower at 256×256×64.
   for (size_t b = 0; b < s.grid->block_count(); ++b) {
-    if (!over || held[b] != s.table[b]) copy_block(b);
+    if (!over || held[b] != s.content[b]) copy_block(b);
   }
   return v4d::ok_status();
 }

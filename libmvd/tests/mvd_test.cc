@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <map>
 #include <random>
 
 #include "mvd/encoder.h"
@@ -231,8 +233,9 @@ TEST(Mvd, given_random_seeks_expect_the_same_steps_as_a_linear_decode) {
 }
 
 // Two volumes decoded into in turn, each holding the step before last, as a streaming renderer
-// keeps them: rewriting only the blocks whose KeyBlock differs gives reconstruct()'s bytes, within
-// a GOV and across GOV boundaries (where it must rewrite everything), also after a seek back.
+// keeps them: rewriting only the blocks whose content differs gives reconstruct()'s bytes, within
+// a GOV and across GOV boundaries (where the KeyBlocks carried over keep their content), also
+// after a seek back.
 TEST(Mvd, given_a_volume_holding_an_earlier_step_expect_reconstruct_over_to_equal_reconstruct) {
   const auto steps = phantom_steps(v4d::PhantomKind::kVessels, VoxelType::kU16, {32, 32, 16}, 11, 0.0);
   auto seq = as_sequence(steps);
@@ -243,18 +246,17 @@ TEST(Mvd, given_a_volume_holding_an_earlier_step_expect_reconstruct_over_to_equa
   ASSERT_EQ(linear.size(), steps.size());
   struct Held {
     Volume volume;
-    std::vector<uint32_t> table;
-    uint32_t gov = UINT32_MAX;
+    std::vector<uint64_t> content;
   } held[2];
-  uint32_t skipped = 0;
+  uint32_t skipped = 0, skipped_at_gov_starts = 0;
   const auto decode_into = [&](Held& h) {
     auto frame = reader->next();
     ASSERT_TRUE(frame.ok());
-    // A voxel of a block whose KeyBlock is the same as the held step's is not written again:
+    // A voxel of a block whose content is the same as the held step's is not written again:
     // marked here, it stays marked (then it is put back); any other block is rewritten whole.
     std::vector<uint8_t> same(reader->block_count(), 0);
-    if (h.gov == (*frame)->gov) {
-      for (uint64_t b = 0; b < same.size(); ++b) same[b] = h.table[b] == (*frame)->table[b];
+    if (!h.content.empty()) {
+      for (uint64_t b = 0; b < same.size(); ++b) same[b] = h.content[b] == (*frame)->content[b];
     }
     constexpr uint16_t kMark = 7777;
     const auto corner = [&](Volume& v, uint64_t b) -> uint16_t& {
@@ -264,19 +266,20 @@ TEST(Mvd, given_a_volume_holding_an_earlier_step_expect_reconstruct_over_to_equa
     if (h.volume.voxel_count() != 0) {
       for (uint64_t b = 0; b < same.size(); ++b) corner(h.volume, b) = kMark;
     }
-    ASSERT_TRUE(reader->reconstruct_over(h.volume, h.table, h.gov).ok());
+    ASSERT_TRUE(reader->reconstruct_over(h.volume, h.content).ok());
     Volume want = linear[(*frame)->step];
     for (uint64_t b = 0; b < same.size(); ++b) {
       EXPECT_EQ(corner(h.volume, b), same[b] ? kMark : corner(want, b)) << "block " << b;
       skipped += same[b];
+      if ((*frame)->step % 4 == 0) skipped_at_gov_starts += same[b];
       corner(h.volume, b) = corner(want, b);
     }
     EXPECT_TRUE(h.volume == linear[(*frame)->step]) << "step " << (*frame)->step;
-    h.table.assign((*frame)->table.begin(), (*frame)->table.end());
-    h.gov = (*frame)->gov;
+    h.content.assign((*frame)->content.begin(), (*frame)->content.end());
   };
   for (uint32_t t = 0; t < steps.size(); ++t) decode_into(held[t % 2]);
   EXPECT_GT(skipped, 0u);
+  EXPECT_GT(skipped_at_gov_starts, 0u);
   // Back to a step of the first GOV: both volumes now hold steps of the last one.
   ASSERT_TRUE(reader->seek(1).ok());
   decode_into(held[0]);
@@ -285,12 +288,69 @@ TEST(Mvd, given_a_volume_holding_an_earlier_step_expect_reconstruct_over_to_equa
   ASSERT_TRUE(reader->seek(2).ok());
   ASSERT_TRUE(reader->next().ok());
   Volume v = steps[0];
-  const std::vector<uint32_t> short_table(3, 0);
-  ASSERT_TRUE(reader->reconstruct_over(v, short_table, 0).ok());
+  const std::vector<uint64_t> short_table(3, 0);
+  ASSERT_TRUE(reader->reconstruct_over(v, short_table).ok());
   EXPECT_TRUE(v == linear[2]);
   Volume other(Dims{4, 4, 4}, VoxelType::kU16);
-  ASSERT_TRUE(reader->reconstruct_over(other, held[0].table, 0).ok());
+  ASSERT_TRUE(reader->reconstruct_over(other, held[0].content).ok());
   EXPECT_TRUE(other == linear[2]);
+}
+
+// Reading on into a GOV, the KeyBlocks of its first step that repeat the last step's (a coherent
+// series, where the encoder codes the same voxels to the same bytes) are carried over, not
+// decoded: the voxels are those of a reader that seeks to that step, the changed flags and
+// content ids hold what they say, and a reader that seeks there carries nothing.
+TEST(Mvd, given_a_gov_start_read_on_to_expect_repeated_keyblocks_carried_over) {
+  const auto steps = phantom_steps(v4d::PhantomKind::kVessels, VoxelType::kU16, {32, 32, 16}, 12, 0.0);
+  auto seq = as_sequence(steps);
+  auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kMaxAbs, 20, {8, 8, 8}, 4));
+  ASSERT_TRUE(bytes.ok());
+  auto reader = open_bytes(*bytes);
+  auto seeking = open_bytes(*bytes);
+  // Every location's voxels under each content id met so far.
+  std::map<uint64_t, Volume> voxels_of;
+  const auto block_of = [&](const Volume& v, uint64_t b) {
+    const Dims o = reader->block_origin(b), e = reader->block_shape(b);
+    Volume out(e, VoxelType::kU16);
+    for (uint32_t z = 0; z < e.z; ++z)
+      for (uint32_t y = 0; y < e.y; ++y)
+        for (uint32_t x = 0; x < e.x; ++x) out.voxels<uint16_t>()[out.index(x, y, z)] = v.voxels<uint16_t>()[v.index(o.x + x, o.y + y, o.z + z)];
+    return out;
+  };
+  Volume previous, v, w;
+  uint32_t carried = 0, kept_at_gov_starts = 0;
+  for (uint32_t t = 0; t < steps.size(); ++t) {
+    auto frame = reader->next();
+    ASSERT_TRUE(frame.ok());
+    ASSERT_TRUE(reader->reconstruct(v).ok());
+    const bool gov_start = t % 4 == 0;
+    if (gov_start) {
+      carried += (*frame)->carried;
+      EXPECT_LE((*frame)->carried, (*frame)->new_voxels + (*frame)->new_homogeneous);
+      ASSERT_TRUE(seeking->seek(t).ok());
+      auto fresh = seeking->next();
+      ASSERT_TRUE(fresh.ok());
+      EXPECT_EQ((*fresh)->carried, 0u) << "step " << t;
+      ASSERT_TRUE(seeking->reconstruct(w).ok());
+      EXPECT_TRUE(v == w) << "step " << t;
+      EXPECT_TRUE(std::equal((*frame)->table.begin(), (*frame)->table.end(), (*fresh)->table.begin(), (*fresh)->table.end()));
+    }
+    for (uint64_t b = 0; b < reader->block_count(); ++b) {
+      const uint64_t id = (*frame)->content[b];
+      EXPECT_EQ(id == kEmptyContent, (*frame)->table[b] == kEmptyBlock);
+      if (id == kEmptyContent) continue;
+      const Volume here = block_of(v, b);
+      const auto [at, fresh_id] = voxels_of.try_emplace(id, here);
+      EXPECT_TRUE(fresh_id || at->second == here) << "step " << t << " block " << b << ": content id " << id << " names other voxels";
+      if (t > 0 && !(*frame)->changed[b]) {
+        EXPECT_TRUE(block_of(previous, b) == here) << "step " << t << " block " << b << " flagged unchanged";
+        kept_at_gov_starts += gov_start;
+      }
+    }
+    previous = v;
+  }
+  EXPECT_GT(carried, 0u);
+  EXPECT_GT(kept_at_gov_starts, 0u);
 }
 
 TEST(Mvd, given_block_api_expect_changed_flags_and_keyblock_views_consistent) {

@@ -33,6 +33,7 @@
 namespace mvd {
 
 inline constexpr uint32_t kEmptyBlock = 0xFFFFFFFF;  // table entry of an all-zero block
+inline constexpr uint64_t kEmptyContent = UINT64_MAX;  // StepFrame::content of an empty location
 
 struct ReaderOptions {
   // Largest volume the reader will reconstruct, in bytes (0 = a quarter of physical memory).
@@ -82,12 +83,21 @@ struct StepFrame {
   uint32_t gov = 0;  // index into FileInfo::govs; KeyBlock indices are per GOV
   // Per block location (x fastest over the block grid): a KeyBlock index, or kEmptyBlock.
   std::span<const uint32_t> table;
-  // Per location: 1 if its content may differ from the previous step returned (a different
-  // KeyBlock, a new GOV, or no previous step), 0 if it is certainly the same.
+  // Per location: which voxels it holds, as an id that is the same wherever the voxels are, in
+  // every step that any reader of this file returns: the GOV (its first step, high 32 bits) and
+  // index of the KeyBlock whose payload was decoded for them. Within a GOV, that is the KeyBlock
+  // itself. A KeyBlock of a GOV's first step that repeats the KeyBlock its location held the step
+  // before (the same kind, shape and value, or coding and payload bytes) is not decoded again
+  // when the reader reads on from that step: it takes that KeyBlock's voxels and id (`carried`).
+  // Different ids may still hold the same voxels. kEmptyContent where the location is empty.
+  std::span<const uint64_t> content;
+  // Per location: 1 if its content may differ from the previous step returned (another content
+  // id, or no previous step), 0 if it is certainly the same.
   std::span<const uint8_t> changed;
   uint64_t record_size = 0;        // bytes of this step's record in the file
   uint32_t new_homogeneous = 0;    // KeyBlocks first used at this step, by kind
   uint32_t new_voxels = 0;
+  uint32_t carried = 0;            // of those, how many carried the GOV before's voxels over
 };
 
 class Reader {
@@ -113,13 +123,13 @@ class Reader {
   v4d::Result<KeyBlockView> keyblock(uint32_t index) const;
   // The dense volume of the step last returned by next().
   v4d::Status reconstruct(v4d::Volume& out) const;
-  // The same, where `out` already holds the volume of an earlier step of this step's GOV whose
-  // table was `held` (that step's StepFrame::table, copied): only the locations whose KeyBlock
-  // differs are written, and the result is byte for byte reconstruct()'s. A streaming renderer
-  // that keeps two volumes (decoding one while it renders the other) rewrites a few blocks per
-  // step instead of the whole volume. Where `out` is not of this file's dims and type, `held` is
-  // not one entry per location, or held_gov is not this step's GOV, it is reconstruct().
-  v4d::Status reconstruct_over(v4d::Volume& out, std::span<const uint32_t> held, uint32_t held_gov) const;
+  // The same, where `out` already holds the volume of an earlier step of this file whose content
+  // was `held` (that step's StepFrame::content, copied; from this reader or another of the same
+  // file): only the locations whose content differs are written, and the result is byte for byte
+  // reconstruct()'s. A streaming renderer that keeps two volumes (decoding one while it renders
+  // the other) rewrites a few blocks per step instead of the whole volume. Where `out` is not of
+  // this file's dims and type, or `held` is not one entry per location, it is reconstruct().
+  v4d::Status reconstruct_over(v4d::Volume& out, std::span<const uint64_t> held) const;
 
   size_t live_keyblocks() const;  // KeyBlocks held now
   uint64_t live_bytes() const;    // bytes of their voxels
