@@ -26,10 +26,10 @@ struct LiveKeyBlock {
   v4d::Dims shape;
   double value = 0;
   v4d::ByteBuffer voxels;
-  // kVoxels: how they were coded, kept so that the next GOV's KeyBlocks can be recognized as
-  // this one (carry_from).
+  // kVoxels: how they were coded and where in the file, so that the next GOV's KeyBlocks can be
+  // recognized as this one (carry_from).
   v4d::BlockCoding coding = v4d::BlockCoding::kRaw;
-  v4d::ByteBuffer payload;
+  uint64_t payload_offset = 0, payload_size = 0;
   uint64_t content = kEmptyContent;  // StepFrame::content
   uint32_t first_use = 0;
   uint32_t last_volume_number = 0;
@@ -69,6 +69,7 @@ struct Reader::State {
     std::vector<uint32_t> taken_by;  // per KeyBlock: the new one its voxels moved to, or kNoKeyBlock
   } before;
   std::vector<uint64_t> first_location;  // per new KeyBlock of the record being read
+  v4d::ByteBuffer old_payload;            // carry_from's
   StepFrame frame;
   // Buffers of released KeyBlocks, handed to new ones: streaming then neither churns the
   // allocator nor gives pages back to the kernel only to fault them in again. Together with the
@@ -224,7 +225,6 @@ Status Reader::State::read_step_record(uint32_t live_from) {
     if (k.live && k.last_volume_number < s.step) {
       k.live = false;
       recycle(k.voxels);
-      k.payload = v4d::ByteBuffer();
     }
   }
 
@@ -295,9 +295,9 @@ Status Reader::State::read_step_record(uint32_t live_from) {
                               v4d::max_decoded_bytes(h.coding, h.payload_size, info.volume.type),
                           ErrorCode::kCorrupt, "KeyBlock payload too small for its shape",
                           static_cast<int64_t>(record_at + 16), "payload_size");
-      auto bytes = r.bytes(static_cast<size_t>(h.payload_size), "payload");
       kb.coding = h.coding;
-      kb.payload.assign(bytes.begin(), bytes.end());
+      kb.payload_offset = r.offset(), kb.payload_size = h.payload_size;
+      auto bytes = r.bytes(static_cast<size_t>(h.payload_size), "payload");
       kb.content = content_id(g.first_step, k);
       if (carry_from(first_location[k - first_new], k, h, bytes)) {
         ++carried;
@@ -364,7 +364,11 @@ bool Reader::State::carry_from(uint64_t location, uint32_t k, const format::KeyB
   if (kb.kind == KeyBlockKind::kHomogeneous) {
     if (std::memcmp(&old.value, &kb.value, sizeof kb.value) != 0) return false;
   } else {
-    if (old.coding != h.coding || !std::equal(payload.begin(), payload.end(), old.payload.begin(), old.payload.end())) {
+    // The old payload is read again from the file: only at a GOV start, and only where the
+    // coding and size already agree, where keeping every KeyBlock's bytes would copy them all.
+    if (old.coding != h.coding || old.payload_size != payload.size()) return false;
+    old_payload.resize(payload.size());
+    if (!source->read(old.payload_offset, old_payload).ok() || !std::equal(payload.begin(), payload.end(), old_payload.begin())) {
       return false;
     }
     if (uint32_t taker = before.taken_by[e]; taker != kNoKeyBlock) {
