@@ -474,9 +474,12 @@ v4d::Result<std::pair<format::TableCoding, std::vector<uint8_t>>> encode_table(
 }
 
 // The automatic quantizer share: sample the L∞ distance between blocks at the same location in
-// successive steps. If the median is beyond what clustering with half the budget could accept
-// (2·limit, see Clusterer::place), blocks will not share KeyBlocks and the whole bound is better
-// spent on quantization.
+// successive steps that differ. If the median is beyond what clustering with half the budget
+// could accept (2·limit, see Clusterer::place), blocks will not share KeyBlocks and the whole
+// bound is better spent on quantization. Blocks that stay the same count for neither: they share
+// one KeyBlock at any share (exact duplicates always do). Counted in, they made the median 0 on a
+// series whose changes are all far apart but that keeps most blocks as they were (the 32-step
+// vessels without noise at 1 %: 298:1 with half the bound for clustering, 393:1 with none).
 template <class T>
 double automatic_quantizer_share(const GovBlocks& gov, double bound) {
   const uint64_t nb = gov.grid().block_count();
@@ -491,12 +494,8 @@ double automatic_quantizer_share(const GovBlocks& gov, double bound) {
     const uint64_t b = k % nb;
     auto a = gov.template voxels<T>(t, b), p = gov.template voxels<T>(t - 1, b);
     double d = 0;
-    bool empty = true;
-    for (size_t i = 0; i < a.size(); ++i) {
-      d = std::max(d, std::fabs(static_cast<double>(a[i]) - static_cast<double>(p[i])));
-      empty = empty && a[i] == T{0} && p[i] == T{0};
-    }
-    if (!empty) distances.push_back(d);
+    for (size_t i = 0; i < a.size(); ++i) d = std::max(d, std::fabs(static_cast<double>(a[i]) - static_cast<double>(p[i])));
+    if (d > 0) distances.push_back(d);  // empty blocks, and others that stay the same, share anyway
   }
   if (distances.empty()) return 0.5;
   std::nth_element(distances.begin(), distances.begin() + distances.size() / 2, distances.end());

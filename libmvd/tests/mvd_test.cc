@@ -531,5 +531,24 @@ TEST(Mvd, given_noise_dominated_data_expect_automatic_share_to_spend_the_bound_o
   EXPECT_GT(auto_stats.max_abs_error, 20.0) << "the whole bound went to quantization";
 }
 
+TEST(Mvd, given_coherent_data_whose_changes_lie_far_apart_expect_automatic_share_to_spend_the_bound_on_quantization) {
+  // Without noise most blocks stay as they were, and those share KeyBlocks at any share; the
+  // blocks that change do so by far more than clustering could absorb. The automatic share must
+  // judge by the changing blocks alone, and do at least as well as half and half.
+  const auto steps = phantom_steps(v4d::PhantomKind::kVessels, VoxelType::kU16, {128, 128, 64}, 6, 0.0);
+  auto seq = as_sequence(steps);
+  auto fixed = options_for(ErrorMode::kMaxAbs, 40, {32, 32, 16}, 6);
+  fixed.quantizer_share = 0.5;
+  auto automatic = fixed;
+  automatic.quantizer_share = -1;
+  EncodeStats fixed_stats, auto_stats;
+  auto a = encode_to_memory(*seq, fixed, &fixed_stats);
+  auto b = encode_to_memory(*seq, automatic, &auto_stats);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_LE(b->size(), a->size());
+  EXPECT_LE(auto_stats.max_abs_error, 40.0);
+  EXPECT_GT(auto_stats.max_abs_error, 20.0) << "the whole bound went to quantization";
+}
+
 }  // namespace
 }  // namespace mvd

@@ -50,7 +50,7 @@ constexpr Command kCommands[] = {
      "  MVD:\n"
      "  --block X,Y,Z      block size in voxels (default 32,32,16)\n"
      "  --quantizer-share  --max-error: share of E for quantizing KeyBlocks, 0..1 (default:\n"
-     "                     chosen per GOV from how far apart successive steps' blocks lie)\n"
+     "                     chosen per GOV from how much the blocks that change do)\n"
      "  --payload          KeyBlock entropy coder: zstd (default; MVD 1.1, or 1.2 when lossy on\n"
      "                     integer voxels) or deflate (readable by MVD 1.0 decoders; 3-6x slower\n"
      "                     to decode)\n"

@@ -36,9 +36,10 @@ struct EncoderOptions {
   // Steps per group of volumes, ≥ 1: the seek granularity and the encoder's memory (default 8).
   uint32_t gov_length = 8;
   // kMaxAbs: the share of the bound given to quantizing KeyBlock voxels, 0..1; the rest bounds the
-  // clustering. < 0 (default) = chosen per GOV: 0.5 when blocks at the same location in
-  // successive steps typically lie within reach of the clustering, else 1 (noise-dominated data,
-  // where only quantization pays).
+  // clustering. < 0 (default) = chosen per GOV: 0.5 when the blocks that differ from the block at
+  // their location the step before typically lie within reach of the clustering, else 1
+  // (noise-dominated data, or changes far larger than the bound, where only quantization pays;
+  // blocks that stay the same share one KeyBlock either way).
   double quantizer_share = -1;
   // Entropy stage of KeyBlock payloads (default zstd level 3: as small as zlib -6 on the
   // phantoms, 3× faster to decode, 5× faster to encode). Deflate writes codings 1 and 2, which
