@@ -232,14 +232,19 @@ TEST(Mvd, given_random_seeks_expect_the_same_steps_as_a_linear_decode) {
   EXPECT_EQ(reader->seek(11).code(), ErrorCode::kNotFound);
 }
 
+// Noise-free steps at max-abs 20 in 8³ blocks and GOVs of 4: most blocks repeat from step to step.
+v4d::Result<std::vector<uint8_t>> coherent_file(const std::vector<Volume>& steps) {
+  auto seq = as_sequence(steps);
+  return encode_to_memory(*seq, options_for(ErrorMode::kMaxAbs, 20, {8, 8, 8}, 4));
+}
+
 // Two volumes decoded into in turn, each holding the step before last, as a streaming renderer
 // keeps them: rewriting only the blocks whose content differs gives reconstruct()'s bytes, within
 // a GOV and across GOV boundaries (where the KeyBlocks carried over keep their content), also
 // after a seek back.
 TEST(Mvd, given_a_volume_holding_an_earlier_step_expect_reconstruct_over_to_equal_reconstruct) {
   const auto steps = phantom_steps(v4d::PhantomKind::kVessels, VoxelType::kU16, {32, 32, 16}, 11, 0.0);
-  auto seq = as_sequence(steps);
-  auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kMaxAbs, 20, {8, 8, 8}, 4));
+  auto bytes = coherent_file(steps);
   ASSERT_TRUE(bytes.ok());
   auto reader = open_bytes(*bytes);
   auto linear = decode_all(*open_bytes(*bytes));
@@ -302,8 +307,7 @@ TEST(Mvd, given_a_volume_holding_an_earlier_step_expect_reconstruct_over_to_equa
 // content ids hold what they say, and a reader that seeks there carries nothing.
 TEST(Mvd, given_a_gov_start_read_on_to_expect_repeated_keyblocks_carried_over) {
   const auto steps = phantom_steps(v4d::PhantomKind::kVessels, VoxelType::kU16, {32, 32, 16}, 12, 0.0);
-  auto seq = as_sequence(steps);
-  auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kMaxAbs, 20, {8, 8, 8}, 4));
+  auto bytes = coherent_file(steps);
   ASSERT_TRUE(bytes.ok());
   auto reader = open_bytes(*bytes);
   auto seeking = open_bytes(*bytes);
@@ -513,12 +517,12 @@ TEST(MvdHostile, given_sealed_but_invalid_header_fields_expect_the_field_named) 
 namespace mvd {
 namespace {
 
-TEST(Mvd, given_noise_dominated_data_expect_automatic_share_to_spend_the_bound_on_quantization) {
-  // Scanner noise keeps successive blocks far apart: clustering cannot share, so the automatic
-  // share must do at least as well as the fixed half-and-half split, within the same bound.
-  const auto steps = phantom_steps(v4d::PhantomKind::kHeart, VoxelType::kU16, {48, 48, 24}, 6);
+// `steps` encoded at max-abs 40 with half the bound for quantization and with the automatic share:
+// the automatic file must be no larger (smaller where `strictly`), and spend the whole bound on
+// quantization.
+void expect_automatic_share_to_spend_the_bound_on_quantization(const std::vector<Volume>& steps, Dims block, bool strictly) {
   auto seq = as_sequence(steps);
-  auto fixed = options_for(ErrorMode::kMaxAbs, 40, {16, 16, 8}, 6);
+  auto fixed = options_for(ErrorMode::kMaxAbs, 40, block, 6);
   fixed.quantizer_share = 0.5;
   auto automatic = fixed;
   automatic.quantizer_share = -1;
@@ -526,28 +530,28 @@ TEST(Mvd, given_noise_dominated_data_expect_automatic_share_to_spend_the_bound_o
   auto a = encode_to_memory(*seq, fixed, &fixed_stats);
   auto b = encode_to_memory(*seq, automatic, &auto_stats);
   ASSERT_TRUE(a.ok() && b.ok());
-  EXPECT_LT(b->size(), a->size());
+  if (strictly) {
+    EXPECT_LT(b->size(), a->size());
+  } else {
+    EXPECT_LE(b->size(), a->size());
+  }
   EXPECT_LE(auto_stats.max_abs_error, 40.0);
   EXPECT_GT(auto_stats.max_abs_error, 20.0) << "the whole bound went to quantization";
+}
+
+TEST(Mvd, given_noise_dominated_data_expect_automatic_share_to_spend_the_bound_on_quantization) {
+  // Scanner noise keeps successive blocks far apart: clustering cannot share, so the automatic
+  // share must do at least as well as the fixed half-and-half split, within the same bound.
+  expect_automatic_share_to_spend_the_bound_on_quantization(phantom_steps(v4d::PhantomKind::kHeart, VoxelType::kU16, {48, 48, 24}, 6),
+                                                            {16, 16, 8}, true);
 }
 
 TEST(Mvd, given_coherent_data_whose_changes_lie_far_apart_expect_automatic_share_to_spend_the_bound_on_quantization) {
   // Without noise most blocks stay as they were, and those share KeyBlocks at any share; the
   // blocks that change do so by far more than clustering could absorb. The automatic share must
-  // judge by the changing blocks alone, and do at least as well as half and half.
-  const auto steps = phantom_steps(v4d::PhantomKind::kVessels, VoxelType::kU16, {128, 128, 64}, 6, 0.0);
-  auto seq = as_sequence(steps);
-  auto fixed = options_for(ErrorMode::kMaxAbs, 40, {32, 32, 16}, 6);
-  fixed.quantizer_share = 0.5;
-  auto automatic = fixed;
-  automatic.quantizer_share = -1;
-  EncodeStats fixed_stats, auto_stats;
-  auto a = encode_to_memory(*seq, fixed, &fixed_stats);
-  auto b = encode_to_memory(*seq, automatic, &auto_stats);
-  ASSERT_TRUE(a.ok() && b.ok());
-  EXPECT_LE(b->size(), a->size());
-  EXPECT_LE(auto_stats.max_abs_error, 40.0);
-  EXPECT_GT(auto_stats.max_abs_error, 20.0) << "the whole bound went to quantization";
+  // judge by the changing blocks alone.
+  expect_automatic_share_to_spend_the_bound_on_quantization(
+      phantom_steps(v4d::PhantomKind::kVessels, VoxelType::kU16, {128, 128, 64}, 6, 0.0), {32, 32, 16}, false);
 }
 
 }  // namespace
