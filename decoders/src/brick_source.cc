@@ -162,6 +162,10 @@ bool reads_on_cheaply(const mvd::StepFrame& f) {
   return 2 * changed <= held;
 }
 bool reads_on_cheaply(const dllo::StepFrame&) { return false; }
+// Whether a format's reader can read on into a GOV cheaply at all: what PrefetchingReader assumes
+// until a step it reads on to says (DLLO looks ahead from the first step, as it always did).
+constexpr bool may_read_on_cheaply(const mvd::StepFrame*) { return true; }
+constexpr bool may_read_on_cheaply(const dllo::StepFrame*) { return false; }
 
 // A format reader's next() and seek(), with the first step of each group of volumes (an MVD
 // GOV's first step, a DLLO key frame: several ordinary steps' worth of decoding) decoded ahead of
@@ -269,9 +273,9 @@ class PrefetchingReader {
   std::optional<v4d::Result<const StepFrame*>> prefetched_;  // the reader's decode of it
   bool swapped_ = false;
   bool read_on_ = false;  // reader_ returned the step before next_step_, and nothing came between
-  // What the last step that reader_ read on to says of the next GOV start (none yet: cheap, until
-  // the second step read says otherwise).
-  bool cheap_gov_starts_ = true;
+  // What the last step that reader_ read on to says of the next GOV start (none yet: what the
+  // format may do, until the second step read says).
+  bool cheap_gov_starts_ = may_read_on_cheaply(static_cast<const StepFrame*>(nullptr));
   // The look-ahead: its thread, the step it decodes on the spare and, once joined, its result.
   std::optional<std::thread> lookahead_;
   uint32_t lookahead_step_ = UINT32_MAX;
