@@ -151,8 +151,9 @@ void for_each_cell_meeting(const VoxelBox& box, v4d::Dims edge, F&& f) {
 
 // Whether a reader that reads on from a step like `f` into the next GOV is likely to decode that
 // GOV's first step at about the cost of `f`: MVD carries over the KeyBlocks that repeat across
-// the boundary (mvd::StepFrame::content), which on a series where a step changes at most half of
-// its locations are most of them. A DLLO key frame is a whole octree, decoded whole.
+// the boundary (mvd::StepFrame::content), DLLO a key frame's leaves that repeat the tree's
+// (dllo::StepFrame::compared), which on a series where a step changes at most half of its
+// blocks or leaves are most of them.
 bool reads_on_cheaply(const mvd::StepFrame& f) {
   size_t changed = 0, held = 0;
   for (size_t i = 0; i < f.changed.size(); ++i) {
@@ -161,11 +162,10 @@ bool reads_on_cheaply(const mvd::StepFrame& f) {
   }
   return 2 * changed <= held;
 }
-bool reads_on_cheaply(const dllo::StepFrame&) { return false; }
-// Whether a format's reader can read on into a GOV cheaply at all: what PrefetchingReader assumes
-// until a step it reads on to says (DLLO looks ahead from the first step, as it always did).
-constexpr bool may_read_on_cheaply(const mvd::StepFrame*) { return true; }
-constexpr bool may_read_on_cheaply(const dllo::StepFrame*) { return false; }
+bool reads_on_cheaply(const dllo::StepFrame& f) {
+  const bool compared = f.kind == dllo::StepKind::kDelta || f.compared;  // else every leaf is listed
+  return compared && 2 * f.changed.size() <= f.leaves;
+}
 
 // A format reader's next() and seek(), with the first step of each group of volumes (an MVD
 // GOV's first step, a DLLO key frame: several ordinary steps' worth of decoding) decoded ahead of
@@ -273,9 +273,9 @@ class PrefetchingReader {
   std::optional<v4d::Result<const StepFrame*>> prefetched_;  // the reader's decode of it
   bool swapped_ = false;
   bool read_on_ = false;  // reader_ returned the step before next_step_, and nothing came between
-  // What the last step that reader_ read on to says of the next GOV start (none yet: what the
-  // format may do, until the second step read says).
-  bool cheap_gov_starts_ = may_read_on_cheaply(static_cast<const StepFrame*>(nullptr));
+  // What the last step that reader_ read on to says of the next GOV start (none yet: cheap, until
+  // the second step read says otherwise).
+  bool cheap_gov_starts_ = true;
   // The look-ahead: its thread, the step it decodes on the spare and, once joined, its result.
   std::optional<std::thread> lookahead_;
   uint32_t lookahead_step_ = UINT32_MAX;
@@ -457,7 +457,8 @@ class DlloSource final : public SourceBase {
     // it is what comparing their voxels found (its frame's changed regions): the nodes of the
     // deepest level that meet those regions are rewritten, with this delta's octants: on the
     // 32-step vessels 32–262 nodes and 0.16 ms, where painting the whole volume takes 1.5–1.9 ms.
-    const bool delta = step->kind == dllo::StepKind::kDelta;
+    // A key frame read on to lists only where it differs from the step before, as a dLLO does.
+    const bool delta = step->kind == dllo::StepKind::kDelta || step->compared;
     bool over = false;
     if (delta && held_ == &volume) {
       if (previous_delta_) {
@@ -480,8 +481,8 @@ class DlloSource final : public SourceBase {
     frame.step = step->step;
     frame.background = reader_->info().background;
     const dllo::Forest& forest = reader_->forest();
-    // A key frame or dense step replaces the whole tree: compare voxels instead.
-    tracked = step->kind == dllo::StepKind::kDelta;
+    // A key frame (not read on to) or dense step replaces the whole tree: compare voxels instead.
+    tracked = delta;
     // Leaves named in this delta changed; all others kept their voxels.
     std::vector<uint64_t> changed_orders;
     if (tracked) {

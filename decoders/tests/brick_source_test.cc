@@ -246,10 +246,11 @@ TEST(BrickSource, LookaheadLeavesEveryFrameAsItWas) {
   }
 }
 
-// On a coherent series the MVD source reads on into each GOV, whose repeated KeyBlocks it need not
-// decode (mvd::StepFrame::carried), rather than take the look-ahead's decode of it from scratch:
-// so the GOV starts flag as unchanged the bricks whose voxels stayed, with a spare reader or not.
-TEST(BrickSource, MvdSourceReadsOnIntoTheGovsOfACoherentSeries) {
+// On a coherent series a source reads on into each GOV, whose repeated KeyBlocks or leaves its
+// reader need not decode (mvd::StepFrame::carried, dllo::StepFrame::carried), rather than take
+// the look-ahead's decode of it from scratch: so the GOV starts flag as unchanged the bricks
+// whose voxels stayed, with a spare reader or not.
+TEST(BrickSource, SourcesReadOnIntoTheGovsOfACoherentSeries) {
   v4d::PhantomOptions p;
   p.dims = {64, 64, 32};
   p.steps = 12;
@@ -261,19 +262,22 @@ TEST(BrickSource, MvdSourceReadsOnIntoTheGovsOfACoherentSeries) {
   o.mode = mvd::ErrorMode::kMaxAbs;
   o.error_bound = 40;
   o.block = {8, 8, 8};
-  auto bytes = mvd::encode_to_memory(**input, o);
-  ASSERT_TRUE(bytes.ok());
-  for (const bool lookahead : {false, true}) {
-    auto source = mvd_source_over(*bytes, lookahead);
-    ASSERT_TRUE(source);
-    for (uint32_t t = 0; t < 12; ++t) {
-      auto frame = source->next();
-      ASSERT_TRUE(frame.ok());
-      source->prefetch();
-      if (t == 0 || t % 4 != 0) continue;
-      const auto& bricks = (*frame)->bricks;
-      EXPECT_TRUE(std::any_of(bricks.begin(), bricks.end(), [](const Brick& b) { return !b.changed; }))
-          << "step " << t << (lookahead ? " with" : " without") << " a look-ahead";
+  auto mvd_file = mvd::encode_to_memory(**input, o);
+  ASSERT_TRUE(mvd_file.ok());
+  const std::vector<uint8_t> dllo_file = dllo_bytes_of(**input, 4);
+  for (int format = 0; format < 2; ++format) {
+    for (const bool lookahead : {false, true}) {
+      auto source = format == 0 ? mvd_source_over(*mvd_file, lookahead) : dllo_source_over(dllo_file, lookahead);
+      ASSERT_TRUE(source);
+      for (uint32_t t = 0; t < 12; ++t) {
+        auto frame = source->next();
+        ASSERT_TRUE(frame.ok());
+        source->prefetch();
+        if (t == 0 || t % 4 != 0) continue;
+        const auto& bricks = (*frame)->bricks;
+        EXPECT_TRUE(std::any_of(bricks.begin(), bricks.end(), [](const Brick& b) { return !b.changed; }))
+            << source->format() << " step " << t << (lookahead ? " with" : " without") << " a look-ahead";
+      }
     }
   }
 }

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <map>
 #include <optional>
 #include <string>
 #include <type_traits>
@@ -65,6 +67,19 @@ struct Reader::State {
   bool at_gov_start = false;   // the next record is the GOV's first
   bool have_step = false;
   StepFrame frame;
+  // next() reads on into a GOV from the step before, which the tree holds: its key frame may
+  // carry over the tree's leaves that it repeats (carry_over).
+  bool reads_on = false;
+  // Where each voxel leaf of the tree was decoded from, by Forest::order (entries of leaves since
+  // removed may linger: a voxel leaf's entry is written with it).
+  struct Payload {
+    v4d::BlockCoding coding;
+    uint64_t offset, size;
+  };
+  std::map<uint64_t, Payload> payloads;
+  std::vector<uint8_t> old_payload;  // carry_over's
+  void carry_over(const std::vector<format::OctantRecord>& records, std::vector<Leaf>& leaves, std::vector<uint8_t>& carried,
+                  std::vector<OctantKey>& dropped);
 
   v4d::gov::Layout layout() const {
     return {info.header_size, info.file_size, info.step_count, info.gov_length, format::kStepRecordHeaderSize};
@@ -136,6 +151,7 @@ Status Reader::State::read_step() {
     std::vector<Leaf> leaves = dense_llo(volume, *forest);
     for (Leaf& l : leaves) frame.changed.push_back(l.key);
     v4d::default_thread_pool().parallel_for(leaves.size(), [&](size_t i) { fill_statistics(leaves[i], type); });
+    payloads.clear();
     V4D_RETURN_IF_ERROR(tree->reset(std::move(leaves)));
   } else {
     v4d::ByteReader r(body, body_at);
@@ -150,11 +166,15 @@ Status Reader::State::read_step() {
                         static_cast<int64_t>(r.offset()), "record_count");
     std::vector<Leaf> leaves(records.size());
     std::vector<Status> decoded(records.size());
+    std::vector<uint8_t> carried(records.size(), 0);
+    std::vector<OctantKey> dropped;
+    const bool compare = s.kind == StepKind::kKeyFrame && reads_on;
+    if (compare) carry_over(records, leaves, carried, dropped);
     // A key frame replaces the whole tree: its leaves take the memory of the tree's (if this step
     // fails, the tree is no step of the file either way: next() starts over at a key frame).
     if (s.kind == StepKind::kKeyFrame) tree->clear();
     for (size_t i = 0; i < records.size(); ++i) {
-      if (records[i].kind == format::RecordKind::kVoxels) {
+      if (records[i].kind == format::RecordKind::kVoxels && !carried[i]) {
         leaves[i].voxels = tree->take_buffer(forest->box(records[i].key).voxel_count() * vs);
       }
     }
@@ -169,13 +189,25 @@ Status Reader::State::read_step() {
         leaf.variance = rec.variance;
       } else if (rec.kind == format::RecordKind::kVoxels) {
         leaf.kind = LeafKind::kVoxels;  // leaf.voxels is sized (take_buffer above), and written whole here
+        if (carried[i]) return;         // or carried over with its statistics
         decoded[i] = v4d::decode_block(rec.coding, type, forest->box(rec.key).extent, rec.payload, leaf.voxels,
                                        rec.payload_offset);
         if (decoded[i].ok()) fill_statistics(leaf, type);
       }
     });
     for (const Status& st : decoded) V4D_RETURN_IF_ERROR(st);
-    for (const format::OctantRecord& rec : records) frame.changed.push_back(rec.key);
+    for (size_t i = 0; i < records.size(); ++i) {
+      if (!carried[i]) frame.changed.push_back(records[i].key);
+      frame.carried += carried[i];
+    }
+    frame.changed.insert(frame.changed.end(), dropped.begin(), dropped.end());
+    frame.compared = compare;
+    if (s.kind == StepKind::kKeyFrame) payloads.clear();
+    for (const format::OctantRecord& rec : records) {
+      if (rec.kind == format::RecordKind::kVoxels) {
+        payloads[forest->order(rec.key)] = {rec.coding, rec.payload_offset, rec.payload.size()};
+      }
+    }
     if (s.kind == StepKind::kKeyFrame) {
       V4D_RETURN_ERROR_IF(std::any_of(records.begin(), records.end(),
                                       [](const auto& rec) { return rec.kind == format::RecordKind::kPseudoEmpty; }),
@@ -202,7 +234,51 @@ Status Reader::State::read_step() {
   next_step = s.step + 1;
   at_gov_start = false;
   have_step = true;
+  frame.leaves = tree->leaves().size();
   return v4d::ok_status();
+}
+
+// Before a key frame read on to replaces the tree: marks (`carried`) its records that repeat the
+// tree's leaf at the same key, of the same kind and value, or of the same coding and payload bytes
+// (which decode to the same voxels), and gives those of voxels that leaf's voxels and statistics;
+// lists the octants of the tree's leaves whose key no record has (`dropped`). The old payload is
+// read again from the file, only where coding and size agree. On a coherent series most leaves
+// of a key frame repeat the step before's, and reading on into a GOV then costs what a dLLO does.
+void Reader::State::carry_over(const std::vector<format::OctantRecord>& records, std::vector<Leaf>& leaves,
+                               std::vector<uint8_t>& carried, std::vector<OctantKey>& dropped) {
+  const std::map<uint64_t, Leaf>& old = tree->leaves();
+  std::vector<std::pair<uint64_t, size_t>> named(records.size());
+  for (size_t i = 0; i < records.size(); ++i) named[i] = {forest->order(records[i].key), i};
+  std::sort(named.begin(), named.end());
+  for (const auto& [order, leaf] : old) {
+    auto it = std::lower_bound(named.begin(), named.end(), std::pair<uint64_t, size_t>{order, 0});
+    bool kept = false;
+    for (; it != named.end() && it->first == order && !kept; ++it) kept = records[it->second].key == leaf.key;
+    if (!kept) dropped.push_back(leaf.key);
+  }
+  const size_t vs = v4d::voxel_size(info.volume.type);
+  for (const auto& [order, i] : named) {
+    const format::OctantRecord& rec = records[i];
+    auto it = old.find(order);
+    if (it == old.end() || !(it->second.key == rec.key)) continue;
+    const Leaf& was = it->second;
+    if (rec.kind == format::RecordKind::kHomogeneous) {
+      carried[i] = was.kind == LeafKind::kHomogeneous && std::memcmp(&was.value, &rec.value, sizeof rec.value) == 0;
+      continue;
+    }
+    if (rec.kind != format::RecordKind::kVoxels || was.kind != LeafKind::kVoxels) continue;
+    auto from = payloads.find(order);
+    if (from == payloads.end() || from->second.coding != rec.coding || from->second.size != rec.payload.size()) continue;
+    old_payload.resize(rec.payload.size());
+    if (!source->read(from->second.offset, old_payload).ok() ||
+        !std::equal(rec.payload.begin(), rec.payload.end(), old_payload.begin())) {
+      continue;
+    }
+    if (was.voxels.size() != forest->box(rec.key).voxel_count() * vs) continue;  // a repeated record took them
+    leaves[i].mean = was.mean, leaves[i].variance = was.variance;
+    leaves[i].voxels = tree->take_voxels(rec.key);
+    carried[i] = 1;
+  }
 }
 
 Reader::Reader(std::unique_ptr<State> state) : state_(std::move(state)) {}
@@ -289,8 +365,12 @@ v4d::Result<const StepFrame*> Reader::next() {
   V4D_RETURN_ERROR_IF(s.next_step >= s.info.step_count, ErrorCode::kNotFound, "no steps left");
   const bool in_gov = s.gov >= 0 && s.next_step < s.info.govs[static_cast<size_t>(s.gov)].first_step +
                                                       s.info.govs[static_cast<size_t>(s.gov)].step_count;
+  // Reading on from the step the tree holds, into the next GOV's key frame (carry_over).
+  const bool reads_on = !in_gov && s.have_step;
   if (!in_gov) V4D_RETURN_IF_ERROR(seek(s.next_step));
+  s.reads_on = reads_on && s.at_gov_start;
   Status st = s.read_step();
+  s.reads_on = false;
   if (!st.ok()) {
     s.gov = -1;  // the tree is no longer a step of the file
     return st;

@@ -46,6 +46,12 @@ std::vector<uint8_t> WorkingTree::take_buffer(size_t bytes) {
   return buffer;
 }
 
+std::vector<uint8_t> WorkingTree::take_voxels(const OctantKey& key) {
+  auto it = leaves_.find(forest_.order(key));
+  if (it == leaves_.end() || !(it->second.key == key) || it->second.kind != LeafKind::kVoxels) return {};
+  return std::move(it->second.voxels);
+}
+
 void WorkingTree::clear() {
   for (auto& [order, leaf] : leaves_) keep_buffer(leaf);
   leaves_.clear();

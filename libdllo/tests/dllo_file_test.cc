@@ -208,12 +208,11 @@ TEST(DlloFile, given_seek_expect_the_same_volumes_as_sequential_decoding) {
   }
 }
 
-// Two volumes decoded into in turn, each holding the step before last, as a streaming renderer
-// keeps them: within a chain of deltas, rewriting only the octants the last two steps changed
-// gives reconstruct()'s bytes, and leaves every other voxel untouched.
-TEST(DlloFile, given_a_volume_holding_the_step_before_last_expect_reconstruct_over_to_equal_reconstruct) {
-  // A textured box that moves across an empty background (the octants it leaves are removed,
-  // pseudo-empty), beside one that stays.
+// 12 steps of a textured box that moves across an empty background (the octants it leaves are
+// removed, pseudo-empty), beside one that stays, and an octant that is textured and changing,
+// then (from step 8) one value: a coarse leaf then covers the fine octants the step before
+// changed.
+std::unique_ptr<v4d::InMemorySequence> moving_boxes() {
   const Dims dims{48, 36, 20};
   v4d::VolumeInfo info;
   info.dims = dims;
@@ -227,16 +226,86 @@ TEST(DlloFile, given_a_volume_holding_the_step_before_last_expect_reconstruct_ov
         for (uint32_t i = 3 * t; i < 3 * t + 9; ++i) x[v.index(i, y, z)] = static_cast<uint16_t>(500 + 7 * i + 3 * y + z);
         for (uint32_t i = 36; i < 44; ++i) x[v.index(i, y + 18, z)] = static_cast<uint16_t>(900 + i * y);
       }
-    // An octant that is textured and changing, then (from step 8) one value: a coarse leaf then
-    // covers the fine octants the step before changed.
     for (uint32_t z = 8; z < 16; ++z)
       for (uint32_t y = 16; y < 24; ++y)
         for (uint32_t i = 16; i < 24; ++i) x[v.index(i, y, z)] = static_cast<uint16_t>(t >= 8 ? 1000 : 1000 + (i * y + z * t) % 97);
     steps.push_back(std::move(v));
   }
   auto seq = v4d::InMemorySequence::create(info, steps);
-  ASSERT_TRUE(seq.ok());
-  auto bytes = encode_to_memory(**seq, options_for(ErrorMode::kLossless, 0, 6));
+  return seq.ok() ? std::move(*seq) : nullptr;
+}
+
+// Reading on into a GOV, the leaves of its key frame that repeat the tree's (a coherent series,
+// where the encoder codes the same voxels to the same bytes) are carried over, not decoded: the
+// voxels are those of a reader that seeks there, `changed` covers every voxel that differs from
+// the step before (and, `coherent`, lists less than the whole tree), and a reader that seeks
+// there compares nothing.
+void expect_key_frames_read_on_to_carried_over(v4d::VolumeSequence& seq, const EncoderOptions& options, bool coherent) {
+  auto bytes = encode_to_memory(seq, options);
+  ASSERT_TRUE(bytes.ok());
+  auto reader = open_bytes(*bytes);
+  auto seeking = open_bytes(*bytes);
+  const uint32_t steps = seq.step_count(), gov = options.gov_length;
+  Volume previous, v, w;
+  uint32_t carried = 0;
+  for (uint32_t t = 0; t < steps; ++t) {
+    auto f = reader->next();
+    ASSERT_TRUE(f.ok());
+    ASSERT_TRUE(reader->reconstruct(v).ok());
+    const bool read_on_key_frame = t > 0 && t % gov == 0;
+    EXPECT_EQ((*f)->compared, read_on_key_frame) << "step " << t;
+    if (read_on_key_frame) {
+      carried += (*f)->carried;
+      if (coherent) {
+        EXPECT_LT((*f)->changed.size(), (*f)->leaves) << "step " << t;
+      }
+      ASSERT_TRUE(seeking->seek(t).ok());
+      auto fresh = seeking->next();
+      ASSERT_TRUE(fresh.ok());
+      EXPECT_FALSE((*fresh)->compared);
+      EXPECT_EQ((*fresh)->carried, 0u);
+      ASSERT_TRUE(seeking->reconstruct(w).ok());
+      EXPECT_TRUE(v == w) << "step " << t;
+      std::vector<uint8_t> inside(v.voxel_count(), 0);
+      for (const OctantKey& key : (*f)->changed) {
+        const Box b = reader->forest().box(key);
+        for (uint32_t z = b.origin.z; z < b.origin.z + b.extent.z; ++z)
+          for (uint32_t y = b.origin.y; y < b.origin.y + b.extent.y; ++y)
+            for (uint32_t x = b.origin.x; x < b.origin.x + b.extent.x; ++x) inside[v.index(x, y, z)] = 1;
+      }
+      for (uint64_t i = 0; i < v.voxel_count(); ++i) {
+        if (!inside[i]) {
+          ASSERT_EQ(v.value_at(i), previous.value_at(i)) << "step " << t << " voxel " << i;
+        }
+      }
+    }
+    previous = v;
+  }
+  if (coherent) {
+    EXPECT_GT(carried, 0u);
+  }
+}
+
+TEST(DlloFile, given_a_key_frame_read_on_to_expect_repeated_leaves_carried_over) {
+  expect_key_frames_read_on_to_carried_over(*phantom(v4d::PhantomKind::kVessels, VoxelType::kU16, {64, 64, 32}, 12, 0.0),
+                                            options_for(ErrorMode::kMaxAbs, 20, 4), true);
+}
+
+// The same where the key frame drops leaves of the step before (the moving box's old place),
+// which must count as changed.
+TEST(DlloFile, given_a_key_frame_read_on_to_that_drops_leaves_expect_them_listed_as_changed) {
+  auto seq = moving_boxes();
+  ASSERT_TRUE(seq);
+  expect_key_frames_read_on_to_carried_over(*seq, options_for(ErrorMode::kLossless, 0, 6), false);
+}
+
+// Two volumes decoded into in turn, each holding the step before last, as a streaming renderer
+// keeps them: within a chain of deltas, rewriting only the octants the last two steps changed
+// gives reconstruct()'s bytes, and leaves every other voxel untouched.
+TEST(DlloFile, given_a_volume_holding_the_step_before_last_expect_reconstruct_over_to_equal_reconstruct) {
+  auto seq = moving_boxes();
+  ASSERT_TRUE(seq);
+  auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kLossless, 0, 6));
   ASSERT_TRUE(bytes.ok());
   const auto sequential = decode_all(*open_bytes(*bytes));
   ASSERT_EQ(sequential.size(), 12u);

@@ -60,6 +60,14 @@ struct StepFrame {
   uint64_t record_bytes = 0;          // bytes of the step record
   std::vector<OctantKey> changed;     // octants replaced or (pseudo-empty) removed, in record order
   uint32_t pseudo_empty = 0;          // of those, removed
+  // A key frame that the reader read on to from the step before (next() across a GOV boundary):
+  // its leaves that repeat that step's leaf at the same key (the same kind and value, or coding
+  // and payload bytes) kept that leaf's decoded voxels (`carried` of them), and `changed` lists
+  // only where it differs from that step, as a dLLO's does: its other leaves, and the octants of
+  // that step's leaves it does not have.
+  bool compared = false;
+  uint32_t carried = 0;
+  uint64_t leaves = 0;  // the working tree's leaves after this step
 };
 
 class Reader {

@@ -62,6 +62,9 @@ class WorkingTree {
   // this tree removed, where it kept one (up to kSpareBytes of them). A reader that decodes each
   // step's leaves into it writes into memory already faulted in, not into fresh pages.
   std::vector<uint8_t> take_buffer(size_t bytes);
+  // Moves out the voxels of the voxel leaf whose key is exactly `key` (none: empty), leaving it
+  // without them: only for a reader about to clear() the tree, whose key frame repeats the leaf.
+  std::vector<uint8_t> take_voxels(const OctantKey& key);
   static constexpr uint64_t kSpareBytes = uint64_t{64} << 20;
 
  private:
