@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <string>
@@ -93,6 +94,11 @@ Result<std::vector<uint8_t>> read_range(const ByteSource& source, uint64_t offse
   std::vector<uint8_t> out(static_cast<size_t>(n));
   V4D_RETURN_IF_ERROR(source.read(offset, out));
   return out;
+}
+
+bool holds_bytes_at(const ByteSource& source, uint64_t offset, std::span<const uint8_t> bytes, std::vector<uint8_t>& scratch) {
+  scratch.resize(bytes.size());
+  return source.read(offset, scratch).ok() && std::equal(bytes.begin(), bytes.end(), scratch.begin());
 }
 
 Result<std::vector<uint8_t>> read_file(const std::filesystem::path& path, uint64_t max_bytes) {

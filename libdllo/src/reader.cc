@@ -269,11 +269,7 @@ void Reader::State::carry_over(const std::vector<format::OctantRecord>& records,
     if (rec.kind != format::RecordKind::kVoxels || was.kind != LeafKind::kVoxels) continue;
     auto from = payloads.find(order);
     if (from == payloads.end() || from->second.coding != rec.coding || from->second.size != rec.payload.size()) continue;
-    old_payload.resize(rec.payload.size());
-    if (!source->read(from->second.offset, old_payload).ok() ||
-        !std::equal(rec.payload.begin(), rec.payload.end(), old_payload.begin())) {
-      continue;
-    }
+    if (!v4d::holds_bytes_at(*source, from->second.offset, rec.payload, old_payload)) continue;
     if (was.voxels.size() != forest->box(rec.key).voxel_count() * vs) continue;  // a repeated record took them
     leaves[i].mean = was.mean, leaves[i].variance = was.variance;
     leaves[i].voxels = tree->take_voxels(rec.key);

@@ -69,7 +69,7 @@ struct Reader::State {
     std::vector<uint32_t> taken_by;  // per KeyBlock: the new one its voxels moved to, or kNoKeyBlock
   } before;
   std::vector<uint64_t> first_location;  // per new KeyBlock of the record being read
-  v4d::ByteBuffer old_payload;            // carry_from's
+  std::vector<uint8_t> old_payload;       // carry_from's
   StepFrame frame;
   // Buffers of released KeyBlocks, handed to new ones: streaming then neither churns the
   // allocator nor gives pages back to the kernel only to fault them in again. Together with the
@@ -367,10 +367,7 @@ bool Reader::State::carry_from(uint64_t location, uint32_t k, const format::KeyB
     // The old payload is read again from the file: only at a GOV start, and only where the
     // coding and size already agree, where keeping every KeyBlock's bytes would copy them all.
     if (old.coding != h.coding || old.payload_size != payload.size()) return false;
-    old_payload.resize(payload.size());
-    if (!source->read(old.payload_offset, old_payload).ok() || !std::equal(payload.begin(), payload.end(), old_payload.begin())) {
-      return false;
-    }
+    if (!v4d::holds_bytes_at(*source, old.payload_offset, payload, old_payload)) return false;
     if (uint32_t taker = before.taken_by[e]; taker != kNoKeyBlock) {
       kb.voxels = keyblocks[taker].voxels;  // a second KeyBlock repeats it: only a hostile file
     } else {

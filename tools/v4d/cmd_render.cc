@@ -350,11 +350,11 @@ int run_render(int argc, char** argv) {
       timing.render_ms = ms_since(start);
       status = image.ok() ? sink(**a, *image, timing) : image.status();
     }
-  } else if (regular) {
-    // Played as reuse is: the next step is read (or decoded) beside this one's render.
-    status = render::play(**source, regular_caster, settings, range->first, range->count, sink);
   } else {
-    status = render::play(**source, *renderer, settings, range->first, range->count, sink);
+    // The regular ray-caster is played as reuse is: the next step read (or decoded) beside this
+    // one's render.
+    render::Renderer& played = regular ? static_cast<render::Renderer&>(regular_caster) : *renderer;
+    status = render::play(**source, played, settings, range->first, range->count, sink);
   }
   if (!status.ok()) return fail(kName, status);
   if (sheet_path) {

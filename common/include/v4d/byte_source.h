@@ -32,6 +32,12 @@ std::unique_ptr<ByteSource> make_memory_source(std::vector<uint8_t> bytes);
 Result<std::vector<uint8_t>> read_range(const ByteSource& source, uint64_t offset, uint64_t n,
                                         uint64_t max_bytes = uint64_t{1} << 32);
 
+// Whether the bytes at [offset, offset + bytes.size()) are `bytes`; false where they cannot be
+// read. `scratch` holds them meanwhile (its memory kept by a caller that compares often): a
+// decoder that recognizes a payload it decoded before reads the old one again rather than keep
+// a copy of every payload.
+bool holds_bytes_at(const ByteSource& source, uint64_t offset, std::span<const uint8_t> bytes, std::vector<uint8_t>& scratch);
+
 // Reads a whole file (for small files: sidecars, images, test vectors), refusing files above
 // max_bytes (kLimitExceeded) before allocating.
 Result<std::vector<uint8_t>> read_file(const std::filesystem::path& path,
