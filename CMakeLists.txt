@@ -30,6 +30,7 @@ include(V4dCompileOptions)
 find_package(ZLIB REQUIRED)
 find_package(zstd CONFIG REQUIRED)  # libzstd-dev ships zstdConfig.cmake
 find_package(PNG REQUIRED)
+find_package(Freetype REQUIRED)  # labels on images (v4d/image_text.h)
 find_package(OpenEXR REQUIRED)
 find_package(NIFTI2 MODULE REQUIRED)  # cmake/FindNIFTI2.cmake: see why there
 find_package(nlohmann_json 3.10 REQUIRED)

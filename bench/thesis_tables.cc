@@ -15,7 +15,7 @@
 // value range (default 1 %) and the thesis's NED threshold (default 0.1, what its rendering
 // tables used; NED lets noise be absorbed where max-abs cannot); the view is spec/rendering.md's
 // default (azimuth 30°, elevation 20°, orthographic), the transfer function the `vessels` preset
-// over the first step's value range (what `v4d render` uses by default), 2 threads. Compare ratios
+// over the first step's value range (`v4d render --tf vessels`), 2 threads. Compare ratios
 // between rows of one run only.
 //
 // usage: v4d_thesis_tables [--images WxH,...] [--share F] [--ned D] [--plot FILE.png] [--json FILE]

@@ -1,5 +1,6 @@
 add_library(v4d_common
   src/atomic_file.cc
+  src/temporary_files.cc
   src/block_coding.cc
   src/gov_container.cc
   src/output_sink.cc
@@ -11,6 +12,7 @@ add_library(v4d_common
   src/image.cc
   src/image_io_exr.cc
   src/image_io_png.cc
+  src/image_text.cc
   src/large_allocation.cc
   src/metrics.cc
   src/nifti_io.cc
@@ -29,7 +31,7 @@ add_library(v4d::common ALIAS v4d_common)
 target_include_directories(v4d_common PUBLIC include)
 target_link_libraries(v4d_common
   PUBLIC Threads::Threads
-  PRIVATE ZLIB::ZLIB zstd::libzstd_shared PNG::PNG OpenEXR::OpenEXR NIFTI2::nifti2 nlohmann_json::nlohmann_json
+  PRIVATE ZLIB::ZLIB zstd::libzstd_shared PNG::PNG Freetype::Freetype OpenEXR::OpenEXR NIFTI2::nifti2 nlohmann_json::nlohmann_json
           v4d_compile_options)
 
 if(V4D_BUILD_TESTS)

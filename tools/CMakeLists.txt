@@ -8,6 +8,7 @@ add_executable(v4d
   v4d/cmd_codec.cc
   v4d/cmd_phantom.cc
   v4d/cmd_render.cc
+  v4d/command_io.cc
   v4d/main.cc
   v4d/sequence_input.cc
 )

@@ -74,8 +74,10 @@ Result<std::unique_ptr<ByteSource>> open_file_source(const std::filesystem::path
   }
   struct stat st {};
   if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    const bool directory = S_ISDIR(st.st_mode);
     ::close(fd);
-    return Status(ErrorCode::kIoError, "'" + path.string() + "' is not a regular file");
+    return Status(ErrorCode::kIoError,
+                  "'" + path.string() + (directory ? "' is a directory" : "' is not a regular file"));
   }
   return std::unique_ptr<ByteSource>(new FileSource(fd, static_cast<uint64_t>(st.st_size), path));
 }

@@ -2,6 +2,7 @@
 
 #include <nifti2_io.h>
 #include <sys/stat.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -10,7 +11,9 @@
 #include <cstring>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
+#include <type_traits>
 
 #include "v4d/atomic_file.h"
 #include "v4d/checked_math.h"
@@ -55,9 +58,18 @@ int nifti_datatype_of(VoxelType type) {
   return DT_UNKNOWN;
 }
 
+// The header as stored, in native byte order. libnifti's nifti_image drops what v4d keeps from
+// here: the qform parameters when qform_code is 0, the last byte of descrip, aux_file and
+// intent_name, and NIfTI-1's unused data_type and db_name.
+struct RawHeader {
+  int version = 1;
+  nifti_1_header n1{};
+  nifti_2_header n2{};
+};
+
 // Validates the raw header that libnifti parsed (but did not check) before anything is allocated:
 // libnifti itself would multiply hostile dims without overflow checks.
-Result<int> validate_raw_header(const std::filesystem::path& path, const ReadOptions& options) {
+Result<RawHeader> validate_raw_header(const std::filesystem::path& path, const ReadOptions& options) {
   // For an uncompressed single file, the size tells "truncated" apart from "corrupt".
   const bool single_uncompressed = path.extension() == ".nii";
   const int64_t file_size = single_uncompressed ? nifti_get_filesize(path.c_str()) : -1;
@@ -65,41 +77,46 @@ Result<int> validate_raw_header(const std::filesystem::path& path, const ReadOpt
                       "file is " + std::to_string(file_size) +
                           " bytes; a NIfTI-1 header alone needs 348",
                       file_size);
-  int version = 0;
-  void* raw = nifti_read_header(path.c_str(), &version, 0);
+  RawHeader header;
+  void* raw = nifti_read_header(path.c_str(), &header.version, 0);
   V4D_RETURN_ERROR_IF(raw == nullptr, ErrorCode::kCorrupt,
                       "not a readable NIfTI header (too short, bad sizeof_hdr or magic)", 0,
                       "sizeof_hdr");
   int64_t dim[8];
   int64_t datatype;
+  int64_t intent_code;
   int64_t vox_offset;
   // Field offsets, for the messages: NIfTI-1 dim at 40 (int16), NIfTI-2 dim at 16 (int64).
+  const int version = header.version;
   const int64_t dim_offset = version == 2 ? 16 : 40, dim_size = version == 2 ? 8 : 2;
   if (version == 2) {
-    auto* h = static_cast<nifti_2_header*>(raw);
-    if (h->dim[0] < 1 || h->dim[0] > 7) {  // the other byte order (NIfTI's own test)
-      nifti_swap_8bytes(8, h->dim);
-      nifti_swap_2bytes(1, &h->datatype);
-      nifti_swap_8bytes(1, &h->vox_offset);
-    }
-    std::copy(h->dim, h->dim + 8, dim);
-    datatype = h->datatype;
-    vox_offset = std::max<int64_t>(h->vox_offset, 544);
+    nifti_2_header& h = header.n2;
+    std::memcpy(&h, raw, sizeof(h));
+    // The other byte order (NIfTI's own test).
+    if (h.dim[0] < 1 || h.dim[0] > 7) swap_nifti_header(&h, 2);
+    std::copy(h.dim, h.dim + 8, dim);
+    datatype = h.datatype;
+    intent_code = h.intent_code;
+    vox_offset = std::max<int64_t>(h.vox_offset, 544);
   } else {
-    auto* h = static_cast<nifti_1_header*>(raw);
-    if (h->dim[0] < 1 || h->dim[0] > 7) {  // the other byte order (NIfTI's own test)
-      nifti_swap_2bytes(8, h->dim);
-      nifti_swap_2bytes(1, &h->datatype);
-      nifti_swap_4bytes(1, &h->vox_offset);
-    }
-    std::copy(h->dim, h->dim + 8, dim);
-    datatype = h->datatype;
+    nifti_1_header& h = header.n1;
+    std::memcpy(&h, raw, sizeof(h));
+    if (h.dim[0] < 1 || h.dim[0] > 7) swap_nifti_header(&h, version == 0 ? 0 : 1);
+    std::copy(h.dim, h.dim + 8, dim);
+    datatype = h.datatype;
+    intent_code = version == 1 ? h.intent_code : 0;  // Analyze 7.5 has no intent
     // Like libnifti: a single file's data starts no earlier than byte 352.
-    vox_offset = std::isfinite(h->vox_offset) && h->vox_offset > 352 && h->vox_offset < 1e15
-                     ? static_cast<int64_t>(h->vox_offset)
+    vox_offset = std::isfinite(h.vox_offset) && h.vox_offset > 352 && h.vox_offset < 1e15
+                     ? static_cast<int64_t>(h.vox_offset)
                      : 352;
   }
   std::free(raw);
+  // CIFTI-2 keeps its matrices in NIfTI-2 files with intent codes 3000..3099 (the CIFTI-2 spec's
+  // NIFTI_INTENT_CONNECTIVITY_* codes): say so, rather than what its dims break.
+  V4D_RETURN_ERROR_IF(intent_code >= 3000 && intent_code <= 3099, ErrorCode::kUnsupported,
+                      "a CIFTI-2 file (intent code " + std::to_string(intent_code) +
+                          "): v4d reads NIfTI volumes, not CIFTI matrices",
+                      version == 2 ? 504 : 68, "intent_code");
   V4D_RETURN_ERROR_IF(dim[0] < 1 || dim[0] > 7, ErrorCode::kCorrupt,
                       "dim[0] = " + std::to_string(dim[0]) + ": the number of dims must be 1..7",
                       dim_offset, "dim[0]");
@@ -142,7 +159,7 @@ Result<int> validate_raw_header(const std::filesystem::path& path, const ReadOpt
                             ", the file is " + std::to_string(file_size) + " bytes",
                         file_size, "vox_offset");
   }
-  return version;
+  return header;
 }
 
 // Shortest decimal text that reads back to the same double.
@@ -164,9 +181,6 @@ Result<double> metadata_double(const VolumeInfo& info, const std::string& key, d
   return v;
 }
 
-std::string c_string(const char* chars, size_t capacity) {
-  return std::string(chars, strnlen(chars, capacity));
-}
 
 // NIfTI unit codes, indexed by our enums (whose values follow NIfTI's order). Codes not listed
 // read as kUnknown, as NIfTI says to treat them.
@@ -303,7 +317,108 @@ Status write_extensions(const VolumeInfo& info, nifti_image& nim) {
   return ok_status();
 }
 
-Result<VolumeInfo> info_from_nifti(const nifti_image& nim, int version) {
+// A fixed-size header string is kept as "nifti.NAME" text when it is printable ASCII up to its
+// first NUL with only NULs after it (what nearly every writer stores); otherwise as
+// "nifti.NAME.hex", every byte up to the last non-NUL one, so that it comes back byte for byte.
+constexpr std::string_view kHexSuffix = ".hex";
+
+void keep_fixed_string(std::map<std::string, std::string>& md, const std::string& key,
+                       const char* chars, size_t capacity) {
+  const size_t text = strnlen(chars, capacity);
+  size_t used = capacity;
+  while (used > 0 && chars[used - 1] == '\0') --used;
+  const bool printable = std::all_of(chars, chars + text, [](char c) { return c >= 0x20 && c < 0x7f; });
+  if (printable && used == text) {
+    if (text > 0) md[key] = std::string(chars, text);
+  } else {
+    md[key + std::string(kHexSuffix)] = to_hex(chars, used);
+  }
+}
+
+// The bytes keep_fixed_string kept, zero-padded to `capacity`; text longer than the field is cut.
+Status restore_fixed_string(const VolumeInfo& info, const std::string& key, char* dst,
+                            size_t capacity) {
+  std::memset(dst, 0, capacity);
+  const auto& md = info.metadata;
+  if (auto it = md.find(key + std::string(kHexSuffix)); it != md.end()) {
+    auto bytes = from_hex(it->second);
+    V4D_RETURN_ERROR_IF(!bytes.ok() || bytes->size() > capacity, ErrorCode::kInvalidArgument,
+                        "metadata '" + it->first + "' must be at most " + std::to_string(capacity) +
+                            " bytes of hex");
+    std::memcpy(dst, bytes->data(), bytes->size());
+  } else if (auto text = md.find(key); text != md.end()) {
+    std::memcpy(dst, text->second.data(), std::min(capacity, text->second.size()));
+  }
+  return ok_status();
+}
+
+// The header fields libnifti's nifti_image loses, read from the header as stored: the qform
+// parameters and codes whatever qform_code says (libnifti zeroes the parameters when it is 0 or
+// less), the sform rows when sform_code is 0, and the fixed strings whole.
+template <class Header>
+void keep_stored_fields(const Header& h, std::map<std::string, std::string>& md) {
+  md["nifti.qform_code"] = std::to_string(h.qform_code);
+  md["nifti.sform_code"] = std::to_string(h.sform_code);
+  md["nifti.quatern_b"] = format_double(h.quatern_b);
+  md["nifti.quatern_c"] = format_double(h.quatern_c);
+  md["nifti.quatern_d"] = format_double(h.quatern_d);
+  md["nifti.qoffset_x"] = format_double(h.qoffset_x);
+  md["nifti.qoffset_y"] = format_double(h.qoffset_y);
+  md["nifti.qoffset_z"] = format_double(h.qoffset_z);
+  md["nifti.qfac"] = format_double(h.pixdim[0]);  // as stored: nibabel reads 0 as 1, so does v4d
+  if (h.sform_code <= 0) {
+    std::string srow;
+    for (const auto* row : {h.srow_x, h.srow_y, h.srow_z}) {
+      for (int c = 0; c < 4; ++c) srow += (srow.empty() ? "" : " ") + format_double(row[c]);
+    }
+    md["nifti.srow"] = srow;
+  }
+  keep_fixed_string(md, "nifti.descrip", h.descrip, sizeof(h.descrip));
+  keep_fixed_string(md, "nifti.aux_file", h.aux_file, sizeof(h.aux_file));
+  keep_fixed_string(md, "nifti.intent_name", h.intent_name, sizeof(h.intent_name));
+  if constexpr (std::is_same_v<Header, nifti_1_header>) {
+    keep_fixed_string(md, "nifti.data_type", h.data_type, sizeof(h.data_type));
+    keep_fixed_string(md, "nifti.db_name", h.db_name, sizeof(h.db_name));
+  }
+}
+
+// Writes back into the header libnifti built what keep_stored_fields kept, and the qform
+// parameters v4d computed when there was nothing to keep.
+template <class Header>
+Status restore_stored_fields(const VolumeInfo& info, const nifti_image& nim, Header& h) {
+  using Real = std::remove_reference_t<decltype(h.quatern_b)>;
+  h.qform_code = static_cast<decltype(h.qform_code)>(nim.qform_code);
+  h.sform_code = static_cast<decltype(h.sform_code)>(nim.sform_code);
+  h.quatern_b = static_cast<Real>(nim.quatern_b);
+  h.quatern_c = static_cast<Real>(nim.quatern_c);
+  h.quatern_d = static_cast<Real>(nim.quatern_d);
+  h.qoffset_x = static_cast<Real>(nim.qoffset_x);
+  h.qoffset_y = static_cast<Real>(nim.qoffset_y);
+  h.qoffset_z = static_cast<Real>(nim.qoffset_z);
+  h.pixdim[0] = static_cast<Real>(nim.qfac);
+  if (nim.sform_code <= 0 && info.metadata.contains("nifti.srow")) {
+    for (int c = 0; c < 4; ++c) {
+      h.srow_x[c] = static_cast<Real>(nim.sto_xyz.m[0][c]);
+      h.srow_y[c] = static_cast<Real>(nim.sto_xyz.m[1][c]);
+      h.srow_z[c] = static_cast<Real>(nim.sto_xyz.m[2][c]);
+    }
+  }
+  // libnifti writes the calibration only when cal_max > cal_min.
+  h.cal_min = static_cast<Real>(nim.cal_min);
+  h.cal_max = static_cast<Real>(nim.cal_max);
+  V4D_RETURN_IF_ERROR(restore_fixed_string(info, "nifti.descrip", h.descrip, sizeof(h.descrip)));
+  V4D_RETURN_IF_ERROR(restore_fixed_string(info, "nifti.aux_file", h.aux_file, sizeof(h.aux_file)));
+  V4D_RETURN_IF_ERROR(
+      restore_fixed_string(info, "nifti.intent_name", h.intent_name, sizeof(h.intent_name)));
+  if constexpr (std::is_same_v<Header, nifti_1_header>) {
+    V4D_RETURN_IF_ERROR(
+        restore_fixed_string(info, "nifti.data_type", h.data_type, sizeof(h.data_type)));
+    V4D_RETURN_IF_ERROR(restore_fixed_string(info, "nifti.db_name", h.db_name, sizeof(h.db_name)));
+  }
+  return ok_status();
+}
+
+Result<VolumeInfo> info_from_nifti(const nifti_image& nim, const RawHeader& stored) {
   VolumeInfo info;
   info.dims = Dims{static_cast<uint32_t>(nim.nx), static_cast<uint32_t>(nim.ny),
                    static_cast<uint32_t>(nim.nz)};
@@ -333,7 +448,7 @@ Result<VolumeInfo> info_from_nifti(const nifti_image& nim, int version) {
   }
 
   auto& md = info.metadata;
-  md["nifti.version"] = std::to_string(version);
+  md["nifti.version"] = std::to_string(stored.version == 2 ? 2 : 1);
   md["nifti.ndim"] = std::to_string(std::min<int64_t>(nim.ndim, 4));
   for (const auto& f : kNumericFields) {
     if (f.always || nim.*f.member != 0) md[f.key] = format_double(nim.*f.member);
@@ -343,20 +458,11 @@ Result<VolumeInfo> info_from_nifti(const nifti_image& nim, int version) {
   }
   if (nim.slice_start != 0) md["nifti.slice_start"] = std::to_string(nim.slice_start);
   if (nim.slice_end != 0) md["nifti.slice_end"] = std::to_string(nim.slice_end);
-  // sform rows are kept even when sform_code is 0, so that they survive the round trip too.
-  if (nim.sform_code == 0) {
-    std::string srow;
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 4; ++c) srow += (srow.empty() ? "" : " ") + format_double(nim.sto_xyz.m[r][c]);
-    }
-    md["nifti.srow"] = srow;
+  if (stored.version == 2) {
+    keep_stored_fields(stored.n2, md);
+  } else if (stored.version == 1) {  // not Analyze 7.5, whose bytes there mean other things
+    keep_stored_fields(stored.n1, md);
   }
-  const std::string descrip = c_string(nim.descrip, sizeof(nim.descrip));
-  if (!descrip.empty()) md["nifti.descrip"] = descrip;
-  const std::string aux = c_string(nim.aux_file, sizeof(nim.aux_file));
-  if (!aux.empty()) md["nifti.aux_file"] = aux;
-  const std::string intent = c_string(nim.intent_name, sizeof(nim.intent_name));
-  if (!intent.empty()) md["nifti.intent_name"] = intent;
   read_extensions(nim, md);
   V4D_RETURN_IF_ERROR(info.validate());
   return info;
@@ -425,14 +531,18 @@ Result<std::unique_ptr<VolumeSequence>> open_nifti(const std::filesystem::path& 
                                                    const ReadOptions& options) {
   quiet_libnifti();
   std::error_code ec;
-  V4D_RETURN_ERROR_IF(!std::filesystem::is_regular_file(path, ec), ErrorCode::kNotFound,
+  V4D_RETURN_ERROR_IF(std::filesystem::is_directory(path, ec), ErrorCode::kInvalidArgument,
+                      "'" + path.string() + "' is a directory, not a NIfTI file");
+  V4D_RETURN_ERROR_IF(!std::filesystem::exists(path, ec), ErrorCode::kNotFound,
                       "no such file '" + path.string() + "'");
+  V4D_RETURN_ERROR_IF(!std::filesystem::is_regular_file(path, ec), ErrorCode::kInvalidArgument,
+                      "'" + path.string() + "' is not a regular file");
   const std::string where = "'" + path.string() + "'";
-  auto version = validate_raw_header(path, options);
-  if (!version.ok()) return version.status().with_context(where);
+  auto stored = validate_raw_header(path, options);
+  if (!stored.ok()) return stored.status().with_context(where);
   NiftiImagePtr nim(nifti_image_read(path.c_str(), 0));
   V4D_RETURN_ERROR_IF(!nim, ErrorCode::kCorrupt, where + ": libnifti rejected the header", 0);
-  auto info = info_from_nifti(*nim, *version);
+  auto info = info_from_nifti(*nim, *stored);
   if (!info.ok()) return info.status().with_context(where);
   const uint32_t steps = nim->ndim >= 4 ? static_cast<uint32_t>(nim->nt) : 1;
   const auto checked_total = checked_mul(info->volume_bytes(), steps);
@@ -443,6 +553,9 @@ Result<std::unique_ptr<VolumeSequence>> open_nifti(const std::filesystem::path& 
   int64_t file_size = -1;
   if (!compressed) {
     file_size = nifti_get_filesize(nim->iname);
+    // A .hdr whose .img is not there (libnifti still names the .img it looked for).
+    V4D_RETURN_ERROR_IF(file_size < 0, ErrorCode::kNotFound,
+                        where + ": its data file '" + std::string(nim->iname) + "' is missing");
     const int64_t needed = nim->iname_offset + static_cast<int64_t>(total);
     V4D_RETURN_ERROR_IF(file_size < needed, ErrorCode::kTruncated,
                         where + ": the header declares " + std::to_string(steps) +
@@ -501,10 +614,11 @@ Status fill_nifti_header(const VolumeInfo& info, nifti_image& nim) {
                             &nim.qoffset_x, &nim.qoffset_y, &nim.qoffset_z, &dx, &dy, &dz,
                             &nim.qfac);
   }
-  if (nim.qfac == 0) nim.qfac = 1;
+  // qfac is pixdim[0] as stored, which NIfTI says must be -1 or 1: like nibabel, anything but a
+  // negative number reads as 1 (libnifti would write 0 as 1 otherwise).
   nim.qto_xyz = nifti_quatern_to_dmat44(nim.quatern_b, nim.quatern_c, nim.quatern_d,
                                         nim.qoffset_x, nim.qoffset_y, nim.qoffset_z, nim.dx,
-                                        nim.dy, nim.dz, nim.qfac);
+                                        nim.dy, nim.dz, nim.qfac < 0 ? -1.0 : 1.0);
   nim.sto_xyz = affine;
   if (nim.sform_code == 0) {
     auto it = md.find("nifti.srow");
@@ -519,14 +633,6 @@ Status fill_nifti_header(const VolumeInfo& info, nifti_image& nim) {
       }
     }
   }
-  auto copy_text = [&](const char* key, char* dst, size_t capacity) {
-    auto it = md.find(key);
-    std::memset(dst, 0, capacity);
-    if (it != md.end()) std::memcpy(dst, it->second.data(), std::min(capacity - 1, it->second.size()));
-  };
-  copy_text("nifti.descrip", nim.descrip, sizeof(nim.descrip));
-  copy_text("nifti.aux_file", nim.aux_file, sizeof(nim.aux_file));
-  copy_text("nifti.intent_name", nim.intent_name, sizeof(nim.intent_name));
   return write_extensions(info, nim);
 }
 
@@ -534,7 +640,8 @@ Status fill_nifti_header(const VolumeInfo& info, nifti_image& nim) {
 // nifti_image to the on-disk header struct; v4d writes the bytes itself because libnifti 3.0.1's
 // nifti_image_write_hdr_img2 writes a NIfTI-1 header (with a wrong data offset) when asked for a
 // single-file NIfTI-2 whose dims would fit NIfTI-1.
-Result<std::vector<uint8_t>> encode_header(nifti_image& nim, int64_t ndim, int version) {
+Result<std::vector<uint8_t>> encode_header(const VolumeInfo& info, nifti_image& nim, int64_t ndim,
+                                           int version) {
   // Unused dims read 1, as most writers store them.
   int64_t* named[8] = {nullptr, &nim.nx, &nim.ny, &nim.nz, &nim.nt, &nim.nu, &nim.nv, &nim.nw};
   for (int64_t i = ndim + 1; i < 8; ++i) nim.dim[i] = *named[i] = 1;
@@ -549,6 +656,7 @@ Result<std::vector<uint8_t>> encode_header(nifti_image& nim, int64_t ndim, int v
     nifti_2_header h;
     V4D_RETURN_ERROR_IF(nifti_convert_nim2n2hdr(&nim, &h) != 0, ErrorCode::kInternal,
                         "libnifti could not build a NIfTI-2 header");
+    V4D_RETURN_IF_ERROR(restore_stored_fields(info, nim, h));
     h.vox_offset = nim.iname_offset;
     std::memcpy(h.magic, "n+2\0\r\n\032\n", 8);
     bytes.resize(sizeof(h));
@@ -557,6 +665,7 @@ Result<std::vector<uint8_t>> encode_header(nifti_image& nim, int64_t ndim, int v
     nifti_1_header h;
     V4D_RETURN_ERROR_IF(nifti_convert_nim2n1hdr(&nim, &h) != 0, ErrorCode::kInvalidArgument,
                         "the header does not fit NIfTI-1");
+    V4D_RETURN_IF_ERROR(restore_stored_fields(info, nim, h));
     h.vox_offset = static_cast<float>(nim.iname_offset);
     std::memcpy(h.magic, "n+1\0", 4);
     bytes.resize(sizeof(h));
@@ -578,15 +687,63 @@ Result<std::vector<uint8_t>> encode_header(nifti_image& nim, int64_t ndim, int v
 }
 
 
+// A gzip member (RFC 1952, as gzip and libnifti's znz write it: zlib's default level, no name,
+// no time) deflated into an AtomicFile, so that a failed write reports what AtomicFile reports.
+class GzipStream {
+ public:
+  explicit GzipStream(AtomicFile& out) : out_(out) {
+    init_rc_ = deflateInit2(&z_, Z_DEFAULT_COMPRESSION, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY);
+  }
+  ~GzipStream() {
+    if (init_rc_ == Z_OK) deflateEnd(&z_);
+  }
+  GzipStream(const GzipStream&) = delete;
+  GzipStream& operator=(const GzipStream&) = delete;
+
+  Status write(std::span<const uint8_t> bytes) { return deflate_into_file(bytes, Z_NO_FLUSH); }
+  Status finish() { return deflate_into_file({}, Z_FINISH); }
+
+ private:
+  Status deflate_into_file(std::span<const uint8_t> bytes, int flush) {
+    V4D_RETURN_ERROR_IF(init_rc_ != Z_OK, ErrorCode::kIoError,
+                        std::string("zlib cannot start a gzip stream: ") + zError(init_rc_));
+    size_t done = 0;
+    int rc = Z_OK;
+    do {
+      // avail_in is 32 bits: feed at most 1 GiB at a time.
+      const size_t chunk = std::min<size_t>(bytes.size() - done, size_t{1} << 30);
+      z_.next_in = const_cast<Bytef*>(bytes.data() + done);
+      z_.avail_in = static_cast<uInt>(chunk);
+      do {
+        z_.next_out = buffer_.data();
+        z_.avail_out = static_cast<uInt>(buffer_.size());
+        rc = deflate(&z_, flush);
+        V4D_RETURN_ERROR_IF(rc == Z_STREAM_ERROR, ErrorCode::kInternal, "zlib deflate failed");
+        const size_t produced = buffer_.size() - z_.avail_out;
+        if (produced > 0) V4D_RETURN_IF_ERROR(out_.write({buffer_.data(), produced}));
+      } while (z_.avail_out == 0 || (flush == Z_FINISH && rc != Z_STREAM_END));
+      done += chunk;
+    } while (done < bytes.size());
+    return ok_status();
+  }
+
+  AtomicFile& out_;
+  z_stream z_{};
+  int init_rc_ = Z_STREAM_ERROR;
+  std::vector<uint8_t> buffer_ = std::vector<uint8_t>(size_t{1} << 18);
+};
+
 }  // namespace
 
 Status write_nifti(VolumeSequence& sequence, const std::filesystem::path& path,
                    const NiftiWriteOptions& options) {
   quiet_libnifti();
   const std::string name = path.filename().string();
-  V4D_RETURN_ERROR_IF(name.size() <= 4 || (!name.ends_with(".nii") && !name.ends_with(".nii.gz")),
+  V4D_RETURN_ERROR_IF(!is_stream_destination(path) &&
+                          (name.size() <= 4 || (!name.ends_with(".nii") && !name.ends_with(".nii.gz"))),
                       ErrorCode::kInvalidArgument,
-                      "NIfTI output must end in .nii or .nii.gz: '" + path.string() + "'");
+                      "NIfTI output must end in .nii or .nii.gz (or be a stream, - for standard output): '" +
+                          path.string() + "'");
   const VolumeInfo& info = sequence.info();
   V4D_RETURN_IF_ERROR(info.validate());
   const uint32_t steps = sequence.step_count();
@@ -617,28 +774,16 @@ Status write_nifti(VolumeSequence& sequence, const std::filesystem::path& path,
   V4D_RETURN_ERROR_IF(!nim, ErrorCode::kInternal, "libnifti could not make a header");
   V4D_RETURN_IF_ERROR(fill_nifti_header(info, *nim));
 
-  V4D_ASSIGN_OR_RETURN(std::vector<uint8_t> header, encode_header(*nim, ndim, version));
+  V4D_ASSIGN_OR_RETURN(std::vector<uint8_t> header, encode_header(info, *nim, ndim, version));
 
   V4D_ASSIGN_OR_RETURN(AtomicFile out, AtomicFile::create(path));
-  // .nii.gz goes through libnifti's znz (gzip); plain .nii straight to the file, which lets
-  // AtomicFile start writing back to disk while later steps are still being produced.
-  const bool gzip = name.ends_with(".gz");
-  znzFile file = nullptr;
-  if (gzip) {
-    file = znzopen(out.temp_path().c_str(), "wb", 1);
-    V4D_RETURN_ERROR_IF(znz_isnull(file), ErrorCode::kIoError,
-                        "cannot open '" + out.temp_path().string() + "' for writing");
-  }
+  // Plain .nii straight to the file, .nii.gz through GzipStream into it: either way every byte
+  // goes through AtomicFile, whose errors name the output and the system's reason, and which
+  // starts writing back to disk while later steps are still being produced.
+  std::optional<GzipStream> gzip;
+  if (name.ends_with(".gz")) gzip.emplace(out);
   auto write = [&](std::span<const uint8_t> bytes) -> Status {
-    if (!gzip) return out.write(bytes);
-    size_t done = 0;
-    while (done < bytes.size()) {
-      const size_t want = std::min<size_t>(bytes.size() - done, size_t{1} << 30);
-      const size_t wrote = znzwrite(bytes.data() + done, 1, want, file);
-      if (wrote != want) return Status(ErrorCode::kIoError, "write failed on '" + path.string() + "'");
-      done += wrote;
-    }
-    return ok_status();
+    return gzip ? gzip->write(bytes) : out.write(bytes);
   };
   Status status = write(header);
   Volume step;
@@ -651,10 +796,8 @@ Status write_nifti(VolumeSequence& sequence, const std::filesystem::path& path,
     }
     status = write(step.bytes());
   }
-  const int close_rc = gzip ? znzclose(file) : 0;
   V4D_RETURN_IF_ERROR(status);
-  V4D_RETURN_ERROR_IF(close_rc != 0, ErrorCode::kIoError,
-                      "closing '" + path.string() + "' failed (disk full?)");
+  if (gzip) V4D_RETURN_IF_ERROR(gzip->finish());
   return out.commit();
 }
 

@@ -8,6 +8,11 @@ namespace v4d {
 
 Status produce_file(const std::filesystem::path& path, const Producer& produce) {
   V4D_ASSIGN_OR_RETURN(AtomicFile file, AtomicFile::create(path));
+  if (file.is_stream()) {  // a pipe cannot take the header's late rewrite: assemble the file first
+    V4D_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, produce_in_memory(produce));
+    V4D_RETURN_IF_ERROR(file.write(bytes));
+    return file.commit();
+  }
   const OutputSink sink{[&](std::span<const uint8_t> b) { return file.write(b); },
                         [&](uint64_t offset, std::span<const uint8_t> b) { return file.write_at(offset, b); }};
   V4D_RETURN_IF_ERROR(produce(sink));

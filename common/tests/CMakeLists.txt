@@ -14,6 +14,7 @@ v4d_add_test(v4d_common_test
     gov_container_test.cc
     image_test.cc
     image_io_test.cc
+    image_text_test.cc
     metrics_test.cc
     nifti_io_test.cc
     phantom_test.cc

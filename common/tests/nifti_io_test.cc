@@ -2,9 +2,15 @@
 
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <random>
 
 #include "test_util.h"
 #include "v4d/sequence_io.h"
@@ -253,6 +259,117 @@ TEST(NiftiNonFinite, given_nan_expect_rejected_by_default_and_bit_exact_when_all
   EXPECT_EQ(v.voxels<float>()[5], -INFINITY);
 }
 
+// --- header fields libnifti drops -------------------------------------------------------------
+
+// Where the fields live. NIfTI-1: pixdim[0] at 76 (float), descrip at 148 (80 bytes), aux_file at
+// 228 (24), qform_code at 252 (int16), quatern_b..qoffset_z at 256 (6 floats), intent_name at
+// 328 (16), data_type at 4 (10), db_name at 14 (18). NIfTI-2: pixdim[0] at 104 (double), descrip
+// at 240, aux_file at 320, qform_code at 344 (int32), quatern_b..qoffset_z at 352 (6 doubles),
+// intent_name at 508.
+struct HeaderLayout {
+  int version;
+  size_t header_size, pixdim0, descrip, aux_file, qform_code, quatern_b, intent_name;
+};
+constexpr HeaderLayout kNifti1Layout{1, 348, 76, 148, 228, 252, 256, 328};
+constexpr HeaderLayout kNifti2Layout{2, 540, 104, 240, 320, 344, 352, 508};
+void PrintTo(const HeaderLayout& l, std::ostream* os) { *os << "NIfTI-" << l.version; }
+
+template <class Real>
+void poke_qform(std::vector<uint8_t>& bytes, const HeaderLayout& l) {
+  const Real params[6] = {Real(0.125), Real(-0.25), Real(0.5), Real(11.5), Real(-7.25), Real(3.75)};
+  std::memcpy(bytes.data() + l.quatern_b, params, sizeof(params));
+  const Real qfac = -1;
+  std::memcpy(bytes.data() + l.pixdim0, &qfac, sizeof(qfac));
+}
+
+// The file written back from what v4d read of `bytes`, and whether its header is byte for byte
+// the header of `bytes` (the extensions after it too: v4d keeps those verbatim).
+void expect_header_bytes_kept(const TempDir& dir, const std::vector<uint8_t>& bytes,
+                              const HeaderLayout& l, const std::string& name) {
+  testing::write_bytes(dir / (name + ".nii"), bytes);
+  auto seq = open_nifti(dir / (name + ".nii"));
+  ASSERT_TRUE(seq.ok()) << seq.status().to_string();
+  Status written = write_nifti(**seq, dir / (name + "-copy.nii"));
+  ASSERT_TRUE(written.ok()) << written.to_string();
+  const auto copy = testing::read_bytes(dir / (name + "-copy.nii"));
+  ASSERT_EQ(copy.size(), bytes.size());
+  for (size_t i = 0; i < l.header_size; ++i) {
+    EXPECT_EQ(int{copy[i]}, int{bytes[i]}) << "NIfTI-" << l.version << " header byte " << i;
+  }
+  EXPECT_TRUE(copy == bytes) << "the extensions or voxels differ";
+}
+
+class NiftiStoredFields : public ::testing::TestWithParam<HeaderLayout> {};
+
+TEST_P(NiftiStoredFields, given_qform_parameters_with_qform_code_0_expect_them_kept) {
+  const HeaderLayout& l = GetParam();
+  TempDir dir;
+  auto bytes = valid_file(dir, l.version);
+  if (l.version == 2) {
+    poke<int32_t>(bytes, l.qform_code, 0);
+    poke_qform<double>(bytes, l);
+  } else {
+    poke<int16_t>(bytes, l.qform_code, 0);
+    poke_qform<float>(bytes, l);
+  }
+  expect_header_bytes_kept(dir, bytes, l, "qform0");
+  auto seq = open_nifti(dir / "qform0.nii");
+  ASSERT_TRUE(seq.ok());
+  const auto& md = (*seq)->info().metadata;
+  EXPECT_EQ(md.at("nifti.qform_code"), "0");
+  EXPECT_EQ(md.at("nifti.quatern_b"), "0.125");
+  EXPECT_EQ(md.at("nifti.qoffset_y"), "-7.25");
+  EXPECT_EQ(md.at("nifti.qfac"), "-1");
+}
+
+TEST_P(NiftiStoredFields, given_fixed_strings_with_bytes_after_nul_expect_them_kept_byte_for_byte) {
+  const HeaderLayout& l = GetParam();
+  TempDir dir;
+  auto bytes = valid_file(dir, l.version);
+  // descrip: text, a NUL, then more text (what some scanners leave behind); aux_file: all 24
+  // bytes used, no NUL; intent_name: a non-printable byte.
+  const char descrip[80] = "FSL4.0\0stale bytes after the NUL";
+  std::memcpy(bytes.data() + l.descrip, descrip, sizeof(descrip));
+  std::memcpy(bytes.data() + l.aux_file, "abcdefghijklmnopqrstuvwx", 24);
+  std::memcpy(bytes.data() + l.intent_name, "t\x01map\0\0\0\0\0\0\0\0\0\0\xff", 16);
+  if (l.version == 1) {
+    std::memcpy(bytes.data() + 4, "dsr\0\0\0\0\0\0x", 10);  // data_type, unused since NIfTI-1
+    std::memcpy(bytes.data() + 14, "db name", 7);              // db_name
+  }
+  expect_header_bytes_kept(dir, bytes, l, "strings");
+  auto seq = open_nifti(dir / "strings.nii");
+  ASSERT_TRUE(seq.ok());
+  const auto& md = (*seq)->info().metadata;
+  EXPECT_FALSE(md.contains("nifti.descrip"));
+  EXPECT_EQ(md.at("nifti.descrip.hex").substr(0, 14), "46534c342e3000");  // "FSL4.0\0"
+  EXPECT_EQ(md.at("nifti.aux_file"), "abcdefghijklmnopqrstuvwx");
+  EXPECT_EQ(md.at("nifti.intent_name.hex"), "74016d617000000000000000000000ff");
+  if (l.version == 1) {
+    EXPECT_EQ(md.at("nifti.db_name"), "db name");
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(BothVersions, NiftiStoredFields,
+                         ::testing::Values(kNifti1Layout, kNifti2Layout),
+                         [](const auto& param_info) {
+                           return "nifti" + std::to_string(param_info.param.version);
+                         });
+
+TEST(NiftiFixedStrings, given_plain_descrip_expect_text_metadata_that_writes_back) {
+  TempDir dir;
+  VolumeInfo info = testing::make_test_sequence(VoxelType::kU8, Dims{2, 2, 2}, 1)->info();
+  info.metadata["nifti.descrip"] = "written by a unit test";
+  std::vector<Volume> steps;
+  steps.emplace_back(info.dims, info.type);
+  auto source = InMemorySequence::create(info, std::move(steps));
+  ASSERT_TRUE(source.ok());
+  ASSERT_TRUE(write_nifti(**source, dir / "d.nii").ok());
+  auto back = open_nifti(dir / "d.nii");
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ((*back)->info().metadata.at("nifti.descrip"), "written by a unit test");
+  EXPECT_FALSE((*back)->info().metadata.contains("nifti.descrip.hex"));
+}
+
 // A source that fails part way, to check that a failed write leaves nothing behind.
 class FailingSequence final : public VolumeSequence {
  public:
@@ -274,6 +391,47 @@ TEST(NiftiWrite, given_source_failing_midway_expect_error_and_no_file) {
   EXPECT_EQ(write_nifti(failing, dir / "out.nii.gz").code(), ErrorCode::kIoError);
   EXPECT_EQ(write_sequence(failing, dir / "out.json").code(), ErrorCode::kIoError);
   EXPECT_TRUE(dir.entries().empty());
+}
+
+// A write that the system refuses (here: beyond RLIMIT_FSIZE, in a child process so that the
+// limit does not reach the test runner) reports the system's reason and names the output.
+TEST(NiftiWrite, given_gzip_output_the_system_refuses_expect_the_reason_in_the_error) {
+  TempDir dir;
+  const auto out = dir / "big.nii.gz";
+  // Pseudo-random voxels, so that the gzip stream stays well above the 64 KiB limit.
+  const VolumeInfo info = testing::make_test_sequence(VoxelType::kU16, Dims{64, 64, 16}, 1)->info();
+  std::mt19937 random(7);
+  std::vector<Volume> steps;
+  for (int t = 0; t < 2; ++t) {
+    Volume& v = steps.emplace_back(info.dims, info.type);
+    for (uint8_t& b : v.bytes()) b = static_cast<uint8_t>(random());
+  }
+  auto source = InMemorySequence::create(info, std::move(steps));
+  ASSERT_TRUE(source.ok());
+  int pipe_fds[2];
+  ASSERT_EQ(pipe(pipe_fds), 0);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    close(pipe_fds[0]);
+    signal(SIGXFSZ, SIG_IGN);  // write(2) then fails with EFBIG instead of killing the process
+    const rlimit limit{64 << 10, 64 << 10};
+    setrlimit(RLIMIT_FSIZE, &limit);
+    const std::string message = write_nifti(**source, out).to_string();
+    (void)!write(pipe_fds[1], message.data(), message.size());
+    _exit(0);
+  }
+  close(pipe_fds[1]);
+  std::string message;
+  char buffer[512];
+  for (ssize_t n; (n = read(pipe_fds[0], buffer, sizeof(buffer))) > 0;) message.append(buffer, n);
+  close(pipe_fds[0]);
+  int wstatus = 0;
+  ASSERT_EQ(waitpid(child, &wstatus, 0), child);
+  ASSERT_TRUE(WIFEXITED(wstatus) && WEXITSTATUS(wstatus) == 0) << wstatus;
+  EXPECT_NE(message.find(std::strerror(EFBIG)), std::string::npos) << message;
+  EXPECT_NE(message.find(out.string()), std::string::npos) << message;
+  EXPECT_TRUE(dir.entries().empty()) << "a partial file was left behind";
 }
 
 TEST(NiftiWrite, given_wrong_extension_or_version_expect_invalid_argument) {

@@ -44,6 +44,38 @@ std::unique_ptr<VolumeSequence> make_test_phantom(PhantomKind kind, Dims dims, u
   return seq.ok() ? std::move(*seq) : nullptr;
 }
 
+std::vector<TinyVolumeCase> tiny_volume_cases() {
+  std::vector<TinyVolumeCase> cases;
+  for (VoxelType type : {VoxelType::kU8, VoxelType::kI16, VoxelType::kU16, VoxelType::kF32}) {
+    for (uint32_t n : {1u, 2u}) {
+      for (bool with_metadata : {false, true}) {
+        VolumeInfo info;
+        info.dims = Dims{n, n, n};
+        info.type = type;
+        if (with_metadata) {
+          for (const char* key : {"nifti.qfac", "nifti.qform_code", "nifti.qoffset_x", "nifti.qoffset_y",
+                                  "nifti.qoffset_z", "nifti.quatern_b", "nifti.quatern_c", "nifti.quatern_d",
+                                  "nifti.sform_code", "nifti.version", "nifti.ndim"}) {
+            info.metadata[key] = "1";
+          }
+        }
+        TinyVolumeCase c;
+        c.name = std::to_string(n) + "^3 " + voxel_type_name(type) + (with_metadata ? " with" : " without") + " metadata";
+        for (const auto& [key, value] : info.metadata) c.metadata_bytes += 8 + key.size() + value.size();
+        std::vector<Volume> steps(1, Volume(info.dims, type));
+        for (size_t i = 0; i < steps[0].bytes().size(); ++i) steps[0].bytes()[i] = static_cast<uint8_t>(3 + 7 * i);
+        c.raw_bytes = steps[0].bytes().size();
+        auto sequence = InMemorySequence::create(info, steps);
+        EXPECT_TRUE(sequence.ok()) << sequence.status().to_string();
+        if (!sequence.ok()) continue;
+        c.sequence = std::move(*sequence);
+        cases.push_back(std::move(c));
+      }
+    }
+  }
+  return cases;
+}
+
 std::unique_ptr<InMemorySequence> make_test_sequence(VoxelType type, Dims dims, uint32_t steps) {
   VolumeInfo info;
   info.dims = dims;

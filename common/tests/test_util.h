@@ -33,6 +33,16 @@ class TempDir {
 // anisotropic spacing, scaling, TR in ms, free-form metadata.
 std::unique_ptr<InMemorySequence> make_test_sequence(VoxelType type, Dims dims, uint32_t steps);
 
+// The tiny-file cases: 1x1x1x1 and 2x2x2x1 volumes of every voxel type, with and without the
+// metadata entries a NIfTI input carries. A file of one costs raw_bytes, metadata_bytes (8 bytes
+// an entry plus its key and value) and a fixed cost of its format (README.md states them).
+struct TinyVolumeCase {
+  std::string name;
+  std::unique_ptr<InMemorySequence> sequence;
+  uint64_t raw_bytes = 0, metadata_bytes = 0;
+};
+std::vector<TinyVolumeCase> tiny_volume_cases();
+
 // A built-in phantom (v4d/phantom.h); noise < 0 is the kind's default. Fails the test (and
 // returns nullptr) if the options are refused.
 std::unique_ptr<VolumeSequence> make_test_phantom(PhantomKind kind, Dims dims, uint32_t steps, double noise = -1);

@@ -18,3 +18,10 @@ add_test(NAME conformance.specs_name_every_vector
                  "${V4D_CONFORMANCE_VECTORS}")
 
 v4d_add_header_tests(v4d_conformance "${CMAKE_CURRENT_SOURCE_DIR}/../include")
+
+# Every NIfTI file of the test data Debian's python3-nibabel and python3-dipy install either
+# round-trips through MVD and DLLO (nibabel sees the same voxels and geometry) or is refused with
+# a message naming the reason. Reads the installed packages (scripts/bootstrap), not the cache.
+add_test(NAME conformance.real_data_walk
+         COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/real_data_walk.py" $<TARGET_FILE:v4d>)
+set_tests_properties(conformance.real_data_walk PROPERTIES TIMEOUT 120)

@@ -38,12 +38,14 @@ for input in "$data/example4d.nii.gz" "$data/functional.nii"; do
   range=$("$v4d" metrics "$input" "$input" | awk '/^reference range/ { print $5 - $3 }')
   bound=$(awk -v r="$range" 'BEGIN { b = int(0.01 * r); print (b < 1 ? 1 : b) }')
   for format in mvd dllo; do
-    "$v4d" encode "$input" "x.$format" --lossless --quiet > /dev/null
-    "$v4d" decode "x.$format" back.nii.gz > /dev/null
-    compare "$input" back.nii.gz 0 || { echo "FAIL: $input through $format, lossless" >&2; exit 1; }
-    "$v4d" encode "$input" "q.$format" --max-error "$bound" --quiet > /dev/null
-    "$v4d" decode "q.$format" back.nii > /dev/null
-    compare "$input" back.nii "$bound" || { echo "FAIL: $input through $format, max-abs $bound" >&2; exit 1; }
+    # Fresh names for every write: v4d refuses to overwrite a file without --force.
+    x=$n-x.$format q=$n-q.$format
+    "$v4d" encode "$input" "$x" --lossless --quiet > /dev/null
+    "$v4d" decode "$x" "$n-back.nii.gz" > /dev/null
+    compare "$input" "$n-back.nii.gz" 0 || { echo "FAIL: $input through $format, lossless" >&2; exit 1; }
+    "$v4d" encode "$input" "$q" --max-error "$bound" --quiet > /dev/null
+    "$v4d" decode "$q" "$n-back.nii" > /dev/null
+    compare "$input" "$n-back.nii" "$bound" || { echo "FAIL: $input through $format, max-abs $bound" >&2; exit 1; }
     n=$((n + 2))
   done
 done

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
+#include <type_traits>
 
 #include <nlohmann/json.hpp>
 
@@ -214,6 +216,66 @@ v4d::Result<TransferFunction> preset_transfer_function(std::string_view name, do
   }
   tf.window = std::array<double, 2>{lo, hi};
   return tf;
+}
+
+std::array<double, 2> percentile_window(const v4d::Volume& volume, double low_fraction, double high_fraction) {
+  return v4d::visit_voxel_type(volume.type(), [&](auto tag) -> std::array<double, 2> {
+    using T = decltype(tag);
+    const auto voxels = volume.voxels<T>();
+    double min = std::numeric_limits<double>::infinity(), max = -min;
+    uint64_t n = 0;
+    for (T v : voxels) {
+      const double d = static_cast<double>(v);
+      if (!std::isfinite(d)) continue;
+      min = std::min(min, d), max = std::max(max, d);
+      ++n;
+    }
+    if (n == 0) return {0, 1};
+    if (!(max > min)) return {min, min + 1};
+    // A histogram rather than a sort: two passes and 512 KiB whatever the volume's size. Integer
+    // voxels spanning fewer values than bins get one bin per value, so the percentiles are exact.
+    constexpr size_t kBins = 65536;
+    const bool exact = std::is_integral_v<T> && max - min < double(kBins);
+    const double width = exact ? 1.0 : (max - min) / double(kBins);
+    std::vector<uint64_t> histogram(kBins);
+    for (T v : voxels) {
+      const double d = static_cast<double>(v);
+      if (!std::isfinite(d)) continue;
+      histogram[std::min(kBins - 1, static_cast<size_t>((d - min) / width))]++;
+    }
+    // The value of rank floor(f·(n − 1)) in ascending order: the lower edge of its bin when exact,
+    // else the bin's middle.
+    auto value_at = [&](double f) {
+      const uint64_t rank = static_cast<uint64_t>(std::clamp(f, 0.0, 1.0) * double(n - 1));
+      uint64_t below = 0;
+      size_t bin = 0;
+      while (below + histogram[bin] <= rank) below += histogram[bin++];
+      return exact ? min + double(bin) : std::min(max, min + (double(bin) + 0.5) * width);
+    };
+    const double lo = value_at(low_fraction);
+    double hi = value_at(high_fraction);
+    if (!(hi > lo)) hi = max > lo ? max : lo + 1;
+    return {lo, hi};
+  });
+}
+
+v4d::Result<TransferFunction> window_transfer_function(double lo, double hi) {
+  if (!(std::isfinite(lo) && std::isfinite(hi) && lo < hi)) {
+    return Status(ErrorCode::kInvalidArgument, "transfer function window: need lo < hi");
+  }
+  auto at = [&](double f) { return lo + f * (hi - lo); };
+  TransferFunction tf;
+  // Values below the window (background, air) clear; the window's first 5 % too, so that the
+  // noise of a background at the 1st percentile does not veil the volume.
+  tf.colour = {{at(0), 0.35, 0.2, 0.1}, {at(0.5), 0.85, 0.65, 0.45}, {at(1), 1, 0.97, 0.9}};
+  tf.opacity = {{at(0), 0}, {at(0.05), 0}, {at(1), 0.3}};
+  tf.window = std::array<double, 2>{lo, hi};
+  return tf;
+}
+
+v4d::Result<TransferFunction> fitted_transfer_function(const v4d::Volume& volume) {
+  const auto window = percentile_window(volume);
+  return window_transfer_function(window[0], window[1]);
 }
 
 }  // namespace render

@@ -389,9 +389,10 @@ Status Reader::reconstruct_over(v4d::Volume& out, std::span<const OctantKey> cha
   return v4d::ok_status();
 }
 
-v4d::Result<VerifyReport> verify(const std::filesystem::path& path, const ReaderOptions& options) {
+v4d::Result<VerifyReport> verify(const std::filesystem::path& path, const ReaderOptions& options,
+                                 const v4d::VerifyProgress& progress) {
   V4D_ASSIGN_OR_RETURN(auto reader, Reader::open(path, options));
-  return v4d::verify_govs<VerifyReport>(*reader);
+  return v4d::verify_govs<VerifyReport>(*reader, progress);
 }
 
 v4d::Result<std::unique_ptr<v4d::VolumeSequence>> open_sequence(const std::filesystem::path& path,

@@ -13,6 +13,7 @@
 #include "v4d/metrics.h"
 #include "v4d/phantom.h"
 #include "v4d/thread_pool.h"
+#include "test_util.h"
 
 namespace dllo {
 namespace {
@@ -515,6 +516,18 @@ TEST(DlloFile, given_ned_bound_expect_every_leaf_octant_of_every_decoded_step_wi
       auto lossless = encode_to_memory(*seq, options_for(ErrorMode::kLossless, 0, 3));
       EXPECT_LT(bytes->size(), lossless->size());
     }
+  }
+}
+
+// A tiny volume costs its raw bytes plus a fixed cost and its metadata entries (8 bytes each
+// plus key and value), nothing that grows with a block or octree size it does not fill: the
+// figures README.md states. The metadata here is what a NIfTI input carries.
+TEST(DlloFile, given_1x1x1x1_and_2x2x2x1_volumes_expect_raw_bytes_plus_a_fixed_cost) {
+  constexpr uint64_t kFixedCost = 388;
+  for (const auto& tiny : v4d::testing::tiny_volume_cases()) {
+    auto bytes = encode_to_memory(*tiny.sequence, EncoderOptions{});
+    ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
+    EXPECT_LE(bytes->size(), tiny.raw_bytes + tiny.metadata_bytes + kFixedCost) << tiny.name;
   }
 }
 

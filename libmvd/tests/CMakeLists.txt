@@ -1,6 +1,6 @@
 v4d_add_test(v4d_mvd_test
   SOURCES mvd_test.cc spec_layout_test.cc
-  LIBS v4d::mvd ZLIB::ZLIB)
+  LIBS v4d::mvd v4d_test_util ZLIB::ZLIB)
 
 v4d_add_test(v4d_mvd_real_data_test
   SOURCES real_data_mvd_test.cc

@@ -12,6 +12,7 @@
 #include "v4d/crc32.h"
 #include "v4d/metrics.h"
 #include "v4d/phantom.h"
+#include "test_util.h"
 
 namespace mvd {
 namespace {
@@ -552,6 +553,18 @@ TEST(Mvd, given_coherent_data_whose_changes_lie_far_apart_expect_automatic_share
   // judge by the changing blocks alone.
   expect_automatic_share_to_spend_the_bound_on_quantization(
       phantom_steps(v4d::PhantomKind::kVessels, VoxelType::kU16, {128, 128, 64}, 6, 0.0), {32, 32, 16}, false);
+}
+
+// A tiny volume costs its raw bytes plus a fixed cost and its metadata entries (8 bytes each
+// plus key and value), nothing that grows with a block or octree size it does not fill: the
+// figures README.md states. The metadata here is what a NIfTI input carries.
+TEST(Mvd, given_1x1x1x1_and_2x2x2x1_volumes_expect_raw_bytes_plus_a_fixed_cost) {
+  constexpr uint64_t kFixedCost = 412;
+  for (const auto& tiny : v4d::testing::tiny_volume_cases()) {
+    auto bytes = encode_to_memory(*tiny.sequence, EncoderOptions{});
+    ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
+    EXPECT_LE(bytes->size(), tiny.raw_bytes + tiny.metadata_bytes + kFixedCost) << tiny.name;
+  }
 }
 
 }  // namespace

@@ -7,3 +7,20 @@ foreach(case IN ITEMS version_and_help usage_errors_exit_2 failures_exit_1
   add_test(NAME cli.${case}
            COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh" $<TARGET_FILE:v4d> ${case})
 endforeach()
+
+# The tool as gzip and zstd users expect it: streams, links, existing outputs, signals, stdin and
+# stdout, damaged files, one-line usage errors.
+foreach(case IN ITEMS output_streams_devices_and_links interrupted_commands_leave_no_temporary
+                      directory_input_named damaged_files_decode_the_intact_steps
+                      write_errors_name_the_output quiet_json_and_exit_codes usage_errors_are_one_line
+                      gzip_conventions progress_only_on_a_terminal)
+  add_test(NAME cli.conventions.${case}
+           COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/conventions_test.sh" $<TARGET_FILE:v4d> ${case})
+endforeach()
+
+# What v4d shows a person: the default TF on real data, compare --diff, the demo's labels.
+foreach(case IN ITEMS default_tf_fits_the_data compare_writes_a_difference_image demo_labels_its_contact_sheet)
+  add_test(NAME cli.view.${case}
+           COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/view_test.sh" $<TARGET_FILE:v4d> ${case} "${V4D_REAL_DATA_DIR}")
+endforeach()
+set_tests_properties(cli.view.default_tf_fits_the_data PROPERTIES FIXTURES_REQUIRED real_data)

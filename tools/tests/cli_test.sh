@@ -4,19 +4,8 @@
 set -uo pipefail
 v4d=$1
 case_name=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-cd "$work"
+source "$(dirname "${BASH_SOURCE[0]}")/cli_lib.sh"
 
-fail() { echo "FAIL: $*" >&2; exit 1; }
-# expect_exit CODE CMD...: runs CMD, checks its exit status, keeps stdout/stderr in out/err.
-expect_exit() {
-  local want=$1; shift
-  "$@" >out 2>err
-  local got=$?
-  [[ $got == "$want" ]] || { cat out err >&2; fail "'$*' exited $got, expected $want"; }
-}
-expect_in() { grep -q -- "$1" "$2" || { cat "$2" >&2; fail "'$1' not in $2"; }; }
 # write_png OUT W H SEED: an 8-bit RGBA PNG of a seeded pattern (no v4d command writes PNG yet;
 # zlib + struct only, so no imaging package is needed).
 write_png() {
@@ -97,7 +86,7 @@ case $case_name in
     ;;
   mvd_encode_decode_within_bound)
     expect_exit 0 "$v4d" phantom vessels v.nii.gz --size 48,40,24,6
-    expect_exit 0 "$v4d" encode v.nii.gz v.mvd --max-error 12 --block 16,16,8 --gov 4 --quiet
+    expect_exit 0 "$v4d" encode v.nii.gz v.mvd --max-error 12 --block 16,16,8 --gov 4
     expect_in 'ratio' out; expect_in 'max abs error' out
     expect_exit 0 "$v4d" verify v.mvd; expect_in '6 of 6 steps intact: ok' out
     expect_exit 0 "$v4d" metrics v.nii.gz v.mvd --max-error 12
@@ -134,7 +123,7 @@ case $case_name in
     ;;
   dllo_encode_decode_verify_info)
     expect_exit 0 "$v4d" phantom heart h.nii.gz --size 40,36,12,7
-    expect_exit 0 "$v4d" encode h.nii.gz h.dllo --max-error 20 --gov 3 --min-leaf 4 --quiet
+    expect_exit 0 "$v4d" encode h.nii.gz h.dllo --max-error 20 --gov 3 --min-leaf 4
     expect_in 'wrote h.dllo: max-abs, 7 steps in 3 GOVs' out
     expect_exit 0 "$v4d" verify h.dllo; expect_in '7 of 7 steps intact: ok' out
     expect_exit 0 "$v4d" metrics h.nii.gz h.dllo --max-error 20
@@ -154,7 +143,7 @@ case $case_name in
     expect_exit 2 "$v4d" encode heart b.dllo --block 8,8,8
     expect_exit 2 "$v4d" encode heart b.mvd --min-leaf 8
     expect_exit 2 "$v4d" encode heart b.dllo --min-leaf 6
-    expect_exit 0 "$v4d" encode h.nii.gz n.dllo --ned 0.5 --quiet; expect_in 'wrote n.dllo: ned' out
+    expect_exit 0 "$v4d" encode h.nii.gz n.dllo --ned 0.5; expect_in 'wrote n.dllo: ned' out
     expect_exit 0 "$v4d" verify n.dllo
     ;;
   render_frames_and_playback)
@@ -172,7 +161,7 @@ PY
     expect_exit 0 "$v4d" encode seq.nii.gz seq.dllo --quiet
     expect_exit 0 "$v4d" render seq.nii.gz --regular --size 64x64 --ert 1 --out regular/ --quiet
     for f in seq.mvd seq.dllo; do
-      expect_exit 0 "$v4d" render $f --size 64x64 --ert 1 --out "${f%.*}_${f##*.}/" --contact-sheet sheet.png
+      expect_exit 0 "$v4d" render $f --size 64x64 --ert 1 --out "${f%.*}_${f##*.}/" --contact-sheet "sheet_${f##*.}.png"
       expect_in 'render: 4 step(s) 64x64' err
       expect_in 'of pixels re-cast' err
       for t in 0000 0003; do
@@ -181,7 +170,7 @@ PY
           || fail "$f step $t differs from the regular rendering"
       done
     done
-    [[ -s sheet.png ]] || fail "no contact sheet"
+    [[ -s sheet_mvd.png && -s sheet_dllo.png ]] || fail "no contact sheet"
     # Frame-rate timing: frames after the first keep the volume's grid and gradients and render
     # the image of a render of that view alone (the last of 3 frames is nudged by -0.01 degrees;
     # 30.01 would differ).
@@ -199,7 +188,7 @@ PY
     expect_exit 0 "$v4d" render seq.mvd --time 0 --tf tf.json --size 16x16 --out tf2.png --quiet
     expect_exit 0 "$v4d" compare tf.png tf2.png; expect_in 'E_A 0 ' out
     # Bad requests.
-    expect_exit 2 "$v4d" render seq.mvd --time 9; expect_in 'has 4 steps' err
+    expect_exit 1 "$v4d" render seq.mvd --time 9; expect_in 'has steps 0..3' err
     expect_exit 2 "$v4d" render seq.mvd --size 0x4
     expect_exit 2 "$v4d" render seq.mvd --mode xray
     expect_exit 2 "$v4d" render seq.mvd --tf nosuch

@@ -4,48 +4,98 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <utility>
 
 namespace v4d::cli {
+
+namespace {
+
+// The short options every command spells alike (gzip's and zstd's letters); a command accepts
+// one where it accepts the long form.
+constexpr std::pair<char, std::string_view> kShortOptions[] = {
+    {'h', "--help"}, {'o', "--output"}, {'f', "--force"}, {'T', "--threads"}, {'q', "--quiet"}, {'v', "--verbose"},
+};
+
+std::string_view long_form(char letter) {
+  for (const auto& [short_letter, long_name] : kShortOptions) {
+    if (short_letter == letter) return long_name;
+  }
+  return {};
+}
+
+bool is_in(std::initializer_list<std::string_view> list, std::string_view s) {
+  return std::find(list.begin(), list.end(), s) != list.end();
+}
+
+}  // namespace
+
+void Args::add_switch(std::string_view flag) { values_[std::string(flag)] = ""; }
+
+// "-fq" (switches), "-T2" or "-T 2", "-oFILE" or "-o FILE".
+Status Args::parse_short(int argc, char** argv, int& i, const FlagSets& flags) {
+  const std::string_view word = argv[i];
+  for (size_t k = 1; k < word.size(); ++k) {
+    const std::string_view flag = long_form(word[k]);
+    const bool is_switch = flag == "--help" || is_in(flags.switches, flag);
+    if (flag.empty() || (!is_switch && !is_in(flags.values, flag))) {
+      return Status(ErrorCode::kInvalidArgument, "unknown option -" + std::string(1, word[k]));
+    }
+    if (is_switch) {
+      add_switch(flag);
+      continue;
+    }
+    if (k + 1 < word.size()) {
+      values_[std::string(flag)] = std::string(word.substr(k + 1));
+    } else {
+      V4D_RETURN_ERROR_IF(i + 1 >= argc, ErrorCode::kInvalidArgument,
+                          "-" + std::string(1, word[k]) + " needs a value");
+      values_[std::string(flag)] = argv[++i];
+    }
+    return ok_status();
+  }
+  return ok_status();
+}
+
+// "--flag value", "--flag=value", "--switch".
+Status Args::parse_long(int argc, char** argv, int& i, const FlagSets& flags) {
+  const std::string_view word = argv[i];
+  std::string_view flag = word, inline_value;
+  bool has_inline = false;
+  if (auto eq = word.find('='); eq != std::string_view::npos) {
+    flag = word.substr(0, eq);
+    inline_value = word.substr(eq + 1);
+    has_inline = true;
+  }
+  if (flag == "--help" || is_in(flags.switches, flag)) {
+    V4D_RETURN_ERROR_IF(has_inline, ErrorCode::kInvalidArgument, std::string(flag) + " takes no value");
+    add_switch(flag);
+    return ok_status();
+  }
+  V4D_RETURN_ERROR_IF(!is_in(flags.values, flag), ErrorCode::kInvalidArgument, "unknown option " + std::string(flag));
+  if (has_inline) {
+    values_[std::string(flag)] = std::string(inline_value);
+  } else {
+    V4D_RETURN_ERROR_IF(i + 1 >= argc, ErrorCode::kInvalidArgument, std::string(flag) + " needs a value");
+    values_[std::string(flag)] = argv[++i];
+  }
+  return ok_status();
+}
 
 Result<Args> Args::parse(int argc, char** argv, std::initializer_list<std::string_view> value_flags,
                          std::initializer_list<std::string_view> switch_flags) {
   Args args;
-  auto is_in = [](std::initializer_list<std::string_view> list, std::string_view s) {
-    return std::find(list.begin(), list.end(), s) != list.end();
-  };
+  const FlagSets flags{value_flags, switch_flags};
   bool only_positional = false;
   for (int i = 0; i < argc; ++i) {
-    std::string_view word = argv[i];
-    if (only_positional || word.size() < 2 || word[0] != '-' || word == "-") {
+    const std::string_view word = argv[i];
+    if (only_positional || word.size() < 2 || word[0] != '-') {  // "-" alone is stdin or stdout
       args.positional_.emplace_back(word);
-      continue;
-    }
-    if (word == "--") {
+    } else if (word == "--") {
       only_positional = true;
-      continue;
-    }
-    if (word == "-h") word = "--help";
-    std::string_view flag = word, inline_value;
-    bool has_inline = false;
-    if (auto eq = word.find('='); eq != std::string_view::npos) {
-      flag = word.substr(0, eq);
-      inline_value = word.substr(eq + 1);
-      has_inline = true;
-    }
-    if (flag == "--help" || is_in(switch_flags, flag)) {
-      V4D_RETURN_ERROR_IF(has_inline, ErrorCode::kInvalidArgument,
-                          std::string(flag) + " takes no value");
-      args.values_[std::string(flag)] = "";
-    } else if (is_in(value_flags, flag)) {
-      if (has_inline) {
-        args.values_[std::string(flag)] = std::string(inline_value);
-      } else {
-        V4D_RETURN_ERROR_IF(i + 1 >= argc, ErrorCode::kInvalidArgument,
-                            std::string(flag) + " needs a value");
-        args.values_[std::string(flag)] = argv[++i];
-      }
+    } else if (word[1] != '-') {
+      V4D_RETURN_IF_ERROR(args.parse_short(argc, argv, i, flags));
     } else {
-      return Status(ErrorCode::kInvalidArgument, "unknown option " + std::string(flag));
+      V4D_RETURN_IF_ERROR(args.parse_long(argc, argv, i, flags));
     }
   }
   return args;

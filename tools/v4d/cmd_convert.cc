@@ -1,6 +1,7 @@
 #include <cstdio>
 
 #include "args.h"
+#include "command_io.h"
 #include "commands.h"
 #include "sequence_input.h"
 #include "v4d/sequence_io.h"
@@ -9,23 +10,30 @@ namespace v4d::cli {
 
 int run_convert(int argc, char** argv) {
   constexpr const char* kName = "convert";
-  auto args = Args::parse(argc, argv, {}, {"--allow-nonfinite", "--sync"});
+  auto args = Args::parse(argc, argv, {"--output"}, {"--allow-nonfinite", "--sync", "--force", "--quiet", "--verbose"});
   if (!args.ok()) return usage_error(kName, args.status().message());
   if (args->wants_help()) return print_usage(kName);
   apply_sync_flag(*args);
-  if (args->positional().size() != 2) return usage_error(kName, "expected IN and OUT");
-  const std::string& in = args->positional()[0];
-  const std::string& out = args->positional()[1];
-  if (auto f = sequence_file_format(out); !f.ok()) return usage_error(kName, f.status().message());
+  auto files = split_inputs_and_output(*args, 1, "IN and OUT");
+  if (!files.ok()) return usage_error(kName, files.status().message());
+  const std::string& out = files->output;
+  if (Status s = check_sequence_output(out); !s.ok()) return usage_error(kName, s.message());
+  if (Status s = refuse_existing_output(out, *args); !s.ok()) return fail(kName, s);
 
   ReadOptions options;
   options.allow_non_finite = args->has("--allow-nonfinite");
-  auto source = open_input(in, std::nullopt, options);
+  StdinSpool spool;
+  auto in = spool.path_for(files->inputs[0]);
+  if (!in.ok()) return fail(kName, in.status());
+  auto source = open_input(*in, std::nullopt, options);
+  spool.release();
   if (!source.ok()) return fail(kName, source.status());
-  if (Status s = write_sequence(**source, out); !s.ok()) return fail(kName, s);
-  std::printf("wrote %s: %s x %u steps, %s\n", out.c_str(),
-              to_string((*source)->info().dims).c_str(), (*source)->step_count(),
-              voxel_type_name((*source)->info().type));
+  const Console console(*args, is_stdio(out));
+  ProgressBar bar("converting", !console.quiet());
+  if (Status s = write_sequence_output(**source, out, bar); !s.ok()) return fail(kName, s);
+  console.info("wrote %s: %s x %u steps, %s\n", is_stdio(out) ? "standard output" : out.c_str(),
+               to_string((*source)->info().dims).c_str(), (*source)->step_count(),
+               voxel_type_name((*source)->info().type));
   return kExitOk;
 }
 

@@ -3,6 +3,7 @@
 // ray-caster (regular ray casting of the original beside playback of the 1 % MVD file with
 // partial-image reuse), prints a small table of sizes, ratios, errors and timings, and writes a
 // contact sheet a person can look at.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -22,6 +23,7 @@
 #include "v4d/atomic_file.h"
 #include "v4d/byte_source.h"
 #include "v4d/image_io.h"
+#include "v4d/image_text.h"
 #include "v4d/metrics.h"
 #include "v4d/phantom.h"
 
@@ -58,6 +60,50 @@ Status decode_and_measure(std::vector<uint8_t> bytes, InMemorySequence& original
   row.max_abs = stats.max_abs_error;
   row.psnr = stats.psnr_db;
   return Status();
+}
+
+// The contact sheet of `rows` rows of `columns` tiles (steps 0, 1, ...), labelled: each column's
+// step above the first row, each row's name in a band above it. Fails, leaving the labels to the
+// caller's legend, when the font cannot be had (v4d::default_label_font).
+Result<ImageRgba8> labelled_contact_sheet(const std::vector<ImageRgba8>& tiles, uint32_t columns,
+                                          const std::vector<std::string>& row_names) {
+  constexpr uint32_t kGap = 4;  // contact_sheet's default
+  constexpr std::array<uint8_t, 4> kBackground = {32, 32, 32, 255}, kText = {235, 235, 235, 255};
+  const uint32_t cell_w = tiles.front().width, cell_h = tiles.front().height;
+  const uint32_t text_px = std::clamp<uint32_t>(cell_h / 16, 12, 32);
+  V4D_ASSIGN_OR_RETURN(auto line, measure_text("t = 0", text_px));
+  const uint32_t band = line[1] + kGap;
+  std::vector<ImageRgba8> row_sheets;
+  uint32_t width = 0;
+  for (size_t r = 0; r < row_names.size(); ++r) {
+    const auto first = tiles.begin() + std::min(tiles.size(), r * columns);
+    row_sheets.push_back(contact_sheet({first, first + std::min<size_t>(columns, tiles.end() - first)}, columns, kGap));
+    V4D_ASSIGN_OR_RETURN(auto name, measure_text(row_names[r], text_px));
+    width = std::max({width, row_sheets.back().width, name[0] + 2 * kGap});
+  }
+  uint32_t height = band;
+  for (const ImageRgba8& s : row_sheets) height += band + s.height - kGap;  // the label band replaces the top gap
+  ImageRgba8 sheet(width, height);
+  for (size_t p = 0; p < sheet.pixels.size(); p += 4) std::copy(kBackground.begin(), kBackground.end(), sheet.pixels.begin() + p);
+  for (uint32_t c = 0; c < columns; ++c) {
+    // "t = 12" over a cell wide enough for it, else the number alone.
+    std::string label = "t = " + std::to_string(c);
+    V4D_ASSIGN_OR_RETURN(auto size, measure_text(label, text_px));
+    if (size[0] + kGap > cell_w) {
+      label = std::to_string(c);
+      V4D_ASSIGN_OR_RETURN(size, measure_text(label, text_px));
+    }
+    const int32_t x = int32_t(kGap + c * (cell_w + kGap) + cell_w / 2) - int32_t(size[0] / 2);
+    V4D_RETURN_IF_ERROR(draw_text(sheet, x, int32_t(kGap / 2), label, text_px, kText));
+  }
+  uint32_t y = band;
+  for (size_t r = 0; r < row_sheets.size(); ++r) {
+    V4D_RETURN_IF_ERROR(draw_text(sheet, int32_t(kGap), int32_t(y + kGap / 2), row_names[r], text_px, kText));
+    y += band;
+    const ImageRgba8& s = row_sheets[r];
+    for (uint32_t sy = kGap; sy < s.height; ++sy, ++y) std::copy(s.at(0, sy), s.at(0, sy) + size_t{4} * s.width, sheet.at(0, y));
+  }
+  return sheet;
 }
 
 }  // namespace
@@ -212,7 +258,9 @@ int run_demo(int argc, char** argv) {
   std::vector<ImageRgba8> sheet = regular;
   sheet.insert(sheet.end(), played.begin(), played.end());
   const auto sheet_path = out / "contact_sheet.png";
-  if (auto s = write_png(contact_sheet(sheet, n), sheet_path); !s.ok()) return fail(kName, s);
+  auto labelled = labelled_contact_sheet(sheet, n, {"original, regular ray-caster", "MVD 1 %, partial-image reuse"});
+  if (auto s = write_png(labelled.ok() ? *labelled : contact_sheet(sheet, n), sheet_path); !s.ok()) return fail(kName, s);
+  if (!labelled.ok()) std::printf("\nlabels left out of the contact sheet: %s\n", labelled.status().message().c_str());
   std::printf("\nwrote %s (top row: the original, regular ray-caster; bottom row: MVD 1 %% with reuse) and the\n"
               "encoded files in %s/\n", sheet_path.c_str(), out.c_str());
   return kExitOk;

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "args.h"
+#include "command_io.h"
 #include "commands.h"
 #include "dllo/reader.h"
 #include "mvd/reader.h"
@@ -36,17 +37,11 @@ void print_volume_info(const VolumeInfo& info, uint32_t steps) {
   for (const auto& [key, value] : info.metadata) std::printf("metadata:    %s = %s\n", key.c_str(), value.c_str());
 }
 
-// The JSON fields both container reports start with.
-template <class FileInfo>
-nlohmann::json container_json(const std::string& path, const char* format, const FileInfo& fi) {
-  const VolumeInfo& v = fi.volume;
+// The geometry fields every report has.
+nlohmann::json volume_json(const VolumeInfo& v, uint32_t steps) {
   nlohmann::json j;
-  j["file"] = path;
-  j["format"] = format;
-  j["version"] = "1." + std::to_string(fi.version_minor);
-  j["file_size"] = fi.file_size;
   j["dims"] = {v.dims.x, v.dims.y, v.dims.z};
-  j["steps"] = fi.step_count;
+  j["steps"] = steps;
   j["voxel_type"] = voxel_type_name(v.type);
   j["spacing"] = v.spacing;
   j["spatial_unit"] = spatial_unit_name(v.spatial_unit);
@@ -56,16 +51,41 @@ nlohmann::json container_json(const std::string& path, const char* format, const
   j["time_offset"] = v.time_offset;
   j["scale_slope"] = v.scale_slope;
   j["scale_intercept"] = v.scale_intercept;
+  j["data_bytes"] = v.volume_bytes() * steps;
+  j["metadata"] = v.metadata;
+  return j;
+}
+
+// Steps the file declares that no GOV found holds: a file cut short, or GOVs lost to damage.
+template <class FileInfo>
+Status check_declared_steps(const FileInfo& fi) {
+  uint64_t found = 0;
+  for (const auto& g : fi.govs) found += g.step_count;
+  V4D_RETURN_ERROR_IF(fi.govs.empty(), ErrorCode::kCorrupt, "no intact GOV: the file holds no step");
+  V4D_RETURN_ERROR_IF(found < fi.step_count, ErrorCode::kTruncated,
+                      "the file declares " + std::to_string(fi.step_count) + " steps, its GOVs hold " +
+                          std::to_string(found));
+  return ok_status();
+}
+
+// The JSON fields both container reports start with.
+template <class FileInfo>
+nlohmann::json container_json(const std::string& path, const char* format, const FileInfo& fi) {
+  nlohmann::json j = volume_json(fi.volume, fi.step_count);
+  j["file"] = path;
+  j["format"] = format;
+  j["version"] = "1." + std::to_string(fi.version_minor);
+  j["file_size"] = fi.file_size;
   j["error_mode"] = error_mode_name(fi.error_mode);
   j["error_bound"] = fi.error_bound;
   j["gov_length"] = fi.gov_length;
   j["gov_count"] = fi.govs.size();
   j["index_rebuilt"] = fi.index_rebuilt;
-  j["metadata"] = v.metadata;
   return j;
 }
 
-int mvd_info(const std::string& path, bool json) {
+// `shown`: the name to print (the path may be a copy of standard input).
+int mvd_info(const std::string& path, const std::string& shown, bool json) {
   constexpr const char* kName = "info";
   auto reader = mvd::Reader::open(path);
   if (!reader.ok()) return fail(kName, reader.status());
@@ -95,9 +115,10 @@ int mvd_info(const std::string& path, bool json) {
     }
     if (!status.ok()) break;
   }
+  if (status.ok()) status = check_declared_steps(fi);
   const VolumeInfo& v = fi.volume;
   if (json) {
-    nlohmann::json j = container_json(path, "mvd", fi);
+    nlohmann::json j = container_json(shown, "mvd", fi);
     j["block"] = {fi.block.x, fi.block.y, fi.block.z};
     j["govs"] = nlohmann::json::array();
     for (const auto& g : fi.govs) {
@@ -110,7 +131,7 @@ int mvd_info(const std::string& path, bool json) {
     if (!status.ok()) j["error"] = status.to_string();
     std::printf("%s\n", j.dump(2).c_str());
   } else {
-    std::printf("file:        %s (MVD 1.%u, %llu bytes)\n", path.c_str(), fi.version_minor,
+    std::printf("file:        %s (MVD 1.%u, %llu bytes)\n", shown.c_str(), fi.version_minor,
                 static_cast<unsigned long long>(fi.file_size));
     print_volume_info(v, fi.step_count);
     std::printf("error bound: %s %.9g\n", mvd::error_mode_name(fi.error_mode), fi.error_bound);
@@ -144,7 +165,8 @@ const char* step_kind_name(dllo::StepKind kind) {
   return "invalid";
 }
 
-int dllo_info(const std::string& path, bool json) {
+// `shown`: the name to print (the path may be a copy of standard input).
+int dllo_info(const std::string& path, const std::string& shown, bool json) {
   constexpr const char* kName = "info";
   auto reader = dllo::Reader::open(path);
   if (!reader.ok()) return fail(kName, reader.status());
@@ -169,10 +191,11 @@ int dllo_info(const std::string& path, bool json) {
     }
     if (!status.ok()) break;
   }
+  if (status.ok()) status = check_declared_steps(fi);
   const VolumeInfo& v = fi.volume;
   const dllo::Forest& f = r.forest();
   if (json) {
-    nlohmann::json j = container_json(path, "dllo", fi);
+    nlohmann::json j = container_json(shown, "dllo", fi);
     j["root_edge"] = f.root_edge();
     j["roots"] = {f.root_grid().x, f.root_grid().y, f.root_grid().z};
     j["min_leaf_edge"] = 1u << fi.min_leaf_level;
@@ -187,7 +210,7 @@ int dllo_info(const std::string& path, bool json) {
     if (!status.ok()) j["error"] = status.to_string();
     std::printf("%s\n", j.dump(2).c_str());
   } else {
-    std::printf("file:        %s (DLLO 1.%u, %llu bytes)\n", path.c_str(), fi.version_minor,
+    std::printf("file:        %s (DLLO 1.%u, %llu bytes)\n", shown.c_str(), fi.version_minor,
                 static_cast<unsigned long long>(fi.file_size));
     print_volume_info(v, fi.step_count);
     std::printf("error bound: %s %.9g\n", error_mode_name(fi.error_mode), fi.error_bound);
@@ -224,13 +247,26 @@ int run_info(int argc, char** argv) {
   if (!args.ok()) return usage_error(kName, args.status().message());
   if (args->wants_help()) return print_usage(kName);
   if (args->positional().size() != 1) return usage_error(kName, "expected one FILE");
-  const std::string& path = args->positional()[0];
-  if (is_mvd_path(path)) return mvd_info(path, args->has("--json"));
-  if (is_dllo_path(path)) return dllo_info(path, args->has("--json"));
-  auto source = open_sequence(path);
+  const std::string& named = args->positional()[0];
+  StdinSpool spool;
+  auto path = spool.path_for(named);
+  if (!path.ok()) return fail(kName, path.status());
+  const bool json = args->has("--json");
+  if (is_mvd_path(*path)) return mvd_info(*path, named, json);
+  if (is_dllo_path(*path)) return dllo_info(*path, named, json);
+  auto source = open_sequence(*path);
+  spool.release();
   if (!source.ok()) return fail(kName, source.status());
-  std::printf("file:        %s\n", path.c_str());
-  print_volume_info((*source)->info(), (*source)->step_count());
+  const VolumeInfo& info = (*source)->info();
+  if (json) {
+    nlohmann::json j = volume_json(info, (*source)->step_count());
+    j["file"] = named;
+    j["format"] = sequence_file_format(*path).value() == SequenceFileFormat::kNifti ? "nifti" : "raw";
+    std::printf("%s\n", j.dump(2).c_str());
+    return kExitOk;
+  }
+  std::printf("file:        %s\n", named.c_str());
+  print_volume_info(info, (*source)->step_count());
   return kExitOk;
 }
 

@@ -1,6 +1,7 @@
 #include <cstdio>
 
 #include "args.h"
+#include "command_io.h"
 #include "commands.h"
 #include "v4d/phantom.h"
 #include "v4d/sequence_io.h"
@@ -9,14 +10,18 @@ namespace v4d::cli {
 
 int run_phantom(int argc, char** argv) {
   constexpr const char* kName = "phantom";
-  auto args = Args::parse(argc, argv, {"--size", "--type", "--seed", "--noise", "--period"}, {"--sync"});
+  auto args = Args::parse(argc, argv, {"--size", "--type", "--seed", "--noise", "--period", "--output"},
+                          {"--sync", "--force", "--quiet", "--verbose"});
   if (!args.ok()) return usage_error(kName, args.status().message());
   if (args->wants_help()) return print_usage(kName);
   apply_sync_flag(*args);
-  if (args->positional().size() != 2) return usage_error(kName, "expected NAME and OUT");
+  auto files = split_inputs_and_output(*args, 1, "NAME and OUT");
+  if (!files.ok()) return usage_error(kName, files.status().message());
+  const std::string& out = files->output;
+  if (Status s = check_sequence_output(out); !s.ok()) return usage_error(kName, s.message());
 
   PhantomOptions options;
-  auto kind = parse_phantom_kind(args->positional()[0]);
+  auto kind = parse_phantom_kind(files->inputs[0]);
   if (!kind.ok()) return usage_error(kName, kind.status().message());
   options.kind = *kind;
   if (auto size = args->value("--size")) {
@@ -47,12 +52,14 @@ int run_phantom(int argc, char** argv) {
     options.period_steps = static_cast<uint32_t>(*p);
   }
 
+  if (Status s = refuse_existing_output(out, *args); !s.ok()) return fail(kName, s);
   auto phantom = make_phantom(options);
   if (!phantom.ok()) return fail(kName, phantom.status());
-  const std::string& out = args->positional()[1];
-  if (Status s = write_sequence(**phantom, out); !s.ok()) return fail(kName, s);
+  const Console console(*args, is_stdio(out));
+  ProgressBar bar("writing", !console.quiet());
+  if (Status s = write_sequence_output(**phantom, out, bar); !s.ok()) return fail(kName, s);
   const VolumeInfo& info = (*phantom)->info();
-  std::printf("wrote %s: %s phantom, %s x %u steps, %s, seed %llu\n", out.c_str(),
+  console.info("wrote %s: %s phantom, %s x %u steps, %s, seed %llu\n", is_stdio(out) ? "standard output" : out.c_str(),
               phantom_kind_name(options.kind), to_string(info.dims).c_str(), options.steps,
               voxel_type_name(info.type), static_cast<unsigned long long>(options.seed));
   return kExitOk;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "args.h"
+#include "command_io.h"
 #include "commands.h"
 #include "progress_bar.h"
 #include "render/brick_source.h"
@@ -52,37 +53,6 @@ Result<std::unique_ptr<render::BrickSource>> open_source(const std::string& inpu
   if (is_mvd_path(input) || is_dllo_path(input)) return render::open_brick_source(input);
   V4D_ASSIGN_OR_RETURN(auto sequence, open_input(input, size));
   return render::dense_brick_source(std::move(sequence), !regular);
-}
-
-struct Range {
-  uint32_t first = 0, count = 1;
-};
-
-Result<Range> parse_range(const Args& args, uint32_t steps) {
-  Range r;
-  if (auto t = args.value("--time")) {
-    V4D_ASSIGN_OR_RETURN(uint64_t v, parse_uint(*t, "--time"));
-    if (v >= steps) return Status(ErrorCode::kInvalidArgument, "--time " + *t + ": the file has " + std::to_string(steps) + " steps");
-    r.first = static_cast<uint32_t>(v);
-  } else if (auto range = args.value("--range")) {
-    const auto colon = range->find(':');
-    if (colon == std::string::npos) return Status(ErrorCode::kInvalidArgument, "--range takes A:B");
-    uint64_t a = 0, b = steps;
-    if (colon > 0) {
-      V4D_ASSIGN_OR_RETURN(a, parse_uint(range->substr(0, colon), "--range"));
-    }
-    if (colon + 1 < range->size()) {
-      V4D_ASSIGN_OR_RETURN(b, parse_uint(range->substr(colon + 1), "--range"));
-    }
-    if (!(a < b && b <= steps)) {
-      return Status(ErrorCode::kInvalidArgument, "--range " + *range + ": need A < B ≤ " + std::to_string(steps));
-    }
-    r.first = static_cast<uint32_t>(a);
-    r.count = static_cast<uint32_t>(b - a);
-  } else {
-    r.count = steps;  // every step
-  }
-  return r;
 }
 
 Status parse_camera(const Args& args, render::Camera& camera) {
@@ -126,19 +96,32 @@ Result<std::filesystem::path> frame_path(const std::string& out, uint32_t step, 
   return std::filesystem::path(out) / name;
 }
 
-// A transfer function named on the command line: a JSON file, or a preset over the value range of
-// step `step` of `source`. kNotFound for a name that is neither (a usage error).
+// A transfer function named on the command line: a JSON file, "auto" (fitted to the value
+// histogram of step `step` of `source`: render::fitted_transfer_function), or a preset over that
+// step's value range. kNotFound for a name that is none of these (a usage error).
 Result<render::TransferFunction> resolve_tf(const std::string& name, render::BrickSource& source, uint32_t step) {
   if (std::filesystem::exists(name) || name.ends_with(".json")) return render::read_transfer_function(name);
   const auto& presets = render::preset_names();
-  if (std::find(presets.begin(), presets.end(), name) == presets.end()) {
+  if (name != "auto" && std::find(presets.begin(), presets.end(), name) == presets.end()) {
     return Status(ErrorCode::kNotFound, "unknown transfer function preset '" + name +
-                                            "' (presets: grey, ct-bone, mri-soft, vessels, or a .json file)");
+                                            "' (auto, grey, ct-bone, mri-soft, vessels, or a .json file)");
   }
   V4D_RETURN_IF_ERROR(source.seek(step));
   V4D_ASSIGN_OR_RETURN(const render::BrickFrame* frame, source.next());
+  if (name == "auto") return render::fitted_transfer_function(*frame->volume);
   const auto r = value_range(*frame->volume);
   return render::preset_transfer_function(name, r[0], r[1]);
+}
+
+// Every image the command would write, checked before any is rendered: an existing one is left
+// alone unless --force.
+Status refuse_existing_images(const Args& args, const std::optional<std::string>& out,
+                              const std::optional<std::string>& sheet, const StepSpan& span) {
+  for (uint32_t t = 0; out && t < span.count; ++t) {
+    V4D_ASSIGN_OR_RETURN(auto path, frame_path(*out, span.first + t, span.count));
+    V4D_RETURN_IF_ERROR(refuse_existing_output(path.string(), args));
+  }
+  return sheet ? refuse_existing_output(*sheet, args) : ok_status();
 }
 
 Status write_image(const ImageRgbaF& image, const std::filesystem::path& path) {
@@ -152,9 +135,9 @@ Status write_image(const ImageRgbaF& image, const std::filesystem::path& path) {
 int run_render(int argc, char** argv) {
   auto args = Args::parse(argc, argv,
                           {"--time", "--range", "--size", "--azimuth", "--elevation", "--zoom", "--perspective", "--tf",
-                           "--mode", "--out", "--contact-sheet", "--threads", "--sample-distance", "--ert", "--renderer",
+                           "--mode", "--out", "--output", "--contact-sheet", "--threads", "--sample-distance", "--ert", "--renderer",
                            "--phantom-size", "--block", "--repeat", "--tau", "--fuse", "--fuse-tf", "--fuse-weights"},
-                          {"--regular", "--no-reuse", "--print-tf", "--quiet"});
+                          {"--regular", "--no-reuse", "--print-tf", "--quiet", "--verbose", "--force"});
   if (!args.ok()) return usage_error(kName, args.status().message());
   if (args->wants_help()) return print_usage(kName);
   if (args->positional().size() != 1) return usage_error(kName, "expected one input");
@@ -196,11 +179,12 @@ int run_render(int argc, char** argv) {
   auto source = open_source(input, args->value("--phantom-size"), regular);
   if (!source.ok()) return fail(kName, source.status());
   const VolumeInfo& info = (*source)->info();
-  auto range = parse_range(*args, (*source)->step_count());
-  if (!range.ok()) return usage_error(kName, range.status().message());
+  auto range = parse_step_span(*args, (*source)->step_count());
+  if (!range.ok()) return step_span_error(kName, range.status());
 
-  // The TF: a file, or a preset over the value range of the first step rendered.
-  if (auto tf = resolve_tf(args->value("--tf").value_or("vessels"), **source, range->first); tf.ok()) {
+  // The TF: a file, or a preset over the value range of the first step rendered; by default
+  // "auto", a window on that step's 1st-99th percentiles (the vessels preset left real MRI black).
+  if (auto tf = resolve_tf(args->value("--tf").value_or("auto"), **source, range->first); tf.ok()) {
     settings.tf = *tf;
   } else {
     return tf.status().code() == ErrorCode::kNotFound ? usage_error(kName, tf.status().message()) : fail(kName, tf.status());
@@ -217,8 +201,10 @@ int run_render(int argc, char** argv) {
     renderer = std::make_unique<render::RayCaster>(caster_options);
   }
 
-  const auto out = args->value("--out");
+  if (args->has("--out") && args->has("--output")) return usage_error(kName, "--out and -o / --output are one option");
+  const auto out = args->has("--out") ? args->value("--out") : args->value("--output");
   const auto sheet_path = args->value("--contact-sheet");
+  if (Status s = refuse_existing_images(*args, out, sheet_path, *range); !s.ok()) return fail(kName, s);
   std::vector<ImageRgba8> sheet;
   ProgressBar bar("render");
   double total_render_ms = 0, first_render_ms = 0, total_decode_ms = 0;
@@ -257,6 +243,10 @@ int run_render(int argc, char** argv) {
     if (sheet_path) sheet.push_back(to_rgba8(image));
     ++done;
     if (!quiet) bar.update(done, range->count);
+    if (args->has("--verbose")) {
+      std::fprintf(stderr, "%s: step %u: decode wait %.1f ms, render %.1f ms\n", kName, frame.step, timing.decode_ms,
+                   timing.render_ms);
+    }
     cycle_start = std::chrono::steady_clock::now();  // writing the image is not part of a cycle
     return Status();
   };

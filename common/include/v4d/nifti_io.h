@@ -6,7 +6,14 @@
 //
 // Header fields with no place in VolumeInfo (qform parameters, intent, descrip, slice timing ...)
 // travel in VolumeInfo::metadata under "nifti." keys, so a sequence read from NIfTI and written
-// back reproduces the header geometry and the voxels bit-exactly.
+// back reproduces the header geometry and the voxels bit-exactly. They are read from the header
+// as stored, not as libnifti interprets it: the qform parameters even when qform_code is 0, and
+// the fixed-size strings (descrip, aux_file, intent_name; NIfTI-1's data_type, db_name) byte for
+// byte: as "nifti.NAME" text when printable ASCII up to a NUL with only NULs after it, otherwise
+// as "nifti.NAME.hex" (lowercase hex of the bytes up to the last non-NUL one).
+//
+// Refused, with the reason named: CIFTI-2 files (intent codes 3000..3099), datatypes other than
+// the four above (the message names the type), dims 5..7 above 1, a .hdr whose .img is missing.
 #ifndef V4D_NIFTI_IO_H_
 #define V4D_NIFTI_IO_H_
 
@@ -29,7 +36,8 @@ struct NiftiWriteOptions {
 };
 
 // Writes `sequence` to `path` (.nii or .nii.gz, gzip chosen by the extension), atomically,
-// reading one step at a time. Little-endian.
+// reading one step at a time. Little-endian. "-" is standard output, as an uncompressed .nii
+// stream (v4d/atomic_file.h says how devices, FIFOs and links are written).
 Status write_nifti(VolumeSequence& sequence, const std::filesystem::path& path,
                    const NiftiWriteOptions& options = {});
 

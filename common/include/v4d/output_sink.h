@@ -22,7 +22,8 @@ struct OutputSink {
 using Producer = std::function<Status(const OutputSink&)>;
 
 // Runs `produce` into `path`, written atomically (v4d/atomic_file.h): the file appears only if
-// produce succeeds.
+// produce succeeds. Where `path` is a stream (standard output, a pipe), the output is assembled
+// in memory and written once complete, so a failure writes nothing there either.
 Status produce_file(const std::filesystem::path& path, const Producer& produce);
 Result<std::vector<uint8_t>> produce_in_memory(const Producer& produce);
 

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -45,9 +46,12 @@ struct VerifyReportOf {
   }
 };
 
+// After each GOV checked: GOVs done, GOVs found (a progress bar's feed).
+using VerifyProgress = std::function<void(uint32_t done, uint32_t total)>;
+
 // Decodes every GOV the reader found; damage in one GOV does not stop the others.
 template <class Report, class Reader>
-Report verify_govs(Reader& reader) {
+Report verify_govs(Reader& reader, const VerifyProgress& progress = {}) {
   Report report;
   report.info = reader.info();
   Volume volume;
@@ -59,6 +63,7 @@ Report verify_govs(Reader& reader) {
     }
     if (check.status.ok()) report.intact_steps += g.step_count;
     report.govs.push_back(check);
+    if (progress) progress(static_cast<uint32_t>(report.govs.size()), static_cast<uint32_t>(report.info.govs.size()));
   }
   report.info = reader.info();  // the reader learns counts from GOV headers as it reads them
   return report;

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "v4d/status.h"
+#include "v4d/volume.h"
 
 namespace render {
 
@@ -50,6 +51,20 @@ std::string to_json(const TransferFunction& tf);  // parse_transfer_function(to_
 // opaque, the rest clear).
 v4d::Result<TransferFunction> preset_transfer_function(std::string_view name, double lo, double hi);
 const std::vector<std::string>& preset_names();
+
+// The default transfer function, "auto" (`v4d render` without --tf): fitted to the data, so that
+// a volume whose values sit anywhere in its type's range renders visibly. percentile_window gives
+// the values at the low and high fractions of the volume's value histogram (default its 1st and
+// 99th percentiles; NaN and ±Inf left out; exact for integer voxels spanning under 65536 values,
+// else within 1/65536 of the range); when they coincide, hi is the largest value (or lo + 1 for a
+// constant volume), so that lo < hi always. window_transfer_function(lo, hi) is the TF over that
+// window: opacity 0 up to lo + 5 % of the window, rising linearly to 0.3 at hi and beyond, colour
+// from dark brown through tan to warm white; MIP window [lo, hi]. fitted_transfer_function is
+// the two together.
+std::array<double, 2> percentile_window(const v4d::Volume& volume, double low_fraction = 0.01,
+                                        double high_fraction = 0.99);
+v4d::Result<TransferFunction> window_transfer_function(double lo, double hi);
+v4d::Result<TransferFunction> fitted_transfer_function(const v4d::Volume& volume);
 
 }  // namespace render
 

@@ -105,7 +105,8 @@ class Reader {
 using GovCheck = v4d::GovCheckOf<GovInfo>;
 using VerifyReport = v4d::VerifyReportOf<FileInfo, GovInfo>;
 // Decodes every GOV; reports which are intact.
-v4d::Result<VerifyReport> verify(const std::filesystem::path& path, const ReaderOptions& options = {});
+v4d::Result<VerifyReport> verify(const std::filesystem::path& path, const ReaderOptions& options = {},
+                                 const v4d::VerifyProgress& progress = {});
 
 // The file as a VolumeSequence (random access through seek).
 v4d::Result<std::unique_ptr<v4d::VolumeSequence>> open_sequence(const std::filesystem::path& path,

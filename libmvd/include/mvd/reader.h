@@ -144,7 +144,8 @@ class Reader {
 using GovCheck = v4d::GovCheckOf<GovInfo>;
 using VerifyReport = v4d::VerifyReportOf<FileInfo, GovInfo>;
 // Decodes every GOV of the file; damage in one GOV does not stop the others.
-v4d::Result<VerifyReport> verify(const std::filesystem::path& path, const ReaderOptions& options = {});
+v4d::Result<VerifyReport> verify(const std::filesystem::path& path, const ReaderOptions& options = {},
+                                 const v4d::VerifyProgress& progress = {});
 
 // The decoded file as a VolumeSequence (for tools: decode to NIfTI, metrics).
 v4d::Result<std::unique_ptr<v4d::VolumeSequence>> open_sequence(const std::filesystem::path& path,
