@@ -25,7 +25,7 @@ Status check_finite(const Volume& volume, uint32_t step, const ReadOptions& opti
                     std::string(std::isnan(voxels[i]) ? "NaN" : "infinite") + " voxel at (" +
                         std::to_string(x) + ", " + std::to_string(y) + ", " + std::to_string(z) +
                         ") of step " + std::to_string(step) +
-                        ": v4d rejects non-finite f32 data unless allowed (allow_non_finite)");
+                        ": v4d rejects non-finite f32 data unless allowed (ReadOptions::allow_non_finite, the tool's --allow-nonfinite)");
     }
   }
   return ok_status();

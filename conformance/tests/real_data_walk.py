@@ -82,9 +82,14 @@ def expected_refusal(path):
         return r"\w+", type(img).__name__
     if img.ndim > 4 and any(n > 1 for n in img.shape[4:]):
         return r"3D and 4D", "5D+"
-    if dtype.kind == "f" and not np.all(np.isfinite(img.dataobj.get_unscaled())):
-        return r"NaN|non-finite|Inf", "NaN/Inf voxels"
     return None
+
+
+def has_non_finite(path):
+    """Whether the file holds NaN or Inf voxels: refused unless --allow-nonfinite, then kept."""
+    img = nib.load(path)
+    dtype = img.header.get_data_dtype()
+    return dtype.kind == "f" and not np.all(np.isfinite(img.dataobj.get_unscaled()))
 
 
 def run(cmd):
@@ -129,9 +134,16 @@ def walk_one(v4d, path, work, index):
     """(outcome, detail, ok)"""
     refusal = expected_refusal(path)
     outcome = []
+    flags = []
+    if refusal is None and has_non_finite(path):
+        rc, out = run([v4d, "encode", path, os.path.join(work, f"{index:02d}-refused.mvd"), "--lossless", "--quiet"])
+        if rc != 1 or not re.search(r"non-finite.*--allow-nonfinite", out):
+            return "FAIL", f"NaN/Inf voxels taken, or refused without naming --allow-nonfinite: {out}", False
+        flags = ["--allow-nonfinite"]
+        outcome.append("--allow-nonfinite:")
     for fmt in ("mvd", "dllo"):
         encoded = os.path.join(work, f"{index:02d}-{fmt}.{fmt}")
-        rc, out = run([v4d, "encode", path, encoded, "--lossless", "--quiet"])
+        rc, out = run([v4d, "encode", path, encoded, "--lossless", "--quiet"] + flags)
         if rc < 0 or rc >= 128:
             return "CRASH", f"encode to {fmt}: exit {rc}: {out[-200:]}", False
         if rc != 0:
@@ -157,7 +169,7 @@ def walk_one(v4d, path, work, index):
     img = nib.load(path)
     return "round-trip", (f"{'x'.join(map(str, img.shape))} "
                           f"{img.header.get_data_dtype().newbyteorder('=').name}, "
-                          f"exact via {' and '.join(outcome)}"), True
+                          f"exact via {' '.join(outcome[:-2] + [' and '.join(outcome[-2:])])}"), True
 
 
 def main():

@@ -13,7 +13,7 @@ endforeach()
 foreach(case IN ITEMS output_streams_devices_and_links interrupted_commands_leave_no_temporary
                       directory_input_named damaged_files_decode_the_intact_steps
                       write_errors_name_the_output quiet_json_and_exit_codes usage_errors_are_one_line
-                      gzip_conventions progress_only_on_a_terminal)
+                      gzip_conventions progress_only_on_a_terminal physical_bound_and_non_finite_voxels)
   add_test(NAME cli.conventions.${case}
            COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/conventions_test.sh" $<TARGET_FILE:v4d> ${case})
 endforeach()

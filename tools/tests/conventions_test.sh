@@ -212,6 +212,39 @@ d = bytearray(open('g.mvd', 'rb').read()); d[$gov1 + 100] ^= 0xff; open('bad.mvd
       [[ ! -s tty.txt ]] || { cat -v tty.txt; fail "$cmd -q drew on the terminal"; }
     done
     ;;
+  physical_bound_and_non_finite_voxels)
+    # int16 with scl_slope 0.5 and 3 (values = slope * stored - 1024), float32 with a NaN and an Inf.
+    /usr/bin/python3 - <<'PY' || fail "nibabel could not write the inputs"
+import nibabel as nib, numpy as np
+r = np.random.default_rng(1)
+d = r.normal(1000, 300, (16, 16, 8, 3)).astype(np.int16)
+for s in (0.5, 3.0):
+    im = nib.Nifti1Image(d, np.eye(4)); im.header.set_slope_inter(s, -1024); nib.save(im, "s%g.nii" % s)
+f = r.normal(0, 1, (8, 8, 4, 2)).astype(np.float32); f[0, 0, 0, 0] = np.nan; f[1, 2, 3, 1] = -np.inf
+nib.save(nib.Nifti1Image(f, np.eye(4)), "nan.nii")
+PY
+    # "Within 5 physical units": 10 stored units at slope 0.5, floor(5 / 3) = 1 at slope 3.
+    for s in 0.5 3; do
+      expect_exit 0 "$v4d" encode "s$s.nii" "p$s.mvd" --max-error-physical 5 -q
+      expect_exit 0 "$v4d" info "p$s.mvd" --json
+      /usr/bin/python3 -c "
+import json; j = json.load(open('out')); s = $s
+assert j['error_bound'] == {0.5: 10, 3: 1}[s] and j['error_bound_physical'] == {0.5: 5, 3: 3}[s], j" \
+        || fail "slope $s: the stored and physical bounds are not 10/5 and 1/3"
+      expect_exit 0 "$v4d" info "p$s.mvd"; expect_in "in physical units (scl_slope $s)" out
+      expect_exit 0 "$v4d" metrics "s$s.nii" "p$s.mvd" --max-error "$([[ $s == 3 ]] && echo 1 || echo 10)"
+    done
+    expect_exit 2 "$v4d" encode s3.nii x.mvd --max-error-physical 5 --max-error 2
+    # NaN and Inf: refused, naming the option; with it kept bit for bit (lossless); a lossy bound
+    # on them is refused.
+    expect_exit 1 "$v4d" encode nan.nii n.mvd --lossless; expect_in "allow-nonfinite" err
+    for f in n.mvd n.dllo; do
+      expect_exit 0 "$v4d" encode nan.nii "$f" --lossless --allow-nonfinite -q
+      expect_exit 0 "$v4d" decode "$f" "back-$f.nii" -q
+      cmp -s <(tail -c 2048 nan.nii) <(tail -c 2048 "back-$f.nii") || fail "$f: the NaN and Inf voxels did not come back bit for bit"
+    done
+    expect_exit 1 "$v4d" encode nan.nii q.mvd --max-error 0.1 --allow-nonfinite; expect_in "only --lossless keeps them" err
+    ;;
   *)
     fail "unknown case $case_name"
     ;;

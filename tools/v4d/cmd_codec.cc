@@ -46,14 +46,22 @@ class StepRange final : public VolumeSequence {
 struct CommonEncodeOptions {
   ErrorMode mode = ErrorMode::kLossless;
   double bound = 0;
+  std::optional<double> physical_bound;  // --max-error-physical: the bound before scaling
   std::optional<uint32_t> gov_length;
   std::unique_ptr<ThreadPool> pool;
 };
 
 // Parses them; an empty string on success, else the usage message.
 std::string parse_common(const Args& args, CommonEncodeOptions& o) {
-  const int modes = args.has("--lossless") + args.has("--max-error") + args.has("--ned");
-  if (modes > 1) return "choose one of --lossless, --max-error, --ned";
+  const int modes = args.has("--lossless") + args.has("--max-error") + args.has("--ned") +
+                    args.has("--max-error-physical");
+  if (modes > 1) return "choose one of --lossless, --max-error, --max-error-physical, --ned";
+  if (auto e = args.value("--max-error-physical")) {
+    auto v = parse_double(*e, "--max-error-physical");
+    if (!v.ok() || *v < 0) return "--max-error-physical takes a number ≥ 0 (physical units)";
+    o.mode = ErrorMode::kMaxAbs;
+    o.physical_bound = *v;
+  }
   if (auto e = args.value("--max-error")) {
     auto v = parse_double(*e, "--max-error");
     if (!v.ok() || *v < 0) return "--max-error takes a number ≥ 0 (stored units)";
@@ -77,6 +85,16 @@ std::string parse_common(const Args& args, CommonEncodeOptions& o) {
     o.pool = std::make_unique<ThreadPool>(static_cast<unsigned>(*v));
   }
   return {};
+}
+
+// A bound in physical units (value = scl_slope · stored + scl_inter) as a bound on stored values:
+// E / |slope|, rounded down for integer voxels so that the physical bound still holds; E itself
+// where the file has no scaling (slope 0 or 1).
+double stored_bound(double physical, const VolumeInfo& info) {
+  const double slope = info.scale_slope == 0 ? 1.0 : std::fabs(info.scale_slope);
+  const double stored = physical / slope;
+  // Floating voxels: one step toward zero, so that |slope| times the bound cannot round above E.
+  return info.type == VoxelType::kF32 ? std::nextafter(stored, 0.0) : std::floor(stored);
 }
 
 // Options only one format has: an error naming the format they belong to.
@@ -200,8 +218,9 @@ int run_encode(int argc, char** argv) {
   constexpr const char* kName = "encode";
   auto args = Args::parse(argc, argv,
                           {"--max-error", "--ned", "--block", "--gov", "--threads", "--size", "--quantizer-share",
-                           "--payload", "--min-leaf", "--variance", "--background", "--output", "--format"},
-                          {"--lossless", "--quiet", "--verbose", "--sync", "--force"});
+                           "--payload", "--min-leaf", "--variance", "--background", "--output", "--format",
+                           "--max-error-physical"},
+                          {"--lossless", "--quiet", "--verbose", "--sync", "--force", "--allow-nonfinite"});
   if (!args.ok()) return usage_error(kName, args.status().message());
   if (args->wants_help()) return print_usage(kName);
   apply_sync_flag(*args);
@@ -216,10 +235,17 @@ int run_encode(int argc, char** argv) {
   StdinSpool spool;
   auto in = spool.path_for(files->inputs[0]);
   if (!in.ok()) return fail(kName, in.status());
-  auto input = open_input(*in, args->value("--size"));
+  ReadOptions read;
+  read.allow_non_finite = args->has("--allow-nonfinite");
+  auto input = open_input(*in, args->value("--size"), read);
   spool.release();
   if (!input.ok()) return fail(kName, input.status());
   const Console console(*args, is_stdio(out));
+  if (common.physical_bound) {
+    common.bound = stored_bound(*common.physical_bound, (*input)->info());
+    console.detail("--max-error-physical %.9g: %.9g in stored units (scl_slope %.9g)\n", *common.physical_bound,
+                   common.bound, (*input)->info().scale_slope);
+  }
   console.detail("input %s: %s x %u steps, %s\n", files->inputs[0].c_str(), to_string((*input)->info().dims).c_str(),
                  (*input)->step_count(), voxel_type_name((*input)->info().type));
   ProgressBar bar("encoding", !console.quiet());

@@ -1,4 +1,6 @@
 #include <algorithm>
+#include <cmath>
+#include <optional>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
@@ -68,6 +70,20 @@ Status check_declared_steps(const FileInfo& fi) {
   return ok_status();
 }
 
+// A max-abs bound in physical units too, where the file scales its values: |slope| · bound.
+std::optional<double> physical_bound(ErrorMode mode, double bound, const VolumeInfo& v) {
+  if (mode != ErrorMode::kMaxAbs || v.scale_slope == 0 || v.scale_slope == 1) return std::nullopt;
+  return std::fabs(v.scale_slope) * bound;
+}
+
+void print_error_bound(const char* mode_name, ErrorMode mode, double bound, const VolumeInfo& v) {
+  std::printf("error bound: %s %.9g", mode_name, bound);
+  if (auto physical = physical_bound(mode, bound, v)) {
+    std::printf(" stored units, %.9g in physical units (scl_slope %.9g)", *physical, v.scale_slope);
+  }
+  std::printf("\n");
+}
+
 // The JSON fields both container reports start with.
 template <class FileInfo>
 nlohmann::json container_json(const std::string& path, const char* format, const FileInfo& fi) {
@@ -78,6 +94,7 @@ nlohmann::json container_json(const std::string& path, const char* format, const
   j["file_size"] = fi.file_size;
   j["error_mode"] = error_mode_name(fi.error_mode);
   j["error_bound"] = fi.error_bound;
+  if (auto physical = physical_bound(fi.error_mode, fi.error_bound, fi.volume)) j["error_bound_physical"] = *physical;
   j["gov_length"] = fi.gov_length;
   j["gov_count"] = fi.govs.size();
   j["index_rebuilt"] = fi.index_rebuilt;
@@ -134,7 +151,7 @@ int mvd_info(const std::string& path, const std::string& shown, bool json) {
     std::printf("file:        %s (MVD 1.%u, %llu bytes)\n", shown.c_str(), fi.version_minor,
                 static_cast<unsigned long long>(fi.file_size));
     print_volume_info(v, fi.step_count);
-    std::printf("error bound: %s %.9g\n", mvd::error_mode_name(fi.error_mode), fi.error_bound);
+    print_error_bound(mvd::error_mode_name(fi.error_mode), fi.error_mode, fi.error_bound, v);
     std::printf("blocks:      %ux%ux%u, %llu per step\n", fi.block.x, fi.block.y, fi.block.z,
                 static_cast<unsigned long long>(r.block_count()));
     std::printf("GOVs:        %zu of up to %u steps%s\n", fi.govs.size(), fi.gov_length,
@@ -213,7 +230,7 @@ int dllo_info(const std::string& path, const std::string& shown, bool json) {
     std::printf("file:        %s (DLLO 1.%u, %llu bytes)\n", shown.c_str(), fi.version_minor,
                 static_cast<unsigned long long>(fi.file_size));
     print_volume_info(v, fi.step_count);
-    std::printf("error bound: %s %.9g\n", error_mode_name(fi.error_mode), fi.error_bound);
+    print_error_bound(error_mode_name(fi.error_mode), fi.error_mode, fi.error_bound, v);
     std::printf("octree:      roots of %u³ (%ux%ux%u), leaves from %u³, %u levels, background %.9g\n",
                 f.root_edge(), f.root_grid().x, f.root_grid().y, f.root_grid().z, 1u << fi.min_leaf_level,
                 f.max_depth() + 1, fi.background);

@@ -35,7 +35,8 @@ constexpr Command kCommands[] = {
      "                     crashes; slower)\n",
      run_convert},
     {"encode", "encode a 4D sequence (file or phantom name) as MVD or DLLO, lossless or error-bounded",
-     "usage: v4d encode IN OUT.mvd|OUT.dllo|-o OUT [--lossless | --max-error E | --ned D] [--gov N]\n"
+     "usage: v4d encode IN OUT.mvd|OUT.dllo|-o OUT [--lossless | --max-error E | --max-error-physical E\n"
+     "                  | --ned D] [--gov N] [--allow-nonfinite]\n"
      "                  [-T N] [--size X,Y,Z,T] [-q] [-v] [-f] [--sync] [--format mvd|dllo]\n"
      "                  MVD:  [--block X,Y,Z] [--quantizer-share F] [--payload zstd|deflate]\n"
      "                  DLLO: [--min-leaf EDGE] [--variance V] [--background V]\n"
@@ -46,6 +47,11 @@ constexpr Command kCommands[] = {
      "                     assembled in memory first, since its header is written last)\n"
      "  --lossless         bit-exact (default)\n"
      "  --max-error E      every decoded voxel within E of the input (stored units)\n"
+     "  --max-error-physical E  the same in physical units (value = scl_slope * stored + scl_inter):\n"
+     "                     E / |scl_slope| in stored units, rounded down for integer voxels; info\n"
+     "                     shows both\n"
+     "  --allow-nonfinite  take NaN and Inf f32 voxels (default: refuse them); they are kept bit for\n"
+     "                     bit with --lossless; a lossy bound on them is refused for now\n"
      "  --ned D            the thesis's NED: every block (MVD) or leaf octant (DLLO) within D of\n"
      "                     the input\n"
      "  --gov N            steps per group of volumes: seek granularity (default 8)\n"
