@@ -1,5 +1,7 @@
 #include "test_util.h"
 
+#include <limits>
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -42,6 +44,43 @@ std::unique_ptr<VolumeSequence> make_test_phantom(PhantomKind kind, Dims dims, u
   auto seq = make_phantom(o);
   EXPECT_TRUE(seq.ok()) << seq.status().to_string();
   return seq.ok() ? std::move(*seq) : nullptr;
+}
+
+std::vector<Volume> with_non_finite_voxels(std::vector<Volume> steps) {
+  uint32_t nan_bits = 0x7fc01234;  // a quiet NaN with a payload, which a decoder must keep
+  float nan;
+  std::memcpy(&nan, &nan_bits, sizeof nan);
+  for (uint32_t t = 0; t < steps.size(); ++t) {
+    Volume& v = steps[t];
+    const Dims d = v.dims();
+    auto voxels = v.voxels<float>();
+    for (uint32_t z = 0; z < d.z; ++z)
+      for (uint32_t x = 0; x < d.x; ++x) voxels[v.index(x, 1, z)] = nan;  // the slab at y = 1
+    const uint32_t moving = (3 + 5 * t) % d.x;
+    voxels[v.index(moving, d.y / 2, d.z / 2)] = std::numeric_limits<float>::quiet_NaN();
+    voxels[v.index(d.x - 1 - moving, d.y - 1, 0)] = std::numeric_limits<float>::infinity();
+    voxels[v.index(moving, d.y - 2, d.z - 1)] = -std::numeric_limits<float>::infinity();
+  }
+  return steps;
+}
+
+void expect_non_finite_kept(const std::vector<Volume>& original, const std::vector<Volume>& decoded, double max_error) {
+  ASSERT_EQ(original.size(), decoded.size());
+  for (size_t t = 0; t < original.size(); ++t) {
+    auto a = original[t].voxels<float>();
+    auto b = decoded[t].voxels<float>();
+    ASSERT_EQ(a.size(), b.size());
+    uint64_t non_finite = 0;
+    for (size_t i = 0; i < a.size(); ++i) {
+      if (!std::isfinite(a[i])) {
+        ++non_finite;
+        ASSERT_EQ(std::memcmp(&a[i], &b[i], sizeof(float)), 0) << "step " << t << " voxel " << i << ": " << a[i] << " came back as " << b[i];
+      } else if (std::isfinite(max_error)) {
+        ASSERT_LE(std::fabs(double(a[i]) - double(b[i])), max_error) << "step " << t << " voxel " << i;
+      }
+    }
+    EXPECT_GT(non_finite, 0u);
+  }
 }
 
 std::vector<TinyVolumeCase> tiny_volume_cases() {
@@ -253,15 +292,21 @@ void expect_real_file_round_trip(const std::filesystem::path& original, bool has
   const ErrorStats r = range.stats();
   const double requested = 0.01 * (r.ref_max - r.ref_min);
   const auto lossy_path = dir / ("q" + codec.extension);
-  if (has_nan) {
-    EXPECT_EQ(codec.encode(**input, lossy_path, requested).code(), ErrorCode::kInvalidArgument)
-        << "NaN voxels cannot be bounded";
-    return;
-  }
+  ASSERT_TRUE(std::isfinite(requested)) << "the value range ignores NaN";
   ASSERT_TRUE(codec.encode(**input, lossy_path, requested).ok());
   auto q = codec.open(lossy_path);
   ASSERT_TRUE(q.ok());
   const double bound = (*input)->info().type != VoxelType::kF32 ? std::floor(requested) : requested;
+  if (has_nan) {  // NaN voxels come back bit for bit, the finite ones within the bound
+    std::vector<Volume> original, lossy;
+    for (uint32_t t = 0; t < (*input)->step_count(); ++t) {
+      original.push_back((*input)->step(t));
+      ASSERT_TRUE((*q)->read_step(t, v).ok());
+      lossy.push_back(v);
+    }
+    expect_non_finite_kept(original, lossy, bound);
+    return;
+  }
   for (uint32_t t = 0; t < (*input)->step_count(); ++t) {
     ASSERT_TRUE((*q)->read_step(t, v).ok());
     auto err = compare_volumes((*input)->step(t), v);

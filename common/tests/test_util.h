@@ -43,6 +43,13 @@ struct TinyVolumeCase {
 };
 std::vector<TinyVolumeCase> tiny_volume_cases();
 
+// f32 steps with NaN and ±Inf voxels added: a slab of NaN (with its own payload) that stays
+// put, and NaN / +Inf / -Inf points that move from step to step.
+std::vector<Volume> with_non_finite_voxels(std::vector<Volume> steps);
+// A lossy mode's promise for them: every non-finite input voxel decodes bit for bit, every finite
+// one within max_error (infinity: not checked).
+void expect_non_finite_kept(const std::vector<Volume>& original, const std::vector<Volume>& decoded, double max_error);
+
 // A built-in phantom (v4d/phantom.h); noise < 0 is the kind's default. Fails the test (and
 // returns nullptr) if the options are refused.
 std::unique_ptr<VolumeSequence> make_test_phantom(PhantomKind kind, Dims dims, uint32_t steps, double noise = -1);

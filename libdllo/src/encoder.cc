@@ -136,12 +136,6 @@ Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& o, EncodeSt
       V4D_RETURN_IF_ERROR(input.read_step(t, next));
       V4D_RETURN_ERROR_IF(next.dims() != info.dims || next.type() != info.type, ErrorCode::kInvalidArgument,
                           "step " + std::to_string(t) + " does not match the sequence geometry");
-      if (o.mode != ErrorMode::kLossless && info.type == v4d::VoxelType::kF32) {
-        for (float v : next.voxels<float>()) {
-          V4D_RETURN_ERROR_IF(!std::isfinite(v), ErrorCode::kInvalidArgument,
-                              "step " + std::to_string(t) + " has NaN/Inf voxels: only --lossless keeps them");
-        }
-      }
       V4D_ASSIGN_OR_RETURN(std::vector<Leaf> llo, build_llo(next, forest, build, &pool));
       std::vector<Box> leaf_boxes;  // NED mode: the octants whose NED the stats report
       if (ned > 0) {

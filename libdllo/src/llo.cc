@@ -23,6 +23,7 @@ struct Summary {
   T lo{}, hi{};
   bool same_bits = true;  // every voxel has the bit pattern of `first`
   bool any_nan = false;
+  bool any_infinite = false;
   T first{};
 };
 
@@ -90,7 +91,10 @@ class RootBuilder {
           s.lo = std::min(s.lo, v);
           s.hi = std::max(s.hi, v);
           s.same_bits = s.same_bits && same_bits(v, s.first);
-          if constexpr (std::is_same_v<T, float>) s.any_nan = s.any_nan || std::isnan(v);
+          if constexpr (std::is_same_v<T, float>) {
+            s.any_nan = s.any_nan || std::isnan(v);
+            s.any_infinite = s.any_infinite || std::isinf(v);
+          }
         }
       }
     }
@@ -111,6 +115,7 @@ class RootBuilder {
     into.hi = std::max(into.hi, c.hi);
     into.same_bits = into.same_bits && c.same_bits && same_bits(into.first, c.first);
     into.any_nan = into.any_nan || c.any_nan;
+    into.any_infinite = into.any_infinite || c.any_infinite;
   }
 
   // Sets s.homogeneous and s.value: every voxel within max_error of the value (bit-identical
@@ -118,6 +123,9 @@ class RootBuilder {
   bool decide(Summary<T>& s) const {
     s.homogeneous = false;
     if (s.any_nan) return false;  // NaN voxels keep their exact bits in a voxel leaf
+    // An infinity is kept bit for bit: a leaf of one infinity alone, or a voxel leaf (a mean or
+    // range with an infinity in it says nothing of the finite voxels).
+    if (s.any_infinite && !s.same_bits) return false;
     if (variance(s) > options_.variance_threshold) return false;
     if (s.same_bits) {
       s.value = s.first;

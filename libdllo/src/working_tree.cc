@@ -160,6 +160,8 @@ void WorkingTree::reconstruct_over(v4d::Volume& out, std::span<const OctantKey> 
 namespace {
 
 // Whether every voxel of `box` in `decoded` is within max_error of `next` (bit-identical when 0).
+// A NaN or infinite voxel on either side meets the bound only bit for bit (spec/dllo.md §Error
+// modes): the test is written so that a NaN fails the comparison, then the bits decide.
 bool within(const v4d::Volume& decoded, const v4d::Volume& next, const Box& box, double max_error) {
   return v4d::visit_voxel_type(next.type(), [&](auto tag) {
     using T = decltype(tag);
@@ -168,11 +170,20 @@ bool within(const v4d::Volume& decoded, const v4d::Volume& next, const Box& box,
     return for_each_row(next.dims(), box, [&](uint64_t i) {
       if (max_error <= 0) return std::memcmp(a.data() + i, b.data() + i, box.extent.x * sizeof(T)) == 0;
       for (uint32_t x = 0; x < box.extent.x; ++x) {
-        // Written so that a NaN on either side fails the test.
-        if (!(std::fabs(static_cast<double>(a[i + x]) - static_cast<double>(b[i + x])) <= max_error)) return false;
+        const double d = std::fabs(static_cast<double>(a[i + x]) - static_cast<double>(b[i + x]));
+        if (d <= max_error && std::isfinite(static_cast<double>(b[i + x]))) continue;
+        if (std::memcmp(a.data() + i + x, b.data() + i + x, sizeof(T)) != 0) return false;
       }
       return true;
     });
+  });
+}
+
+// Whether `box` holds the same bits in both volumes.
+bool same_bits(const v4d::Volume& decoded, const v4d::Volume& next, const Box& box) {
+  const size_t size = v4d::voxel_size(next.type());
+  return for_each_row(next.dims(), box, [&](uint64_t i) {
+    return std::memcmp(decoded.bytes().data() + i * size, next.bytes().data() + i * size, box.extent.x * size) == 0;
   });
 }
 
@@ -214,8 +225,8 @@ class Differ {
   }
 
   bool meets_bound(const Box& box) const {
-    // The NED test is written so that a NaN fails it.
-    if (ned_ > 0) return box_ned(decoded_, next_, box) <= ned_;
+    // The NED test is written so that a NaN fails it; then only the same bits meet it.
+    if (ned_ > 0) return box_ned(decoded_, next_, box) <= ned_ || same_bits(decoded_, next_, box);
     return within(decoded_, next_, box, max_error_);
   }
 

@@ -131,6 +131,26 @@ TEST(DlloFile, given_max_abs_bound_expect_every_voxel_of_every_step_within_it) {
   }
 }
 
+// spec/dllo.md §Error modes: in a lossy mode a NaN or infinite voxel decodes bit for bit, finite
+// voxels within the bound; octants holding them are stored exactly and left alone while their
+// bits stay the same.
+TEST(DlloFile, given_non_finite_voxels_in_a_lossy_mode_expect_them_bit_for_bit_and_the_rest_within_the_bound) {
+  auto seq = phantom(v4d::PhantomKind::kHeart, VoxelType::kF32, {40, 36, 18}, 6);
+  std::vector<Volume> steps;
+  for (uint32_t t = 0; t < seq->step_count(); ++t) steps.push_back(seq->step(t));
+  steps = v4d::testing::with_non_finite_voxels(std::move(steps));
+  auto with_nan = v4d::InMemorySequence::create(seq->info(), steps);
+  ASSERT_TRUE(with_nan.ok());
+  for (ErrorMode mode : {ErrorMode::kMaxAbs, ErrorMode::kNed}) {
+    const double bound = 0.01 * v4d::phantom_full_scale(VoxelType::kF32);
+    auto bytes = encode_to_memory(**with_nan, options_for(mode, bound, 3));
+    ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
+    auto reader = open_bytes(*bytes);
+    v4d::testing::expect_non_finite_kept(steps, decode_all(*reader),
+                                         mode == ErrorMode::kMaxAbs ? bound : std::numeric_limits<double>::infinity());
+  }
+}
+
 TEST(DlloFile, given_slow_ramp_expect_the_error_to_stay_bounded_over_100_steps) {
   // Every step rises by 0.4 of the bound: compared with the previous *input* (the thesis) every
   // change would be cropped and the error would grow without limit; against the decoded state

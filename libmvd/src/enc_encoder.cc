@@ -71,12 +71,6 @@ Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& options, En
       V4D_RETURN_IF_ERROR(input.read_step(t, step));
       V4D_RETURN_ERROR_IF(step.dims() != info.dims || step.type() != info.type, ErrorCode::kInvalidArgument,
                           "step " + std::to_string(t) + " does not match the sequence geometry");
-      if (options.mode != ErrorMode::kLossless && info.type == v4d::VoxelType::kF32) {
-        for (float v : step.voxels<float>()) {
-          V4D_RETURN_ERROR_IF(!std::isfinite(v), ErrorCode::kInvalidArgument,
-                              "step " + std::to_string(t) + " has NaN/Inf voxels: only --lossless keeps them");
-        }
-      }
       gov.add_step(step, pool);
       if (options.progress) options.progress(t + 1, steps);
     }

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <limits>
 #include <map>
+#include <string>
 #include <optional>
 #include <unordered_map>
 
@@ -54,6 +55,17 @@ void GovBlocks::add_step(const v4d::Volume& volume, v4d::ThreadPool& pool) {
 namespace {
 
 constexpr uint32_t kNone = 0xFFFFFFFF;
+// A lossy mode's block holding a NaN or an infinity: kept out of clustering, stored exactly
+// (spec/mvd.md §Error modes), shared only with blocks of the same bits.
+constexpr uint32_t kNonFinite = 0xFFFFFFFE;
+
+template <class T>
+bool all_finite(std::span<const T> voxels) {
+  if constexpr (std::is_floating_point_v<T>) {
+    return std::all_of(voxels.begin(), voxels.end(), [](T v) { return std::isfinite(v); });
+  }
+  return true;
+}
 constexpr int kMaxCandidates = 64;  // clusters examined per block beyond the previous-step one
 
 // Mean of the block and of its eight octants: cheap lower bounds on L∞ and L2 distances, since
@@ -158,7 +170,12 @@ class Clusterer {
           ++empty_blocks;
           continue;
         }
-        assign[t * nb + b] = place(t, b, t > 0 ? assign[(t - 1) * nb + b] : kNone);
+        if (options_.mode != ErrorMode::kLossless && !all_finite(gov_.template voxels<T>(t, b))) {
+          assign[t * nb + b] = kNonFinite;
+          continue;
+        }
+        const uint32_t previous = t > 0 ? assign[(t - 1) * nb + b] : kNone;
+        assign[t * nb + b] = place(t, b, previous < clusters_.size() ? previous : kNone);
       }
     }
   }
@@ -495,11 +512,40 @@ double automatic_quantizer_share(const GovBlocks& gov, double bound) {
     auto a = gov.template voxels<T>(t, b), p = gov.template voxels<T>(t - 1, b);
     double d = 0;
     for (size_t i = 0; i < a.size(); ++i) d = std::max(d, std::fabs(static_cast<double>(a[i]) - static_cast<double>(p[i])));
-    if (d > 0) distances.push_back(d);  // empty blocks, and others that stay the same, share anyway
+    // Empty blocks, and others that stay the same, share anyway; non-finite ones are stored exactly.
+    if (d > 0 && std::isfinite(d)) distances.push_back(d);
   }
   if (distances.empty()) return 0.5;
   std::nth_element(distances.begin(), distances.begin() + distances.size() / 2, distances.end());
   return distances[distances.size() / 2] <= reach ? 0.5 : 1.0;
+}
+
+// Every block the clusterer left out for its NaN or infinite voxels gets an exact KeyBlock; blocks
+// of the same bits share one (a masked region that stays the same), its LVN their last step.
+v4d::Status add_non_finite_keyblocks(const GovBlocks& gov, uint32_t first_step, v4d::EntropyOptions entropy,
+                                     std::vector<uint32_t>& assign, std::vector<KeyBlock>& keyblocks,
+                                     std::vector<uint32_t>& number, std::vector<uint32_t>& last_use) {
+  const uint64_t nb = gov.grid().block_count();
+  std::map<std::pair<uint64_t, std::string>, uint32_t> by_bits;  // (shape class via b's shape, bytes)
+  for (uint32_t t = 0; t < gov.steps(); ++t) {
+    for (uint64_t b = 0; b < nb; ++b) {
+      if (assign[t * nb + b] != kNonFinite) continue;
+      const auto bytes = gov.block(t, b);
+      const Dims shape = gov.grid().shape(b);
+      const uint64_t shape_key = (uint64_t{shape.x} << 42) | (uint64_t{shape.y} << 21) | shape.z;
+      auto [it, fresh] = by_bits.try_emplace({shape_key, std::string(bytes.begin(), bytes.end())},
+                                             static_cast<uint32_t>(keyblocks.size()));
+      if (fresh) {
+        V4D_ASSIGN_OR_RETURN(KeyBlock kb, make_exact_keyblock(gov, {t, b}, entropy));
+        keyblocks.push_back(std::move(kb));
+        number.push_back(kNone);
+        last_use.push_back(0);
+      }
+      assign[t * nb + b] = it->second;
+      last_use[it->second] = first_step + t;
+    }
+  }
+  return v4d::ok_status();
 }
 
 template <class T>
@@ -519,14 +565,14 @@ v4d::Result<GovResult> encode_gov_typed(const GovBlocks& gov, uint32_t first_ste
 
   // Members of every cluster, in scan order (CSR).
   std::vector<uint64_t> start(clusters.size() + 1, 0);
-  for (uint32_t id : assign) if (id != kNone) ++start[id + 1];
+  for (uint32_t id : assign) if (id < clusters.size()) ++start[id + 1];
   for (size_t i = 1; i < start.size(); ++i) start[i] += start[i - 1];
   std::vector<Member> members(start.back());
   {
     std::vector<uint64_t> fill(start.begin(), start.end() - 1);
     for (uint32_t t = 0; t < gov.steps(); ++t)
       for (uint64_t b = 0; b < nb; ++b)
-        if (uint32_t id = assign[t * nb + b]; id != kNone) members[fill[id]++] = {t, b};
+        if (uint32_t id = assign[t * nb + b]; id < clusters.size()) members[fill[id]++] = {t, b};
   }
 
   // Step by step: the KeyBlocks first used at step t are made (in parallel, each cluster writing
@@ -539,6 +585,8 @@ v4d::Result<GovResult> encode_gov_typed(const GovBlocks& gov, uint32_t first_ste
   }
   std::vector<KeyBlock> keyblocks(clusters.size());
   std::vector<uint32_t> number(clusters.size(), kNone), last_use(clusters.size(), 0);
+  V4D_RETURN_IF_ERROR(add_non_finite_keyblocks(gov, first_step, options.payload_entropy, assign, keyblocks, number,
+                                               last_use));
   V4D_RETURN_IF_ERROR(out.begin_gov(first_step));
   uint64_t gov_size = format::kGovHeaderSize;
   uint32_t next_number = 0;

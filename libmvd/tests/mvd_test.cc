@@ -171,6 +171,22 @@ TEST_P(MvdBound, given_max_abs_bound_expect_every_voxel_within_it) {
 INSTANTIATE_TEST_SUITE_P(TypesAndBounds, MvdBound,
                          ::testing::Combine(::testing::ValuesIn(kTypes), ::testing::Values(0.0, 0.001, 0.01, 0.05)));
 
+// spec/mvd.md §Error modes: in a lossy mode a NaN or infinite voxel decodes bit for bit, finite
+// voxels within the bound; blocks holding them are stored exactly.
+TEST(Mvd, given_non_finite_voxels_in_a_lossy_mode_expect_them_bit_for_bit_and_the_rest_within_the_bound) {
+  const auto steps = v4d::testing::with_non_finite_voxels(
+      phantom_steps(v4d::PhantomKind::kVessels, VoxelType::kF32, {40, 36, 20}, 6));
+  auto seq = as_sequence(steps);
+  for (ErrorMode mode : {ErrorMode::kMaxAbs, ErrorMode::kNed}) {
+    const double bound = 0.01 * v4d::phantom_full_scale(VoxelType::kF32);
+    auto bytes = encode_to_memory(*seq, options_for(mode, bound));
+    ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
+    auto reader = open_bytes(*bytes);
+    v4d::testing::expect_non_finite_kept(steps, decode_all(*reader),
+                                         mode == ErrorMode::kMaxAbs ? bound : std::numeric_limits<double>::infinity());
+  }
+}
+
 TEST(Mvd, given_ned_bound_expect_every_block_within_it) {
   const auto steps = phantom_steps(v4d::PhantomKind::kAbdomen, VoxelType::kU16, {33, 30, 17}, 5);
   auto seq = as_sequence(steps);

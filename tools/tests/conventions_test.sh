@@ -235,15 +235,22 @@ assert j['error_bound'] == {0.5: 10, 3: 1}[s] and j['error_bound_physical'] == {
       expect_exit 0 "$v4d" metrics "s$s.nii" "p$s.mvd" --max-error "$([[ $s == 3 ]] && echo 1 || echo 10)"
     done
     expect_exit 2 "$v4d" encode s3.nii x.mvd --max-error-physical 5 --max-error 2
-    # NaN and Inf: refused, naming the option; with it kept bit for bit (lossless); a lossy bound
-    # on them is refused.
+    # NaN and Inf: refused, naming the option; with it kept bit for bit, lossless and lossy.
     expect_exit 1 "$v4d" encode nan.nii n.mvd --lossless; expect_in "allow-nonfinite" err
     for f in n.mvd n.dllo; do
       expect_exit 0 "$v4d" encode nan.nii "$f" --lossless --allow-nonfinite -q
       expect_exit 0 "$v4d" decode "$f" "back-$f.nii" -q
       cmp -s <(tail -c 2048 nan.nii) <(tail -c 2048 "back-$f.nii") || fail "$f: the NaN and Inf voxels did not come back bit for bit"
+      expect_exit 0 "$v4d" encode nan.nii "q-$f" --max-error 0.1 --allow-nonfinite -q
+      expect_exit 0 "$v4d" decode "q-$f" "back-q-$f.nii" -q
+      /usr/bin/python3 -c "
+import nibabel as nib, numpy as np
+a = np.asarray(nib.load('nan.nii').dataobj); b = np.asarray(nib.load('back-q-$f.nii').dataobj)
+bad = ~np.isfinite(a)
+assert np.array_equal(a[bad].view(np.uint32), b[bad].view(np.uint32)), 'non-finite voxels changed'
+assert np.abs(a[~bad].astype(float) - b[~bad]).max() <= 0.1, 'finite voxels beyond the bound'" \
+        || fail "q-$f: a lossy bound with NaN and Inf voxels"
     done
-    expect_exit 1 "$v4d" encode nan.nii q.mvd --max-error 0.1 --allow-nonfinite; expect_in "only --lossless keeps them" err
     ;;
   *)
     fail "unknown case $case_name"
