@@ -3,6 +3,7 @@ add_library(v4d_common
   src/temporary_files.cc
   src/block_coding.cc
   src/gov_container.cc
+  src/gzip_stream.cc
   src/output_sink.cc
   src/prequantization.cc
   src/byte_io.cc

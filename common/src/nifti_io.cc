@@ -2,7 +2,6 @@
 
 #include <nifti2_io.h>
 #include <sys/stat.h>
-#include <zlib.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -15,6 +14,7 @@
 #include <string>
 #include <type_traits>
 
+#include "gzip_stream.h"
 #include "v4d/atomic_file.h"
 #include "v4d/checked_math.h"
 
@@ -686,53 +686,6 @@ Result<std::vector<uint8_t>> encode_header(const VolumeInfo& info, nifti_image& 
   return bytes;
 }
 
-
-// A gzip member (RFC 1952, as gzip and libnifti's znz write it: zlib's default level, no name,
-// no time) deflated into an AtomicFile, so that a failed write reports what AtomicFile reports.
-class GzipStream {
- public:
-  explicit GzipStream(AtomicFile& out) : out_(out) {
-    init_rc_ = deflateInit2(&z_, Z_DEFAULT_COMPRESSION, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY);
-  }
-  ~GzipStream() {
-    if (init_rc_ == Z_OK) deflateEnd(&z_);
-  }
-  GzipStream(const GzipStream&) = delete;
-  GzipStream& operator=(const GzipStream&) = delete;
-
-  Status write(std::span<const uint8_t> bytes) { return deflate_into_file(bytes, Z_NO_FLUSH); }
-  Status finish() { return deflate_into_file({}, Z_FINISH); }
-
- private:
-  Status deflate_into_file(std::span<const uint8_t> bytes, int flush) {
-    V4D_RETURN_ERROR_IF(init_rc_ != Z_OK, ErrorCode::kIoError,
-                        std::string("zlib cannot start a gzip stream: ") + zError(init_rc_));
-    size_t done = 0;
-    int rc = Z_OK;
-    do {
-      // avail_in is 32 bits: feed at most 1 GiB at a time.
-      const size_t chunk = std::min<size_t>(bytes.size() - done, size_t{1} << 30);
-      z_.next_in = const_cast<Bytef*>(bytes.data() + done);
-      z_.avail_in = static_cast<uInt>(chunk);
-      do {
-        z_.next_out = buffer_.data();
-        z_.avail_out = static_cast<uInt>(buffer_.size());
-        rc = deflate(&z_, flush);
-        V4D_RETURN_ERROR_IF(rc == Z_STREAM_ERROR, ErrorCode::kInternal, "zlib deflate failed");
-        const size_t produced = buffer_.size() - z_.avail_out;
-        if (produced > 0) V4D_RETURN_IF_ERROR(out_.write({buffer_.data(), produced}));
-      } while (z_.avail_out == 0 || (flush == Z_FINISH && rc != Z_STREAM_END));
-      done += chunk;
-    } while (done < bytes.size());
-    return ok_status();
-  }
-
-  AtomicFile& out_;
-  z_stream z_{};
-  int init_rc_ = Z_STREAM_ERROR;
-  std::vector<uint8_t> buffer_ = std::vector<uint8_t>(size_t{1} << 18);
-};
-
 }  // namespace
 
 Status write_nifti(VolumeSequence& sequence, const std::filesystem::path& path,
@@ -781,7 +734,7 @@ Status write_nifti(VolumeSequence& sequence, const std::filesystem::path& path,
   // goes through AtomicFile, whose errors name the output and the system's reason, and which
   // starts writing back to disk while later steps are still being produced.
   std::optional<GzipStream> gzip;
-  if (name.ends_with(".gz")) gzip.emplace(out);
+  if (name.ends_with(".gz")) gzip.emplace([&out](std::span<const uint8_t> b) { return out.write(b); });
   auto write = [&](std::span<const uint8_t> bytes) -> Status {
     return gzip ? gzip->write(bytes) : out.write(bytes);
   };
