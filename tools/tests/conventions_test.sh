@@ -172,6 +172,7 @@ d = bytearray(open('g.mvd', 'rb').read()); d[$gov1 + 100] ^= 0xff; open('bad.mvd
     touch b.raw
     expect_exit 1 "$v4d" convert v.nii b.json; expect_in "'b.raw' exists" err
     expect_exit 0 "$v4d" encode v.nii c.mvd --lossless -v; expect_in "input v.nii: 32x32x16 x 4 steps, u16" out
+    expect_exit 0 "$v4d" decode c.mvd c.nii -v; expect_in "input c.mvd: 32x32x16 x 4 steps, u16; writing steps 0..3" out
     expect_exit 1 "$v4d" phantom heart v.nii
     expect_exit 2 "$v4d" encode v.nii x.mvd -o y.mvd
     # Standard input: NIfTI, gzipped NIfTI, MVD and DLLO streams; standard output: NIfTI-1,

@@ -380,6 +380,9 @@ int run_decode(int argc, char** argv) {
   auto fill = parse_fill(*args, (*input)->info().type);
   if (!fill.ok()) return usage_error(kName, fill.status().message());
   const Console console(*args, is_stdio(target->output));
+  console.detail("input %s: %s x %u steps, %s; writing steps %u..%u\n", target->input.c_str(),
+                 to_string((*input)->info().dims).c_str(), (*input)->step_count(),
+                 voxel_type_name((*input)->info().type), span->first, span->first + span->count - 1);
   ProgressBar bar("decoding", !console.quiet());
   StepRange range(**input, span->first, span->count);
   SalvagedSequence salvaged(range, args->has("--salvage"), *fill);

@@ -29,6 +29,7 @@ int run_convert(int argc, char** argv) {
   spool.release();
   if (!source.ok()) return fail(kName, source.status());
   const Console console(*args, is_stdio(out));
+  console.detail("input %s: %zu metadata entries\n", files->inputs[0].c_str(), (*source)->info().metadata.size());
   ProgressBar bar("converting", !console.quiet());
   if (Status s = write_sequence_output(**source, out, bar); !s.ok()) return fail(kName, s);
   console.info("wrote %s: %s x %u steps, %s\n", is_stdio(out) ? "standard output" : out.c_str(),
