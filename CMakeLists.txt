@@ -25,6 +25,7 @@ endif()
 option(V4D_WERROR "Treat compiler warnings as errors (default ON when CI is set)" ${v4d_werror_default})
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(GNUInstallDirs)
 include(V4dCompileOptions)
 
 find_package(ZLIB REQUIRED)
@@ -52,6 +53,7 @@ set(V4D_REAL_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/conformance/data/real" CACHE 
 add_subdirectory(common)
 add_subdirectory(libmvd)
 add_subdirectory(libdllo)
+include(V4dRendererPlugin)  # after the libraries whose headers plugins compile against
 add_subdirectory(decoders)
 add_subdirectory(tools)
 add_subdirectory(conformance)

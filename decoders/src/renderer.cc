@@ -1,18 +1,25 @@
 #include "render/renderer.h"
 
+#include <exception>
 #include <map>
 #include <mutex>
 
 #include "render/ray_caster.h"
+#include "renderer_registry.h"
 
 namespace render {
 namespace {
 
+struct Entry {
+  RendererFactory factory;
+  std::string plugin;  // empty: built into the program
+};
+
 struct Registry {
   std::mutex mutex;
-  std::map<std::string, RendererFactory, std::less<>> factories;
+  std::map<std::string, Entry, std::less<>> entries;
   Registry() {
-    factories["raycast"] = [] { return std::unique_ptr<Renderer>(new RayCaster()); };
+    entries["raycast"] = {[] { return std::unique_ptr<Renderer>(new RayCaster()); }, {}};
   }
 };
 
@@ -53,25 +60,57 @@ v4d::Result<v4d::ImageRgbaF> Renderer::render_volume(const v4d::Volume& volume, 
 void register_renderer(std::string name, RendererFactory factory) {
   Registry& r = registry();
   std::lock_guard lock(r.mutex);
-  r.factories[std::move(name)] = std::move(factory);
+  r.entries[std::move(name)] = {std::move(factory), {}};
+}
+
+std::optional<std::string> register_plugin_renderer(std::string name, RendererFactory factory, std::string plugin) {
+  Registry& r = registry();
+  std::lock_guard lock(r.mutex);
+  if (auto it = r.entries.find(name); it != r.entries.end()) {
+    return it->second.plugin.empty() ? "built into the program" : it->second.plugin;
+  }
+  r.entries[std::move(name)] = {std::move(factory), std::move(plugin)};
+  return std::nullopt;
 }
 
 v4d::Result<std::unique_ptr<Renderer>> make_renderer(std::string_view name) {
-  Registry& r = registry();
-  std::lock_guard lock(r.mutex);
-  auto it = r.factories.find(name);
-  if (it == r.factories.end()) {
-    return v4d::Status(v4d::ErrorCode::kNotFound, "no renderer named '" + std::string(name) + "'");
+  RendererFactory factory;
+  {
+    Registry& r = registry();
+    std::lock_guard lock(r.mutex);
+    auto it = r.entries.find(name);
+    if (it == r.entries.end()) {
+      return v4d::Status(v4d::ErrorCode::kNotFound, "no renderer named '" + std::string(name) + "'");
+    }
+    factory = it->second.factory;
   }
-  return it->second();
+  // A plugin's factory is code from outside: its failure is an error, not a crash.
+  std::unique_ptr<Renderer> renderer;
+  try {
+    renderer = factory();
+  } catch (const std::exception& e) {
+    return v4d::Status(v4d::ErrorCode::kInternal, "renderer '" + std::string(name) + "' could not be made: " + e.what());
+  } catch (...) {
+    return v4d::Status(v4d::ErrorCode::kInternal, "renderer '" + std::string(name) + "' could not be made: it threw");
+  }
+  if (!renderer) return v4d::Status(v4d::ErrorCode::kInternal, "renderer '" + std::string(name) + "' could not be made");
+  return renderer;
 }
 
 std::vector<std::string> renderer_names() {
   Registry& r = registry();
   std::lock_guard lock(r.mutex);
   std::vector<std::string> names;
-  for (const auto& [name, factory] : r.factories) names.push_back(name);
+  for (const auto& [name, entry] : r.entries) names.push_back(name);
   return names;
+}
+
+std::vector<RendererInfo> registered_renderers() {
+  Registry& r = registry();
+  std::lock_guard lock(r.mutex);
+  std::vector<RendererInfo> infos;
+  for (const auto& [name, entry] : r.entries) infos.push_back({name, entry.plugin});
+  return infos;
 }
 
 }  // namespace render

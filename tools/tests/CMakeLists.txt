@@ -24,3 +24,12 @@ foreach(case IN ITEMS default_tf_fits_the_data compare_writes_a_difference_image
            COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/view_test.sh" $<TARGET_FILE:v4d> ${case} "${V4D_REAL_DATA_DIR}")
 endforeach()
 set_tests_properties(cli.view.default_tf_fits_the_data PROPERTIES FIXTURES_REQUIRED real_data)
+
+# Renderer plugins: --renderer xray through the loaded plugin against the images of the renderer
+# once linked in, --list-renderers, broken plugins (decoders/tests/plugins).
+foreach(case IN ITEMS xray_plugin_renders_as_the_linked_renderer_did list_renderers_names_each_and_its_file
+                      broken_plugins_are_named_and_skipped)
+  add_test(NAME cli.plugins.${case}
+           COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/plugins_test.sh" $<TARGET_FILE:v4d> ${case}
+                   $<TARGET_FILE_DIR:v4d_test_plugin_clash> "${CMAKE_CURRENT_SOURCE_DIR}/data")
+endforeach()

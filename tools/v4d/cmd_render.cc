@@ -18,10 +18,10 @@
 #include "progress_bar.h"
 #include "render/brick_source.h"
 #include "render/playback.h"
+#include "render/plugin_loader.h"
 #include "render/ray_caster.h"
 #include "sequence_input.h"
 #include "v4d/image_io.h"
-#include "xray_renderer.h"
 
 namespace v4d::cli {
 namespace {
@@ -130,6 +130,41 @@ Status write_image(const ImageRgbaF& image, const std::filesystem::path& path) {
   return Status(ErrorCode::kInvalidArgument, path.string() + ": images are .png or .exr");
 }
 
+// Each plugin that could not be used, on stderr: an error, but one that stops only a command
+// that needed it.
+void report_plugin_problems(const std::vector<render::PluginProblem>& problems) {
+  for (const auto& p : problems) std::fprintf(stderr, "v4d %s: plugin %s: %s\n", kName, p.file.c_str(), p.reason.c_str());
+}
+
+// --list-renderers: every renderer with where it comes from; exit 1 when a plugin failed.
+int list_renderers(bool verbose) {
+  const auto folders = render::plugin_folders();
+  if (verbose) {
+    for (const auto& folder : folders) std::fprintf(stderr, "v4d %s: plugin folder %s\n", kName, folder.c_str());
+  }
+  const auto problems = render::load_renderer_plugins(folders);
+  for (const auto& r : render::registered_renderers()) {
+    std::printf("%-12s %-9s %s\n", r.name.c_str(), r.plugin.empty() ? "built-in" : "plugin",
+                r.plugin.empty() ? "(the v4d tool)" : r.plugin.c_str());
+  }
+  report_plugin_problems(problems);
+  return problems.empty() ? kExitOk : kExitFailure;
+}
+
+// The renderer named NAME: plugins are loaded only for a name the tool does not hold, so that a
+// broken plugin never disturbs a render with the built-in ray-caster.
+Result<std::unique_ptr<render::Renderer>> named_renderer(const std::string& name) {
+  const auto held = render::renderer_names();
+  if (std::find(held.begin(), held.end(), name) == held.end()) {
+    report_plugin_problems(render::load_renderer_plugins(render::plugin_folders()));
+  }
+  auto renderer = render::make_renderer(name);
+  if (renderer.ok() || renderer.status().code() != ErrorCode::kNotFound) return renderer;
+  std::string known;
+  for (const auto& n : render::renderer_names()) known += (known.empty() ? "" : ", ") + n;
+  return Status(ErrorCode::kNotFound, renderer.status().message() + " (known: " + known + "; see v4d render --list-renderers)");
+}
+
 }  // namespace
 
 int run_render(int argc, char** argv) {
@@ -137,9 +172,13 @@ int run_render(int argc, char** argv) {
                           {"--time", "--range", "--size", "--azimuth", "--elevation", "--zoom", "--perspective", "--tf",
                            "--mode", "--out", "--output", "--contact-sheet", "--threads", "--sample-distance", "--ert", "--renderer",
                            "--phantom-size", "--block", "--repeat", "--tau", "--fuse", "--fuse-tf", "--fuse-weights"},
-                          {"--regular", "--no-reuse", "--print-tf", "--quiet", "--verbose", "--force"});
+                          {"--regular", "--no-reuse", "--print-tf", "--quiet", "--verbose", "--force", "--list-renderers"});
   if (!args.ok()) return usage_error(kName, args.status().message());
   if (args->wants_help()) return print_usage(kName);
+  if (args->has("--list-renderers")) {
+    if (!args->positional().empty()) return usage_error(kName, "--list-renderers takes no input");
+    return list_renderers(args->has("--verbose"));
+  }
   if (args->positional().size() != 1) return usage_error(kName, "expected one input");
   const std::string input = args->positional()[0];
 
@@ -191,10 +230,9 @@ int run_render(int argc, char** argv) {
   }
   if (args->has("--print-tf")) std::printf("%s", render::to_json(settings.tf).c_str());
 
-  xray::register_xray_renderer();
   std::unique_ptr<render::Renderer> renderer;
   if (auto name = args->value("--renderer"); name && *name != "raycast") {
-    auto r = render::make_renderer(*name);
+    auto r = named_renderer(*name);
     if (!r.ok()) return fail(kName, r.status());
     renderer = std::move(*r);
   } else {

@@ -1,6 +1,7 @@
 // The renderer interface: anything that turns a brick frame (or a dense volume), a camera and a
 // transfer function into an image. Renderers outside the libraries plug in by implementing it and
-// registering a factory under a name (see decoders/plugins/xray for a small one).
+// registering a factory under a name, from a shared library loaded at run time
+// (render/renderer_plugin.h; decoders/plugins/xray is a small one).
 #ifndef RENDER_RENDERER_H_
 #define RENDER_RENDERER_H_
 
@@ -69,10 +70,19 @@ class Renderer {
 BrickFrame dense_frame(const v4d::Volume& volume, const v4d::VolumeInfo& info);
 
 using RendererFactory = std::function<std::unique_ptr<Renderer>()>;
-// Registers a renderer under `name` (replacing one of the same name). "raycast" is built in.
+// Registers a renderer built into the program under `name` (replacing one of the same name).
+// "raycast" is built in; plugins add theirs through render/plugin_loader.h.
 void register_renderer(std::string name, RendererFactory factory);
+// kNotFound for a name no one registered; kInternal when the factory fails (throws, or makes none).
 v4d::Result<std::unique_ptr<Renderer>> make_renderer(std::string_view name);
 std::vector<std::string> renderer_names();
+
+struct RendererInfo {
+  std::string name;
+  std::string plugin;  // the file it was loaded from; empty for one built into the program
+};
+// Every registered renderer, sorted by name.
+std::vector<RendererInfo> registered_renderers();
 
 }  // namespace render
 

@@ -1,4 +1,5 @@
-# A renderer outside the library: it links v4d::render's public interface and nothing else.
-add_library(v4d_xray_renderer xray_renderer.cc)
-target_include_directories(v4d_xray_renderer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(v4d_xray_renderer PUBLIC v4d::render PRIVATE v4d_compile_options)
+# A renderer from outside the library, loaded at run time: xray.so in the build tree's plugin
+# folder, installed into LIBDIR/v4d/plugins. It compiles against the public render headers and
+# links none of v4d (cmake/V4dRendererPlugin.cmake says why).
+v4d_add_renderer_plugin(v4d_xray_plugin xray SOURCES xray_renderer.cc)
+install(TARGETS v4d_xray_plugin LIBRARY DESTINATION "${CMAKE_INSTALL_LIBDIR}/v4d/plugins")

@@ -1,7 +1,13 @@
-#include "xray_renderer.h"
-
+// A renderer plugin, written against the public renderer interface only, to show how a third
+// party plugs one in: a digitally reconstructed radiograph (the thesis's fluoroscopy-like view).
+// Each ray integrates an attenuation μ(v) = max(v − level, 0) · μ_per_unit along its samples
+// (Beer–Lambert) and the pixel shows the transmitted intensity exp(−Σ μ·Δ), inverted so dense
+// matter is bright. Voxels come from the brick frame's volume with nearest-voxel sampling.
 #include <algorithm>
 #include <cmath>
+#include <memory>
+
+#include "render/renderer_plugin.h"
 
 namespace xray {
 namespace {
@@ -50,10 +56,11 @@ class XrayRenderer final : public render::Renderer {
   }
 };
 
-}  // namespace
-
-void register_xray_renderer() {
-  render::register_renderer("xray", [] { return std::make_unique<XrayRenderer>(); });
+v4d::Status register_xray(v4d_renderer_registry* registry) {
+  return render::add_renderer(registry, "xray", [] { return std::make_unique<XrayRenderer>(); });
 }
 
+}  // namespace
 }  // namespace xray
+
+V4D_RENDERER_PLUGIN(xray::register_xray)
