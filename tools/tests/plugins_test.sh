@@ -41,6 +41,9 @@ case $case_name in
     expect_in "^xray  *plugin  *$PWD/first/xray.so\$" out
     expect_in "plugin $build_plugins/xray.so: renderer 'xray' is registered already, from $PWD/first/xray.so; the first one is kept" err
     expect_exit 2 "$v4d" render --list-renderers in.mvd
+    expect_exit 0 "$v4d" render --help
+    expect_in 'V4D_PLUGIN_PATH' out
+    expect_in '--list-renderers' out
     ;;
   broken_plugins_are_named_and_skipped)
     mkdir broken
