@@ -275,8 +275,8 @@ void from_float(const float* f, v4d::Volume& v) {
     using T = decltype(tag);
     auto out = v.voxels<T>();
     for (size_t i = 0; i < out.size(); ++i) {
-      if constexpr (std::is_same_v<T, float>) {
-        out[i] = f[i];
+      if constexpr (std::is_floating_point_v<T>) {
+        out[i] = static_cast<T>(f[i]);
       } else {
         out[i] = static_cast<T>(std::clamp<double>(std::nearbyint(f[i]), std::numeric_limits<T>::min(),
                                                    std::numeric_limits<T>::max()));

@@ -25,6 +25,14 @@ template <> struct Bits<uint8_t> { using type = uint8_t; };
 template <> struct Bits<uint16_t> { using type = uint16_t; };
 template <> struct Bits<int16_t> { using type = uint16_t; };
 template <> struct Bits<float> { using type = uint32_t; };
+template <> struct Bits<int32_t> { using type = uint32_t; };
+template <> struct Bits<uint32_t> { using type = uint32_t; };
+template <> struct Bits<double> { using type = uint64_t; };
+
+// The largest quantizer bound of codings 2 and 5 for integer voxels: 65535 for 8- and 16-bit
+// voxels (their whole range), 2^30 for i32 and u32, where every product of a code (|k| ≤ 2^31) and
+// a bin width (≤ 2^31 + 1) plus a prediction stays exact in 64-bit arithmetic.
+double max_integer_quantizer_bound(VoxelType type) { return voxel_size(type) == 4 ? 1073741824.0 : 65535.0; }
 
 using prediction::Predictor;
 using prediction::scan_block;
@@ -141,10 +149,10 @@ uint32_t zigzag(int64_t k) { return static_cast<uint32_t>((k << 1) ^ (k >> 63));
 int64_t unzigzag(uint32_t c) { return static_cast<int64_t>(c >> 1) ^ -static_cast<int64_t>(c & 1); }
 
 // The quantized code stream parsed ahead of reconstruction, so that the predictive walk has no
-// error path: one varint value per voxel, and the f32 bit patterns of escaped voxels in order.
+// error path: one varint value per voxel, and the f32 / f64 bit patterns of escaped voxels in order.
 struct ParsedCodes {
   std::vector<uint32_t, DefaultInitAllocator<uint32_t>> codes;
-  std::vector<uint32_t> escapes;
+  std::vector<uint64_t> escapes;
 };
 
 // Decoding's intermediate buffers, one per thread, grown as needed and never cleared: every
@@ -157,17 +165,18 @@ std::span<uint8_t> scratch(ByteBuffer& buffer, size_t bytes) {
   return std::span(buffer).first(bytes);
 }
 
-bool parse_codes(std::span<const uint8_t> stream, size_t n, bool with_escapes, ParsedCodes& out) {
+// escape_bytes: 0 (integer voxels: no escapes), 4 (f32) or 8 (f64).
+bool parse_codes(std::span<const uint8_t> stream, size_t n, size_t escape_bytes, ParsedCodes& out) {
   out.codes.resize(n);
   out.escapes.clear();
   size_t pos = 0;
   for (size_t i = 0; i < n; ++i) {
     if (!get_varint(stream, pos, out.codes[i])) return false;
-    if (with_escapes && out.codes[i] == 0) {
-      if (stream.size() - pos < 4) return false;
-      uint32_t b = 0;
-      for (int byte = 0; byte < 4; ++byte) b |= uint32_t{stream[pos + byte]} << (8 * byte);
-      pos += 4;
+    if (escape_bytes > 0 && out.codes[i] == 0) {
+      if (stream.size() - pos < escape_bytes) return false;
+      uint64_t b = 0;
+      for (size_t byte = 0; byte < escape_bytes; ++byte) b |= uint64_t{stream[pos + byte]} << (8 * byte);
+      pos += escape_bytes;
       out.escapes.push_back(b);
     }
   }
@@ -218,7 +227,7 @@ bool dequantize_int(std::span<const uint8_t> stream, Dims s, int64_t q, Predicto
     return true;
   }
   ParsedCodes& parsed = t_parsed;
-  if (!parse_codes(stream, out.size(), false, parsed)) return false;
+  if (!parse_codes(stream, out.size(), 0, parsed)) return false;
   dequantize_int_codes(parsed.codes.data(), s, q, predictor, out);
   return true;
 }
@@ -230,15 +239,42 @@ constexpr double kMaxBins = 1 << 30;
 // double → float when representable (a cast out of float's range is undefined behaviour).
 bool fits_float(double d) { return std::fabs(d) <= std::numeric_limits<float>::max(); }
 
-void quantize_f32(std::span<const float> v, Dims s, double q, Predictor predictor, CodeWriter& codes,
-                  std::span<float> decoded) {
+// The bit pattern of a float voxel as the unsigned integer of its width.
+template <class F>
+using FloatBits = std::conditional_t<sizeof(F) == 4, uint32_t, uint64_t>;
+
+// Does the reconstruction keep the voxel within q? f32 as it always was (the difference of two
+// floats in double); f64 exactly (within_max_abs), since the difference of two doubles rounds.
+template <class F>
+bool reconstruction_within(F rec, F v, double q) {
+  if constexpr (sizeof(F) == 4) {
+    return std::fabs(static_cast<double>(rec) - v) <= q;
+  } else {
+    return within_max_abs(rec, v, q);
+  }
+}
+
+// double → F when representable (a cast out of float's range is undefined behaviour; for f64,
+// a non-finite result is not a reconstruction).
+template <class F>
+bool fits(double d) {
+  if constexpr (sizeof(F) == 4) {
+    return fits_float(d);
+  } else {
+    return std::isfinite(d);
+  }
+}
+
+template <class F>
+void quantize_float(std::span<const F> v, Dims s, double q, Predictor predictor, CodeWriter& codes,
+                    std::span<F> decoded) {
   scan_block<double>(predictor, decoded.data(), s, [&](size_t i, double pred) {
     const double t = q > 0 ? (static_cast<double>(v[i]) - pred) / (2 * q) : kMaxBins;
     if (std::fabs(t) < kMaxBins) {
       const int64_t k = std::llround(t);
       const double d = pred + 2 * q * static_cast<double>(k);
-      const float rec = fits_float(d) ? static_cast<float>(d) : 0.0f;
-      if (fits_float(d) && std::fabs(static_cast<double>(rec) - v[i]) <= q) {
+      const F rec = fits<F>(d) ? static_cast<F>(d) : F{0};
+      if (fits<F>(d) && reconstruction_within<F>(rec, v[i], q)) {
         decoded[i] = rec;
         codes.varint(zigzag(k) + 1);
         return static_cast<double>(rec);
@@ -246,26 +282,27 @@ void quantize_f32(std::span<const float> v, Dims s, double q, Predictor predicto
     }
     decoded[i] = v[i];
     codes.byte(0);
-    const uint32_t b = std::bit_cast<uint32_t>(v[i]);
-    for (int byte = 0; byte < 4; ++byte) codes.byte(static_cast<uint8_t>(b >> (8 * byte)));
+    const auto b = std::bit_cast<FloatBits<F>>(v[i]);
+    for (size_t byte = 0; byte < sizeof(F); ++byte) codes.byte(static_cast<uint8_t>(b >> (8 * byte)));
     return static_cast<double>(v[i]);
   });
 }
 
-bool dequantize_f32(std::span<const uint8_t> stream, Dims s, double q, Predictor predictor, std::span<float> out) {
+template <class F>
+bool dequantize_float(std::span<const uint8_t> stream, Dims s, double q, Predictor predictor, std::span<F> out) {
   ParsedCodes& parsed = t_parsed;
-  if (!parse_codes(stream, out.size(), true, parsed)) return false;
+  if (!parse_codes(stream, out.size(), sizeof(F), parsed)) return false;
   size_t next_escape = 0;
   bool in_range = true;
   scan_block<double>(predictor, out.data(), s, [&](size_t i, double pred) {
     const uint32_t c = parsed.codes[i];
-    float value;
+    F value;
     if (c == 0) {
-      value = std::bit_cast<float>(parsed.escapes[next_escape++]);
+      value = std::bit_cast<F>(static_cast<FloatBits<F>>(parsed.escapes[next_escape++]));
     } else {
       const double d = pred + 2 * q * static_cast<double>(unzigzag(c - 1));
-      in_range = in_range && fits_float(d);
-      value = fits_float(d) ? static_cast<float>(d) : 0.0f;
+      in_range = in_range && fits<F>(d);
+      value = fits<F>(d) ? static_cast<F>(d) : F{0};
     }
     out[i] = value;
     return static_cast<double>(value);
@@ -273,8 +310,9 @@ bool dequantize_f32(std::span<const uint8_t> stream, Dims s, double q, Predictor
   return in_range;
 }
 
-// Largest code stream a block of n voxels can have: 5 varint bytes + 4 escape bytes each.
-uint64_t max_code_bytes(uint64_t n) { return n * 9; }
+// Largest code stream a block of n voxels can have: 5 varint bytes + 4 escape bytes each (f64:
+// 8 escape bytes).
+uint64_t max_code_bytes(uint64_t n, VoxelType type) { return n * (type == VoxelType::kF64 ? 13 : 9); }
 
 // Coding 5. Bin-number differences as uint32 (prequantization.h), one per voxel.
 thread_local std::vector<uint32_t, DefaultInitAllocator<uint32_t>> t_bins;
@@ -377,7 +415,7 @@ Candidate lossless_candidate(VoxelType type, Dims shape, std::span<const uint8_t
 // before it.
 template <class T>
 double open_loop_bits(std::span<const T> v, Dims s, double q, Predictor predictor) {
-  constexpr bool kFloat = std::is_same_v<T, float>;
+  constexpr bool kFloat = std::is_floating_point_v<T>;
   using Acc = std::conditional_t<kFloat, double, int64_t>;
   const double width = kFloat ? 2 * q : 2 * q + 1;
   if (!(width > 0)) return 0;  // f32 with q = 0: every voxel is escaped whatever the predictor
@@ -387,7 +425,9 @@ double open_loop_bits(std::span<const T> v, Dims s, double q, Predictor predicto
       prediction = std::clamp<Acc>(prediction, std::numeric_limits<T>::min(), std::numeric_limits<T>::max());
     }
     const double k = std::nearbyint((static_cast<double>(v[i]) - static_cast<double>(prediction)) / width);
-    ++histogram[static_cast<size_t>(std::clamp(k, -128.0, 128.0) + 128)];
+    // NaN only from f64 predictions that overflow (inf − inf): an escape, counted in the outer bin.
+    const double bin = std::isnan(k) ? 128.0 : std::clamp(k, -128.0, 128.0);
+    ++histogram[static_cast<size_t>(bin + 128)];
     return static_cast<Acc>(v[i]);
   });
   return histogram_bits(histogram, v.size());
@@ -401,12 +441,12 @@ constexpr uint8_t kPrequantizedAxesTried[] = {0, 1, 2, 3, 4, 5, 6, 7};
 Candidate quantized_candidate(VoxelType type, Dims shape, std::span<const uint8_t> voxels, double max_error) {
   const size_t n = shape.voxel_count();
   double q = max_error;
-  if (type != VoxelType::kF32) q = std::floor(std::min(max_error, 65535.0));
+  if (is_integer_voxel_type(type)) q = std::floor(std::min(max_error, max_integer_quantizer_bound(type)));
   Candidate best;
   best.coding = BlockCoding::kQuantized;
   best.reconstruction.resize(voxels.size());
   ByteBuffer& codes = best.to_compress;
-  codes.resize(static_cast<size_t>(max_code_bytes(n)));
+  codes.resize(static_cast<size_t>(max_code_bytes(n, type)));
   CodeWriter writer{codes.data()};
   Predictor p = Predictor::kLorenzo;
   visit_voxel_type(type, [&](auto tag) {
@@ -416,8 +456,8 @@ Candidate quantized_candidate(VoxelType type, Dims shape, std::span<const uint8_
     if (open_loop_bits(v, shape, q, Predictor::kFaceAverage) < open_loop_bits(v, shape, q, Predictor::kLorenzo)) {
       p = Predictor::kFaceAverage;
     }
-    if constexpr (std::is_same_v<T, float>) {
-      quantize_f32(v, shape, q, p, writer, r);
+    if constexpr (std::is_floating_point_v<T>) {
+      quantize_float<T>(v, shape, q, p, writer, r);
     } else {
       quantize_int<T>(v, shape, static_cast<int64_t>(q), p, writer, r);
     }
@@ -436,14 +476,14 @@ Candidate quantized_candidate(VoxelType type, Dims shape, std::span<const uint8_
 // Coding 5 (integer voxels) with whichever set of difference axes gives the smallest estimate.
 Candidate prequantized_candidate(VoxelType type, Dims shape, std::span<const uint8_t> voxels, double max_error) {
   const size_t n = shape.voxel_count();
-  const auto q = static_cast<uint32_t>(std::floor(std::min(max_error, 65535.0)));
+  const auto q = static_cast<uint32_t>(std::floor(std::min(max_error, max_integer_quantizer_bound(type))));
   std::vector<uint32_t, DefaultInitAllocator<uint32_t>> bins(n), d(n), best_d(n);
   Candidate best;
   best.coding = BlockCoding::kPrequantizedZstd;
   best.reconstruction.resize(voxels.size());
   visit_voxel_type(type, [&](auto tag) {
     using T = decltype(tag);
-    if constexpr (!std::is_same_v<T, float>) {
+    if constexpr (std::is_integral_v<T>) {
       prequant::prequantize(std::span(reinterpret_cast<const T*>(voxels.data()), n), q, bins.data());
       prequant::dequantize(bins.data(), q, std::span(reinterpret_cast<T*>(best.reconstruction.data()), n));
     }
@@ -488,6 +528,14 @@ Status check_block_input(VoxelType type, Dims shape, std::span<const uint8_t> vo
 }
 
 bool all_finite(VoxelType type, std::span<const uint8_t> voxels) {
+  if (type == VoxelType::kF64) {
+    for (size_t i = 0; i + 8 <= voxels.size(); i += 8) {
+      double f;
+      std::memcpy(&f, voxels.data() + i, 8);
+      if (!std::isfinite(f)) return false;
+    }
+    return true;
+  }
   if (type != VoxelType::kF32) return true;
   for (size_t i = 0; i + 4 <= voxels.size(); i += 4) {
     float f;
@@ -495,6 +543,12 @@ bool all_finite(VoxelType type, std::span<const uint8_t> voxels) {
     if (!std::isfinite(f)) return false;
   }
   return true;
+}
+
+// Codings 2 and 5 on 32-bit integer voxels need q ≥ 1: with a bin of 1 the codes (coding 2) or
+// the u32 bin numbers (coding 5) would not fit 32 bits.
+bool wide_integer_needs_lossless(VoxelType type, double max_error) {
+  return (type == VoxelType::kI32 || type == VoxelType::kU32) && max_error < 1;
 }
 
 // The coding of a candidate (coding 1 or 2) with the entropy stage asked for; coding 5 exists
@@ -527,14 +581,18 @@ Result<EncodedBlock> encode_block(BlockCoding coding, VoxelType type, Dims shape
       V4D_RETURN_ERROR_IF(!std::isfinite(max_error) || max_error < 0, ErrorCode::kInvalidArgument,
                           "quantized coding needs a finite max_error ≥ 0");
       V4D_RETURN_ERROR_IF(!all_finite(type, voxels), ErrorCode::kInvalidArgument,
-                          "quantized coding needs finite f32 voxels");
+                          "quantized coding needs finite f32 / f64 voxels");
+      V4D_RETURN_ERROR_IF(wide_integer_needs_lossless(type, max_error), ErrorCode::kInvalidArgument,
+                          "quantized coding of i32 / u32 voxels needs max_error ≥ 1 (use a lossless coding)");
       c = quantized_candidate(type, shape, voxels, max_error);
       break;
     case BlockCoding::kPrequantizedZstd:
-      V4D_RETURN_ERROR_IF(type == VoxelType::kF32, ErrorCode::kInvalidArgument,
+      V4D_RETURN_ERROR_IF(!is_integer_voxel_type(type), ErrorCode::kInvalidArgument,
                           "the prequantized coding is for integer voxels");
       V4D_RETURN_ERROR_IF(!std::isfinite(max_error) || max_error < 0, ErrorCode::kInvalidArgument,
                           "prequantized coding needs a finite max_error ≥ 0");
+      V4D_RETURN_ERROR_IF(wide_integer_needs_lossless(type, max_error), ErrorCode::kInvalidArgument,
+                          "prequantized coding of i32 / u32 voxels needs max_error ≥ 1 (use a lossless coding)");
       c = prequantized_candidate(type, shape, voxels, max_error);
       break;
     default:
@@ -549,13 +607,13 @@ Result<AutoEncodedBlock> encode_block_auto(VoxelType type, Dims shape, std::span
   V4D_RETURN_IF_ERROR(check_block_input(type, shape, voxels));
   V4D_RETURN_ERROR_IF(!std::isfinite(max_error) || max_error < 0, ErrorCode::kInvalidArgument,
                       "max_error must be finite and ≥ 0");
-  const bool can_quantize = type == VoxelType::kF32 ? max_error > 0 : max_error >= 1;
+  const bool can_quantize = is_integer_voxel_type(type) ? max_error >= 1 : max_error > 0;
   Candidate best;
   if (can_quantize && all_finite(type, voxels)) {
     // Integer voxels with zstd: the prequantized coding, about as small as the closed-loop
     // quantizer (±5 % on the phantoms and a real fMRI series, either way) and twice as fast to
     // decode. Deflate keeps coding 2, which 1.0 decoders read.
-    const bool prequantize = type != VoxelType::kF32 && entropy.coder == EntropyCoder::kZstd;
+    const bool prequantize = is_integer_voxel_type(type) && entropy.coder == EntropyCoder::kZstd;
     best = prequantize ? prequantized_candidate(type, shape, voxels, max_error)
                        : quantized_candidate(type, shape, voxels, max_error);
     // At under one bit per voxel the lossless coding could save at most that much, and hardly
@@ -584,7 +642,7 @@ namespace {
 Status decode_prequantized(VoxelType type, Dims shape, std::span<const uint8_t> payload, std::span<uint8_t> out,
                            uint64_t base_offset) {
   const uint64_t n = shape.voxel_count();
-  V4D_RETURN_ERROR_IF(type == VoxelType::kF32, ErrorCode::kCorrupt, "prequantized coding of f32 voxels",
+  V4D_RETURN_ERROR_IF(!is_integer_voxel_type(type), ErrorCode::kCorrupt, "prequantized coding of float voxels",
                       static_cast<int64_t>(base_offset), "coding");
   ByteReader r(payload, base_offset);
   const uint8_t axes = r.u8("axes");
@@ -595,7 +653,8 @@ Status decode_prequantized(VoxelType type, Dims shape, std::span<const uint8_t> 
   if (!r.ok()) return r.status();
   V4D_RETURN_ERROR_IF(axes > prequant::kAllAxes, ErrorCode::kCorrupt, "unknown difference axes",
                       static_cast<int64_t>(base_offset), "axes");
-  V4D_RETURN_ERROR_IF(q > 65535, ErrorCode::kCorrupt, "quantizer bound above 65535",
+  V4D_RETURN_ERROR_IF(q > max_integer_quantizer_bound(type), ErrorCode::kCorrupt,
+                      voxel_size(type) == 4 ? "quantizer bound above 2^30" : "quantizer bound above 65535",
                       static_cast<int64_t>(base_offset + 4), "quantizer_bound");
   V4D_RETURN_ERROR_IF(code_bytes < n || code_bytes > 5 * n, ErrorCode::kCorrupt,
                       "code size " + std::to_string(code_bytes) + " is impossible for " + std::to_string(n) +
@@ -609,7 +668,7 @@ Status decode_prequantized(VoxelType type, Dims shape, std::span<const uint8_t> 
   prequant::integrate(bins.data(), shape, axes);
   visit_voxel_type(type, [&](auto tag) {
     using T = decltype(tag);
-    if constexpr (!std::is_same_v<T, float>) {
+    if constexpr (std::is_integral_v<T>) {
       prequant::dequantize(bins.data(), q, std::span(reinterpret_cast<T*>(out.data()), static_cast<size_t>(n)));
     }
   });
@@ -657,13 +716,14 @@ Status decode_block(BlockCoding coding, VoxelType type, Dims shape,
   r.reserved_zero(r.u16("reserved"), "reserved");
   const uint32_t code_bytes = r.u32("code_size");
   if (!r.ok()) return r.status();
-  const bool integer = type != VoxelType::kF32;
-  V4D_RETURN_ERROR_IF(!std::isfinite(q) || q < 0 || (integer && (q != std::floor(q) || q > 65535)),
-                      ErrorCode::kCorrupt, "quantizer bound must be finite, ≥ 0 (an integer ≤ 65535 for integer voxels)",
+  const bool integer = is_integer_voxel_type(type);
+  V4D_RETURN_ERROR_IF(!std::isfinite(q) || q < 0 || (integer && (q != std::floor(q) || q > max_integer_quantizer_bound(type))),
+                      ErrorCode::kCorrupt,
+                      "quantizer bound must be finite, ≥ 0 (for integer voxels an integer ≤ 65535, ≤ 2^30 for i32 / u32)",
                       static_cast<int64_t>(base_offset), "quantizer_bound");
   V4D_RETURN_ERROR_IF(predictor != 1 && predictor != 2, ErrorCode::kCorrupt, "unknown predictor",
                       static_cast<int64_t>(base_offset + 8), "predictor");
-  V4D_RETURN_ERROR_IF(code_bytes < n || code_bytes > max_code_bytes(n), ErrorCode::kCorrupt,
+  V4D_RETURN_ERROR_IF(code_bytes < n || code_bytes > max_code_bytes(n, type), ErrorCode::kCorrupt,
                       "code size " + std::to_string(code_bytes) + " is impossible for " +
                           std::to_string(n) + " voxels",
                       static_cast<int64_t>(base_offset + 12), "code_size");
@@ -673,8 +733,8 @@ Status decode_block(BlockCoding coding, VoxelType type, Dims shape,
   bool ok = visit_voxel_type(type, [&](auto tag) {
     using T = decltype(tag);
     std::span<T> dst(reinterpret_cast<T*>(out.data()), n);
-    if constexpr (std::is_same_v<T, float>) {
-      return dequantize_f32(codes, shape, q, p, dst);
+    if constexpr (std::is_floating_point_v<T>) {
+      return dequantize_float<T>(codes, shape, q, p, dst);
     } else {
       return dequantize_int<T>(codes, shape, static_cast<int64_t>(q), p, dst);
     }

@@ -38,13 +38,16 @@ Result<VoxelType> voxel_type_from_nifti(int64_t datatype) {
     case DT_UINT16: return VoxelType::kU16;
     case DT_INT16: return VoxelType::kI16;
     case DT_FLOAT32: return VoxelType::kF32;
+    case DT_INT32: return VoxelType::kI32;
+    case DT_UINT32: return VoxelType::kU32;
+    case DT_FLOAT64: return VoxelType::kF64;
     default: break;
   }
   const char* name = nifti_datatype_string(static_cast<int>(datatype));
   return Status(ErrorCode::kUnsupported,
                 "NIfTI datatype " + std::string(name ? name : "?") + " (code " +
                     std::to_string(datatype) + ") is not supported; v4d reads UINT8, INT16, "
-                    "UINT16 and FLOAT32",
+                    "UINT16, INT32, UINT32, FLOAT32 and FLOAT64",
                 70, "datatype");
 }
 
@@ -54,6 +57,9 @@ int nifti_datatype_of(VoxelType type) {
     case VoxelType::kU16: return DT_UINT16;
     case VoxelType::kI16: return DT_INT16;
     case VoxelType::kF32: return DT_FLOAT32;
+    case VoxelType::kI32: return DT_INT32;
+    case VoxelType::kU32: return DT_UINT32;
+    case VoxelType::kF64: return DT_FLOAT64;
   }
   return DT_UNKNOWN;
 }

@@ -91,8 +91,8 @@ class PhantomSequence : public VolumeSequence {
           T* dst = out.voxels<T>().data() + base;
           for (uint32_t x = 0; x < d.x; ++x) {
             const double v = std::clamp(static_cast<double>(row[x]), 0.0, 1.0);
-            if constexpr (std::is_same_v<T, float>) {
-              dst[x] = static_cast<float>(v);
+            if constexpr (std::is_floating_point_v<T>) {
+              dst[x] = static_cast<T>(v);
             } else {
               dst[x] = static_cast<T>(std::lround(v * full));
             }
@@ -384,7 +384,11 @@ double phantom_full_scale(VoxelType type) {
     case VoxelType::kU8: return 255.0;
     case VoxelType::kU16:
     case VoxelType::kI16: return 4095.0;
-    case VoxelType::kF32: return 1.0;
+    case VoxelType::kF32:
+    case VoxelType::kF64: return 1.0;
+    // Values that need the full width: i32 beyond 16 bits, u32 beyond i32's range.
+    case VoxelType::kI32: return 1000000.0;
+    case VoxelType::kU32: return 4000000000.0;
   }
   return 1.0;
 }

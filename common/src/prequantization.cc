@@ -41,6 +41,22 @@ V4D_VECTOR_CLONES void dequantize(const uint32_t* m, uint32_t q, std::span<uint8
 V4D_VECTOR_CLONES void dequantize(const uint32_t* m, uint32_t q, std::span<uint16_t> out) { dequantize_as(m, q, out); }
 V4D_VECTOR_CLONES void dequantize(const uint32_t* m, uint32_t q, std::span<int16_t> out) { dequantize_as(m, q, out); }
 
+namespace {
+
+template <class T>
+void dequantize_wide(const uint32_t* m, uint32_t q, std::span<T> out) {
+  constexpr int64_t lo = std::numeric_limits<T>::min(), hi = std::numeric_limits<T>::max();
+  const int64_t w = 2 * int64_t{q} + 1;  // |m·w| ≤ 2^31 · 2^32 (any u32 q): exact in 64 bits
+  for (size_t i = 0; i < out.size(); ++i) {
+    out[i] = static_cast<T>(std::clamp(int64_t{static_cast<int32_t>(m[i])} * w, lo, hi));
+  }
+}
+
+}  // namespace
+
+void dequantize(const uint32_t* m, uint32_t q, std::span<int32_t> out) { dequantize_wide(m, q, out); }
+void dequantize(const uint32_t* m, uint32_t q, std::span<uint32_t> out) { dequantize_wide(m, q, out); }
+
 void write_codes(std::span<const uint32_t> d, ByteBuffer& codes) {
   const size_t n = d.size();
   size_t escapes = 0;

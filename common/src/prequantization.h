@@ -37,6 +37,16 @@ inline uint32_t unzigzag(uint32_t c) { return (c >> 1) ^ (0u - (c & 1)); }
 // m[i] = floor((v[i] + q) / (2q + 1)) as a two's-complement uint32_t.
 template <class T>
 void prequantize(std::span<const T> v, uint32_t q, uint32_t* m) {
+  if constexpr (sizeof(T) == 4) {
+    // i32 / u32: v + q needs 64 bits; the quotient (1 ≤ q ≤ 2^30, so w ≥ 3) fits 32 bits signed.
+    const int64_t w = 2 * int64_t{q} + 1;
+    for (size_t i = 0; i < v.size(); ++i) {
+      const int64_t a = static_cast<int64_t>(v[i]) + q;
+      const int64_t k = a / w - ((a % w != 0) && (a < 0));
+      m[i] = static_cast<uint32_t>(k);
+    }
+    return;
+  }
   const int32_t w = static_cast<int32_t>(2 * q + 1);
   const double inverse = 1.0 / w;
   for (size_t i = 0; i < v.size(); ++i) {
@@ -61,6 +71,9 @@ void integrate(uint32_t* r, Dims s, uint8_t axes);
 void dequantize(const uint32_t* m, uint32_t q, std::span<uint8_t> out);
 void dequantize(const uint32_t* m, uint32_t q, std::span<uint16_t> out);
 void dequantize(const uint32_t* m, uint32_t q, std::span<int16_t> out);
+// i32 / u32: the product m·w in 64-bit integer arithmetic.
+void dequantize(const uint32_t* m, uint32_t q, std::span<int32_t> out);
+void dequantize(const uint32_t* m, uint32_t q, std::span<uint32_t> out);
 
 // The code stream: one byte per voxel, zigzag(d) itself when below kLongCode; kLongCode says
 // that zigzag(d) is the next u32 of the escape list after the n bytes. Unlike varints, the byte

@@ -14,7 +14,10 @@ size_t voxel_size(VoxelType type) {
     case VoxelType::kU8: return 1;
     case VoxelType::kU16:
     case VoxelType::kI16: return 2;
-    case VoxelType::kF32: return 4;
+    case VoxelType::kF32:
+    case VoxelType::kI32:
+    case VoxelType::kU32: return 4;
+    case VoxelType::kF64: return 8;
   }
   return 0;
 }
@@ -25,18 +28,45 @@ const char* voxel_type_name(VoxelType type) {
     case VoxelType::kU16: return "u16";
     case VoxelType::kI16: return "i16";
     case VoxelType::kF32: return "f32";
+    case VoxelType::kI32: return "i32";
+    case VoxelType::kU32: return "u32";
+    case VoxelType::kF64: return "f64";
   }
   return "invalid";
 }
 
-bool is_valid_voxel_type(uint8_t raw) { return raw >= 1 && raw <= 4; }
+bool is_valid_voxel_type(uint8_t raw) { return raw >= 1 && raw <= 7; }
+
+bool is_integer_voxel_type(VoxelType type) { return type != VoxelType::kF32 && type != VoxelType::kF64; }
+
+bool is_original_voxel_type(VoxelType type) { return static_cast<uint8_t>(type) <= 4; }
 
 Result<VoxelType> parse_voxel_type(std::string_view name) {
-  for (VoxelType t : {VoxelType::kU8, VoxelType::kU16, VoxelType::kI16, VoxelType::kF32}) {
+  for (VoxelType t : kAllVoxelTypes) {
     if (name == voxel_type_name(t)) return t;
   }
-  return Status(ErrorCode::kInvalidArgument,
-                "unknown voxel type '" + std::string(name) + "' (expected u8, u16, i16 or f32)");
+  return Status(ErrorCode::kInvalidArgument, "unknown voxel type '" + std::string(name) +
+                                                 "' (expected u8, u16, i16, f32, i32, u32 or f64)");
+}
+
+double abs_difference_up(double a, double b) {
+  const double s = a - b;
+  if (!std::isfinite(s)) return std::fabs(s);
+  // TwoSum (Knuth): a − b = s + e exactly.
+  const double bv = s - a;
+  const double e = (a - (s - bv)) + (-b - bv);
+  if (s >= 0) return e > 0 ? std::nextafter(s, std::numeric_limits<double>::infinity()) : s;
+  return e < 0 ? std::nextafter(-s, std::numeric_limits<double>::infinity()) : -s;
+}
+
+bool within_max_abs(double a, double b, double bound) {
+  const double s = a - b;
+  if (std::isnan(s)) return false;
+  if (std::isinf(s)) return std::isinf(bound) && bound > 0;
+  const double bv = s - a;
+  const double e = (a - (s - bv)) + (-b - bv);  // a − b = s + e exactly
+  if (s >= 0) return s < bound || (s == bound && e <= 0);
+  return -s < bound || (-s == bound && e >= 0);
 }
 
 namespace {
@@ -84,6 +114,9 @@ bool is_voxel_value(double v, VoxelType type) {
     case VoxelType::kF32:
       return std::isfinite(v) && std::fabs(v) <= std::numeric_limits<float>::max() &&
              static_cast<double>(static_cast<float>(v)) == v;
+    case VoxelType::kI32: return v >= -2147483648.0 && v <= 2147483647.0 && v == std::floor(v);
+    case VoxelType::kU32: return v >= 0 && v <= 4294967295.0 && v == std::floor(v);
+    case VoxelType::kF64: return std::isfinite(v);
   }
   return false;
 }
@@ -152,6 +185,13 @@ double Volume::value_at(uint64_t i) const {
     std::memcpy(&v, data_.data() + i * sizeof(T), sizeof(T));
     return static_cast<double>(v);
   });
+}
+
+Status check_ned_voxel_type(VoxelType type) {
+  V4D_RETURN_ERROR_IF(!is_original_voxel_type(type), ErrorCode::kInvalidArgument,
+                      std::string("the NED error mode supports u8, u16, i16 and f32 voxels, not ") +
+                          voxel_type_name(type) + ": encode them losslessly or with a max-abs bound");
+  return ok_status();
 }
 
 void Volume::check_type(VoxelType requested) const {

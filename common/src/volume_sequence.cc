@@ -14,9 +14,9 @@ uint64_t effective_max_volume_bytes(const ReadOptions& options) {
   return static_cast<uint64_t>(pages) * static_cast<uint64_t>(page_size) / 4;
 }
 
-Status check_finite(const Volume& volume, uint32_t step, const ReadOptions& options) {
-  if (options.allow_non_finite || volume.type() != VoxelType::kF32) return ok_status();
-  const auto voxels = volume.voxels<float>();
+template <class F>
+Status check_finite_as(const Volume& volume, uint32_t step) {
+  const auto voxels = volume.voxels<F>();
   for (size_t i = 0; i < voxels.size(); ++i) {
     if (!std::isfinite(voxels[i])) {
       const Dims d = volume.dims();
@@ -25,9 +25,16 @@ Status check_finite(const Volume& volume, uint32_t step, const ReadOptions& opti
                     std::string(std::isnan(voxels[i]) ? "NaN" : "infinite") + " voxel at (" +
                         std::to_string(x) + ", " + std::to_string(y) + ", " + std::to_string(z) +
                         ") of step " + std::to_string(step) +
-                        ": v4d rejects non-finite f32 data unless allowed (ReadOptions::allow_non_finite, the tool's --allow-nonfinite)");
+                        ": v4d rejects non-finite f32 / f64 data unless allowed (ReadOptions::allow_non_finite, the tool's --allow-nonfinite)");
     }
   }
+  return ok_status();
+}
+
+Status check_finite(const Volume& volume, uint32_t step, const ReadOptions& options) {
+  if (options.allow_non_finite) return ok_status();
+  if (volume.type() == VoxelType::kF32) return check_finite_as<float>(volume, step);
+  if (volume.type() == VoxelType::kF64) return check_finite_as<double>(volume, step);
   return ok_status();
 }
 

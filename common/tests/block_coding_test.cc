@@ -24,8 +24,10 @@ std::vector<uint8_t> sample_block(VoxelType type, Dims s, uint32_t seed) {
     const double f = std::clamp(smooth + noise, 0.0, 1.0);
     visit_voxel_type(type, [&](auto tag) {
       using T = decltype(tag);
-      if constexpr (std::is_same_v<T, float>) {
-        v.voxels<T>()[i] = static_cast<float>(f * 100.0 - 20.0);
+      if constexpr (std::is_floating_point_v<T>) {
+        v.voxels<T>()[i] = static_cast<T>(f * 100.0 - 20.0);
+      } else if constexpr (std::is_same_v<T, int32_t>) {
+        v.voxels<T>()[i] = static_cast<int32_t>(std::lround(f * 4e9 - 2e9));
       } else if constexpr (std::is_same_v<T, int16_t>) {
         v.voxels<T>()[i] = static_cast<int16_t>(std::lround(f * 60000.0 - 30000.0));
       } else {
@@ -46,16 +48,20 @@ double max_abs_diff(VoxelType type, std::span<const uint8_t> a, std::span<const 
   });
 }
 
-const VoxelType kTypes[] = {VoxelType::kU8, VoxelType::kU16, VoxelType::kI16, VoxelType::kF32};
+const auto& kTypes = kAllVoxelTypes;
 const Dims kShapes[] = {{1, 1, 1}, {5, 3, 2}, {16, 16, 16}, {7, 1, 9}};
 
 constexpr BlockCoding kAllCodings[] = {BlockCoding::kRaw,         BlockCoding::kPredictDeflate,
                                        BlockCoding::kQuantized,   BlockCoding::kPredictZstd,
                                        BlockCoding::kQuantizedZstd, BlockCoding::kPrequantizedZstd};
 
-// Whether `coding` can encode voxels of `type` (coding 5 is for integer voxels only).
-bool encodes(BlockCoding coding, VoxelType type) {
-  return coding != BlockCoding::kPrequantizedZstd || type != VoxelType::kF32;
+// Whether `coding` can encode voxels of `type` within `bound` (coding 5 is for integer voxels
+// only; codings 2, 4 and 5 need a bound ≥ 1 for i32 and u32).
+bool encodes(BlockCoding coding, VoxelType type, double bound = 2.0) {
+  const bool quantized = coding == BlockCoding::kQuantized || coding == BlockCoding::kQuantizedZstd ||
+                         coding == BlockCoding::kPrequantizedZstd;
+  if (quantized && voxel_size(type) == 4 && is_integer_voxel_type(type) && bound < 1) return false;
+  return coding != BlockCoding::kPrequantizedZstd || is_integer_voxel_type(type);
 }
 
 TEST(BlockCoding, given_lossless_codings_expect_bit_exact_round_trip) {
@@ -106,7 +112,7 @@ TEST(BlockCoding, given_quantized_expect_every_voxel_within_the_bound) {
     for (Dims s : kShapes) {
       for (double bound : {0.0, 0.5, 1.0, 3.0, 40.0, 1000.0}) {
        for (BlockCoding c : {BlockCoding::kQuantized, BlockCoding::kQuantizedZstd, BlockCoding::kPrequantizedZstd}) {
-        if (!encodes(c, type)) continue;
+        if (!encodes(c, type, bound)) continue;
         const auto voxels = sample_block(type, s, 11);
         auto enc = encode_block(c, type, s, voxels, bound);
         ASSERT_TRUE(enc.ok()) << enc.status().to_string();
@@ -114,7 +120,7 @@ TEST(BlockCoding, given_quantized_expect_every_voxel_within_the_bound) {
         Status st = decode_block(c, type, s, enc->payload, out);
         ASSERT_TRUE(st.ok()) << st.to_string();
         EXPECT_EQ(out, enc->reconstruction) << "the encoder's reconstruction is what a decoder gets";
-        const double effective = type == VoxelType::kF32 ? bound : std::floor(bound);
+        const double effective = is_integer_voxel_type(type) ? std::floor(bound) : bound;
         EXPECT_LE(max_abs_diff(type, voxels, out), effective)
             << voxel_type_name(type) << " " << to_string(s) << " bound " << bound << " " << block_coding_name(c);
        }
@@ -259,10 +265,12 @@ TEST(PrequantizedCoding, given_auto_coding_expect_it_for_integer_voxels_with_zst
   const Dims s{16, 16, 8};
   for (VoxelType type : kTypes) {
     const auto voxels = sample_block(type, s, 4);
-    auto zstd = encode_block_auto(type, s, voxels, 50, {EntropyCoder::kZstd, -1});
-    auto deflate = encode_block_auto(type, s, voxels, 50, {EntropyCoder::kDeflate, -1});
+    // A bound of the same share of the range for every type: 50 of 16 bits.
+    const double bound = is_integer_voxel_type(type) && voxel_size(type) == 4 ? 50.0 * 65536 : 50.0;
+    auto zstd = encode_block_auto(type, s, voxels, bound, {EntropyCoder::kZstd, -1});
+    auto deflate = encode_block_auto(type, s, voxels, bound, {EntropyCoder::kDeflate, -1});
     ASSERT_TRUE(zstd.ok() && deflate.ok());
-    EXPECT_EQ(zstd->coding, type == VoxelType::kF32 ? BlockCoding::kQuantizedZstd : BlockCoding::kPrequantizedZstd)
+    EXPECT_EQ(zstd->coding, is_integer_voxel_type(type) ? BlockCoding::kPrequantizedZstd : BlockCoding::kQuantizedZstd)
         << voxel_type_name(type);
     EXPECT_EQ(deflate->coding, BlockCoding::kQuantized) << "1.0 decoders read deflate files";
   }
@@ -303,6 +311,213 @@ TEST(PrequantizedCoding, given_arbitrary_differences_expect_values_inside_the_ty
     for (int b = 0; b < 4; ++b) codes.push_back(static_cast<uint8_t>(c >> (8 * b)));
   }
   for (VoxelType type : {VoxelType::kU8, VoxelType::kU16, VoxelType::kI16}) {
+    for (uint32_t q : {0u, 5u, 65535u}) {
+      std::vector<uint8_t> out(s.voxel_count() * voxel_size(type));
+      EXPECT_TRUE(decode_block(BlockCoding::kPrequantizedZstd, type, s, prequantized_payload(7, q, codes), out).ok());
+    }
+  }
+}
+
+// The types of block coding 1.3: i32, u32 and f64.
+
+template <class T>
+std::vector<uint8_t> bytes_of(const std::vector<T>& v) {
+  std::vector<uint8_t> b(v.size() * sizeof(T));
+  std::memcpy(b.data(), v.data(), b.size());
+  return b;
+}
+
+// Every voxel of `out` within `bound` of `in` exactly (within_max_abs), as `type`.
+uint64_t beyond(VoxelType type, std::span<const uint8_t> in, std::span<const uint8_t> out, double bound) {
+  Volume a({static_cast<uint32_t>(in.size() / voxel_size(type)), 1, 1}, type), b = a;
+  std::memcpy(a.bytes().data(), in.data(), in.size());
+  std::memcpy(b.bytes().data(), out.data(), out.size());
+  uint64_t n = 0;
+  for (uint64_t i = 0; i < a.voxel_count(); ++i) n += !within_max_abs(a.value_at(i), b.value_at(i), bound);
+  return n;
+}
+
+std::vector<uint8_t> extreme_block(VoxelType type, Dims s) {
+  std::vector<uint8_t> out;
+  const uint64_t n = s.voxel_count();
+  visit_voxel_type(type, [&](auto tag) {
+    using T = decltype(tag);
+    std::vector<T> v(n);
+    for (uint64_t i = 0; i < n; ++i) {
+      if constexpr (std::is_integral_v<T>) {
+        constexpr T lo = std::numeric_limits<T>::min(), hi = std::numeric_limits<T>::max();
+        const T pattern[] = {lo, hi, static_cast<T>(hi - 1), static_cast<T>(lo + 1), T(0), static_cast<T>(hi / 2 + 7)};
+        v[i] = i % 7 == 6 ? static_cast<T>(lo + static_cast<T>(i)) : pattern[i % 6];
+      } else {
+        const T pattern[] = {T(1152921504606846977.0), T(-1e300), T(1e300), T(std::ldexp(1.0, -1070)),
+                             T(9007199254740993.0), T(-0.0), T(0.1), T(1e-300), std::numeric_limits<T>::max(),
+                             std::numeric_limits<T>::lowest()};
+        v[i] = pattern[(i * 7) % 10] * T(1 + (i % 3));
+        if (!std::isfinite(v[i])) v[i] = T(3.0);
+      }
+    }
+    out = bytes_of(v);
+  });
+  return out;
+}
+
+TEST(WideVoxelTypes, given_extreme_i32_u32_f64_voxels_expect_every_bound_held_exactly) {
+  for (VoxelType type : {VoxelType::kI32, VoxelType::kU32, VoxelType::kF64}) {
+    for (Dims s : kShapes) {
+      const auto voxels = extreme_block(type, s);
+      for (double bound : {0.5, 1.0, 3.0, 1000.0, 65535.0, 1e6, 4e9, 1e300}) {
+        for (BlockCoding c : {BlockCoding::kQuantized, BlockCoding::kQuantizedZstd, BlockCoding::kPrequantizedZstd}) {
+          if (!encodes(c, type, bound)) continue;
+          auto enc = encode_block(c, type, s, voxels, bound);
+          ASSERT_TRUE(enc.ok()) << enc.status().to_string();
+          std::vector<uint8_t> out(voxels.size());
+          ASSERT_TRUE(decode_block(c, type, s, enc->payload, out).ok()) << voxel_type_name(type);
+          EXPECT_EQ(out, enc->reconstruction);
+          const double effective = is_integer_voxel_type(type) ? std::floor(bound) : bound;
+          EXPECT_EQ(beyond(type, voxels, out, effective), 0u)
+              << voxel_type_name(type) << " " << to_string(s) << " bound " << bound << " " << block_coding_name(c);
+        }
+        auto chosen = encode_block_auto(type, s, voxels, bound);
+        ASSERT_TRUE(chosen.ok());
+        std::vector<uint8_t> out(voxels.size());
+        ASSERT_TRUE(decode_block(chosen->coding, type, s, chosen->block.payload, out).ok());
+        EXPECT_EQ(beyond(type, voxels, out, is_integer_voxel_type(type) ? std::floor(bound) : bound), 0u);
+      }
+    }
+  }
+}
+
+TEST(WideVoxelTypes, given_f64_values_above_2_pow_53_expect_escapes_rather_than_a_broken_bound) {
+  // 2^60 + 2^10·k: neighbouring doubles there are 256 apart, and a bound of 0.6 admits only the
+  // exact value: every voxel must come back exactly, escaped or not.
+  const Dims s{8, 8, 2};
+  std::vector<double> v(s.voxel_count());
+  for (size_t i = 0; i < v.size(); ++i) v[i] = std::ldexp(1.0, 60) + 1024.0 * static_cast<double>(i % 37);
+  const auto bytes = bytes_of(v);
+  for (BlockCoding c : {BlockCoding::kQuantized, BlockCoding::kQuantizedZstd}) {
+    auto enc = encode_block(c, VoxelType::kF64, s, bytes, 0.6);
+    ASSERT_TRUE(enc.ok());
+    std::vector<uint8_t> out(bytes.size());
+    ASSERT_TRUE(decode_block(c, VoxelType::kF64, s, enc->payload, out).ok());
+    EXPECT_EQ(out, bytes);
+  }
+}
+
+TEST(WideVoxelTypes, given_f64_nan_payloads_signed_zeros_and_infinities_expect_lossless_codings_keep_bits) {
+  std::vector<double> f = {1.0, std::nan("12345"), -INFINITY, 0.0, -0.0, 3.5, INFINITY, 4.9e-324,
+                           -std::nan("3"), 1e308, -1e-308, 2.0};
+  uint64_t signalling = 0x7FF0000000000001ull;  // a signalling NaN's bits, copied without arithmetic
+  double snan;
+  std::memcpy(&snan, &signalling, 8);
+  f.push_back(snan);
+  f.push_back(-0.0);
+  f.push_back(7.0);
+  f.push_back(8.0);
+  const auto bytes = bytes_of(f);
+  const Dims s{4, 2, 2};
+  for (BlockCoding c : {BlockCoding::kRaw, BlockCoding::kPredictDeflate, BlockCoding::kPredictZstd}) {
+    auto enc = encode_block(c, VoxelType::kF64, s, bytes);
+    ASSERT_TRUE(enc.ok());
+    std::vector<uint8_t> out(bytes.size());
+    ASSERT_TRUE(decode_block(c, VoxelType::kF64, s, enc->payload, out).ok());
+    EXPECT_EQ(out, bytes) << block_coding_name(c);
+  }
+  auto chosen = encode_block_auto(VoxelType::kF64, s, bytes, 0.5);
+  ASSERT_TRUE(chosen.ok());
+  EXPECT_NE(chosen->coding, BlockCoding::kQuantizedZstd) << "non-finite voxels are never quantized";
+  EXPECT_EQ(chosen->block.reconstruction, bytes);
+  EXPECT_EQ(encode_block(BlockCoding::kQuantized, VoxelType::kF64, s, bytes, 0.1).status().code(),
+            ErrorCode::kInvalidArgument);
+}
+
+TEST(WideVoxelTypes, given_i32_u32_bounds_below_one_expect_the_quantized_codings_refused_and_auto_lossless) {
+  const Dims s{4, 4, 4};
+  for (VoxelType type : {VoxelType::kI32, VoxelType::kU32}) {
+    const auto voxels = extreme_block(type, s);
+    for (BlockCoding c : {BlockCoding::kQuantized, BlockCoding::kPrequantizedZstd}) {
+      EXPECT_EQ(encode_block(c, type, s, voxels, 0.5).status().code(), ErrorCode::kInvalidArgument);
+    }
+    auto chosen = encode_block_auto(type, s, voxels, 0.5);
+    ASSERT_TRUE(chosen.ok());
+    EXPECT_EQ(chosen->block.reconstruction, voxels);
+  }
+}
+
+TEST(WideVoxelTypes, given_hostile_payloads_of_the_new_types_expect_corrupt_never_a_crash) {
+  const Dims s{4, 2, 2};
+  const size_t n = s.voxel_count();
+  std::vector<uint8_t> out(n * 8);
+  // Coding 2 on f64: an escape (code 0) with fewer than 8 bytes after it.
+  ByteWriter w;
+  w.f64(0.5);
+  w.u8(1);
+  w.zeros(3);
+  std::vector<uint8_t> codes(n, 1);
+  codes.back() = 0;
+  codes.insert(codes.end(), {1, 2, 3, 4});  // 4 bytes: an f32 escape, short for f64
+  w.u32(static_cast<uint32_t>(codes.size()));
+  auto header = w.take();
+  auto z = zstd_compress(codes, 3);
+  ASSERT_TRUE(z.ok());
+  auto payload = header;
+  payload.insert(payload.end(), z->begin(), z->end());
+  EXPECT_EQ(decode_block(BlockCoding::kQuantizedZstd, VoxelType::kF64, s, payload, out).field(), "codes");
+  // The same stream is a valid f32 block (4-byte escape): the voxel type decides.
+  EXPECT_TRUE(decode_block(BlockCoding::kQuantizedZstd, VoxelType::kF32, s, payload, std::span(out).first(n * 4)).ok());
+  // A code_size beyond 13·n for f64.
+  auto bomb = payload;
+  const uint32_t too_many = static_cast<uint32_t>(13 * n + 1);
+  std::memcpy(bomb.data() + 12, &too_many, 4);
+  EXPECT_EQ(decode_block(BlockCoding::kQuantizedZstd, VoxelType::kF64, s, bomb, out).field(), "code_size");
+  // A code whose value overflows double: P + 2q·k with q near the largest double.
+  auto huge_q = payload;
+  const double q = 1e308;
+  std::memcpy(huge_q.data(), &q, 8);
+  std::vector<uint8_t> big_codes(n, 0x7E);  // zigzag 126 − 1: k = 62
+  auto zb = zstd_compress(big_codes, 3);
+  auto big = std::vector<uint8_t>(huge_q.begin(), huge_q.begin() + 12);
+  ByteWriter size;
+  size.u32(static_cast<uint32_t>(n));
+  big.insert(big.end(), size.data().begin(), size.data().end());
+  big.insert(big.end(), zb->begin(), zb->end());
+  EXPECT_EQ(decode_block(BlockCoding::kQuantizedZstd, VoxelType::kF64, s, big, out).field(), "codes");
+  // Coding 2 on i32 with a quantizer that is not an integer ≤ 65535.
+  auto int_payload = encode_block(BlockCoding::kQuantized, VoxelType::kI32, s, extreme_block(VoxelType::kI32, s), 9)->payload;
+  for (double bad : {2.5, 1073741825.0, -1.0}) {
+    auto p = int_payload;
+    std::memcpy(p.data(), &bad, 8);
+    EXPECT_EQ(decode_block(BlockCoding::kQuantized, VoxelType::kI32, s, p, std::span(out).first(n * 4)).field(), "quantizer_bound");
+  }
+  // Coding 5 on f64 blocks.
+  auto pre = encode_block(BlockCoding::kPrequantizedZstd, VoxelType::kU32, s, extreme_block(VoxelType::kU32, s), 9)->payload;
+  EXPECT_EQ(decode_block(BlockCoding::kPrequantizedZstd, VoxelType::kF64, s, pre, out).field(), "coding");
+  // Byte damage anywhere in payloads of every coding: an error or some voxels, never a crash.
+  for (VoxelType type : {VoxelType::kI32, VoxelType::kU32, VoxelType::kF64}) {
+    const auto voxels = extreme_block(type, s);
+    for (BlockCoding c : kAllCodings) {
+      if (!encodes(c, type, 5.0)) continue;
+      const auto good = encode_block(c, type, s, voxels, 5.0)->payload;
+      std::vector<uint8_t> dst(voxels.size());
+      for (size_t cut = 0; cut < good.size(); ++cut) {
+        EXPECT_FALSE(decode_block(c, type, s, std::span(good).first(cut), dst).ok()) << block_coding_name(c);
+      }
+      for (size_t i = 0; i < good.size(); ++i) {
+        auto damaged = good;
+        damaged[i] ^= 0x5A;
+        (void)decode_block(c, type, s, damaged, dst);
+      }
+    }
+  }
+}
+
+TEST(WideVoxelTypes, given_arbitrary_prequantized_differences_expect_i32_u32_values_inside_the_range) {
+  const Dims s{8, 8, 8};
+  std::vector<uint8_t> codes(s.voxel_count(), 255);
+  for (size_t i = 0; i < s.voxel_count(); ++i) {
+    const uint32_t c = 0xFFFFFFF0u - static_cast<uint32_t>(i);
+    for (int b = 0; b < 4; ++b) codes.push_back(static_cast<uint8_t>(c >> (8 * b)));
+  }
+  for (VoxelType type : {VoxelType::kI32, VoxelType::kU32}) {
     for (uint32_t q : {0u, 5u, 65535u}) {
       std::vector<uint8_t> out(s.voxel_count() * voxel_size(type));
       EXPECT_TRUE(decode_block(BlockCoding::kPrequantizedZstd, type, s, prequantized_payload(7, q, codes), out).ok());

@@ -160,14 +160,23 @@ TEST(NiftiHostile, given_zero_or_negative_dim_expect_corrupt_naming_the_field) {
   EXPECT_EQ(open_bytes(dir, bytes).field(), "dim[0]");
 }
 
-TEST(NiftiHostile, given_unsupported_datatype_expect_unsupported) {
-  TempDir dir;
-  auto bytes = valid_file(dir, 1);
-  poke<int16_t>(bytes, 70, 8);   // DT_INT32
-  poke<int16_t>(bytes, 72, 32);  // bitpix
-  Status s = open_bytes(dir, bytes);
-  EXPECT_EQ(s.code(), ErrorCode::kUnsupported);
-  EXPECT_NE(s.message().find("INT32"), std::string::npos) << s.message();
+TEST(NiftiHostile, given_unsupported_datatype_expect_unsupported_naming_it) {
+  struct Case {
+    int16_t datatype, bitpix;
+    const char* name;
+  };
+  for (const Case& c : {Case{256, 8, "INT8"}, Case{128, 24, "RGB24"}, Case{1024, 64, "INT64"},
+                        Case{32, 64, "COMPLEX64"}, Case{2304, 32, "RGBA32"}}) {
+    TempDir dir;
+    auto bytes = valid_file(dir, 1);
+    poke<int16_t>(bytes, 70, c.datatype);
+    poke<int16_t>(bytes, 72, c.bitpix);
+    Status s = open_bytes(dir, bytes);
+    EXPECT_EQ(s.code(), ErrorCode::kUnsupported) << c.name;
+    EXPECT_NE(s.message().find(c.name), std::string::npos) << s.message();
+    EXPECT_NE(s.message().find("FLOAT64"), std::string::npos) << "the message lists what v4d reads: " << s.message();
+    EXPECT_EQ(s.field(), "datatype");
+  }
 }
 
 TEST(NiftiHostile, given_5d_data_expect_unsupported) {

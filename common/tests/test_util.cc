@@ -9,6 +9,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <limits>
 
 #include "v4d/metrics.h"
 #include "v4d/nifti_io.h"
@@ -64,23 +65,90 @@ std::vector<Volume> with_non_finite_voxels(std::vector<Volume> steps) {
   return steps;
 }
 
-void expect_non_finite_kept(const std::vector<Volume>& original, const std::vector<Volume>& decoded, double max_error) {
-  ASSERT_EQ(original.size(), decoded.size());
+namespace {
+
+template <class T>
+void expect_non_finite_kept_as(const std::vector<Volume>& original, const std::vector<Volume>& decoded, double max_error) {
   for (size_t t = 0; t < original.size(); ++t) {
-    auto a = original[t].voxels<float>();
-    auto b = decoded[t].voxels<float>();
+    auto a = original[t].voxels<T>();
+    auto b = decoded[t].voxels<T>();
     ASSERT_EQ(a.size(), b.size());
     uint64_t non_finite = 0;
     for (size_t i = 0; i < a.size(); ++i) {
       if (!std::isfinite(a[i])) {
         ++non_finite;
-        ASSERT_EQ(std::memcmp(&a[i], &b[i], sizeof(float)), 0) << "step " << t << " voxel " << i << ": " << a[i] << " came back as " << b[i];
+        ASSERT_EQ(std::memcmp(&a[i], &b[i], sizeof(T)), 0) << "step " << t << " voxel " << i << ": " << a[i] << " came back as " << b[i];
       } else if (std::isfinite(max_error)) {
-        ASSERT_LE(std::fabs(double(a[i]) - double(b[i])), max_error) << "step " << t << " voxel " << i;
+        ASSERT_TRUE(within_max_abs(a[i], b[i], max_error)) << "step " << t << " voxel " << i << ": " << a[i] << " came back as " << b[i];
       }
     }
     EXPECT_GT(non_finite, 0u);
   }
+}
+
+}  // namespace
+
+void expect_non_finite_kept(const std::vector<Volume>& original, const std::vector<Volume>& decoded, double max_error) {
+  ASSERT_EQ(original.size(), decoded.size());
+  ASSERT_FALSE(original.empty());
+  if (original[0].type() == VoxelType::kF64) return expect_non_finite_kept_as<double>(original, decoded, max_error);
+  ASSERT_EQ(original[0].type(), VoxelType::kF32);
+  expect_non_finite_kept_as<float>(original, decoded, max_error);
+}
+
+std::vector<Volume> extreme_steps(VoxelType type, Dims dims, uint32_t steps, bool specials) {
+  std::vector<Volume> out;
+  for (uint32_t t = 0; t < steps; ++t) {
+    Volume v(dims, type);
+    visit_voxel_type(type, [&](auto tag) {
+      using T = decltype(tag);
+      auto vox = v.voxels<T>();
+      for (uint32_t z = 0; z < dims.z; ++z) {
+        for (uint32_t y = 0; y < dims.y; ++y) {
+          for (uint32_t x = 0; x < dims.x; ++x) {
+            const uint64_t i = v.index(x, y, z);
+            const double smooth = 0.5 + 0.45 * std::sin(0.21 * x + 0.13 * y + 0.05 * t) * std::cos(0.17 * z);
+            const uint32_t region = (x / 8 + 3 * (y / 8) + 5 * (z / 4)) % 6;
+            const uint64_t h = (i * 2654435761u + t * 40503u) % 1000;
+            if constexpr (std::is_integral_v<T>) {
+              constexpr double lo = std::numeric_limits<T>::min(), hi = std::numeric_limits<T>::max();
+              double value = lo + smooth * (hi - lo);
+              if (region == 1) value = h % 2 ? hi : lo;               // alternating extremes
+              if (region == 2) value = hi - static_cast<double>(h);  // just below the top
+              if (region == 3) value = lo + static_cast<double>(h);  // just above the bottom
+              vox[i] = static_cast<T>(std::clamp(std::nearbyint(value), lo, hi));
+            } else {
+              double value = smooth * 1152921504606846976.0 + static_cast<double>(h);  // ~2^60, odd steps
+              if (region == 1) value = (h % 2 ? -1.0 : 1.0) * 1e300 * smooth;
+              if (region == 2) value = std::ldexp(smooth, -1070);                  // subnormal
+              if (region == 3) value = std::ldexp(1.0, static_cast<int>(h % 120) - 60) * (h % 3 ? 1 : -1);
+              if (region == 4) value = smooth * 0.001 + static_cast<double>(t) * 1e-9;
+              if (specials && region == 5 && h < 300) {
+                const double kinds[] = {std::nan("1234"), -std::nan("77"), INFINITY, -INFINITY, -0.0};
+                value = kinds[h % 5];
+              }
+              vox[i] = static_cast<T>(value);
+            }
+          }
+        }
+      }
+    });
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
+uint64_t voxels_beyond_bound(const Volume& original, const Volume& decoded, double bound) {
+  uint64_t beyond = 0;
+  for (uint64_t i = 0; i < original.voxel_count(); ++i) {
+    const double a = original.value_at(i), b = decoded.value_at(i);
+    if (std::isnan(a) || std::isnan(b)) {
+      beyond += std::isnan(a) != std::isnan(b);
+    } else {
+      beyond += !within_max_abs(a, b, bound);
+    }
+  }
+  return beyond;
 }
 
 std::vector<TinyVolumeCase> tiny_volume_cases() {
@@ -141,10 +209,14 @@ std::unique_ptr<InMemorySequence> make_test_sequence(VoxelType type, Dims dims, 
       auto vox = v.voxels<T>();
       for (size_t i = 0; i < vox.size(); ++i) {
         const uint64_t h = (i * 2654435761u + t * 40503u) % 60000u;
-        if constexpr (std::is_same_v<T, float>) {
-          vox[i] = static_cast<float>(h) * 0.001f - 7.5f;
+        if constexpr (std::is_floating_point_v<T>) {
+          vox[i] = static_cast<T>(h) * T(0.001) - T(7.5);
         } else if constexpr (std::is_same_v<T, int16_t>) {
           vox[i] = static_cast<int16_t>(static_cast<int64_t>(h) - 30000);
+        } else if constexpr (std::is_same_v<T, int32_t>) {
+          vox[i] = static_cast<int32_t>(static_cast<int64_t>(h) * 70000 - 2100000000);
+        } else if constexpr (std::is_same_v<T, uint32_t>) {
+          vox[i] = static_cast<uint32_t>(h * 71000);
         } else {
           vox[i] = static_cast<T>(h);
         }
@@ -296,7 +368,7 @@ void expect_real_file_round_trip(const std::filesystem::path& original, bool has
   ASSERT_TRUE(codec.encode(**input, lossy_path, requested).ok());
   auto q = codec.open(lossy_path);
   ASSERT_TRUE(q.ok());
-  const double bound = (*input)->info().type != VoxelType::kF32 ? std::floor(requested) : requested;
+  const double bound = is_integer_voxel_type((*input)->info().type) ? std::floor(requested) : requested;
   if (has_nan) {  // NaN voxels come back bit for bit, the finite ones within the bound
     std::vector<Volume> original, lossy;
     for (uint32_t t = 0; t < (*input)->step_count(); ++t) {

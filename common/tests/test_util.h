@@ -29,6 +29,16 @@ class TempDir {
   std::filesystem::path path_;
 };
 
+// Steps of a voxel type of MVD 1.3 / DLLO 1.1 that reach the arithmetic's edges, with slow
+// changes over time so that blocks share and deltas stay small: i32 and u32 a smooth field over
+// the whole range plus blocks at the type's extremes; f64 a smooth field scaled up to 2^60,
+// blocks of tiny, subnormal and ±huge values, and exact powers of two. With `specials`, f64
+// also holds NaNs with payloads, ±inf and −0.0 (lossless only). Finite otherwise.
+std::vector<Volume> extreme_steps(VoxelType type, Dims dims, uint32_t steps, bool specials = false);
+// Voxels of `decoded` whose exact |decoded − original| exceeds `bound` (within_max_abs), or
+// whose NaN-ness differs.
+uint64_t voxels_beyond_bound(const Volume& original, const Volume& decoded, double bound);
+
 // A small sequence with every voxel distinct-ish and a non-trivial geometry: rotated affine,
 // anisotropic spacing, scaling, TR in ms, free-form metadata.
 std::unique_ptr<InMemorySequence> make_test_sequence(VoxelType type, Dims dims, uint32_t steps);
@@ -46,8 +56,8 @@ std::vector<TinyVolumeCase> tiny_volume_cases();
 // f32 steps with NaN and ±Inf voxels added: a slab of NaN (with its own payload) that stays
 // put, and NaN / +Inf / -Inf points that move from step to step.
 std::vector<Volume> with_non_finite_voxels(std::vector<Volume> steps);
-// A lossy mode's promise for them: every non-finite input voxel decodes bit for bit, every finite
-// one within max_error (infinity: not checked).
+// A lossy mode's promise for them (f32 or f64 steps): every non-finite input voxel decodes bit
+// for bit, every finite one within max_error, exactly (infinity: not checked).
 void expect_non_finite_kept(const std::vector<Volume>& original, const std::vector<Volume>& decoded, double max_error);
 
 // A built-in phantom (v4d/phantom.h); noise < 0 is the kind's default. Fails the test (and
@@ -89,8 +99,8 @@ struct RoundTripCodec {
 
 // One of the real NIfTI files Debian's python3-nibabel ships (`has_nan`: it holds NaN voxels),
 // through `codec`: lossless is bit-exact with the whole header kept (written back to NIfTI it is
-// the same file to libnifti), and max-abs at 1 % of the value range holds on every voxel (or,
-// with NaN voxels, is refused as kInvalidArgument). A missing file fails: it never skips.
+// the same file to libnifti), and max-abs at 1 % of the value range holds on every voxel (NaN
+// voxels: bit for bit). A missing file fails: it never skips.
 void expect_real_file_round_trip(const std::filesystem::path& original, bool has_nan, const RoundTripCodec& codec);
 
 }  // namespace v4d::testing

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <set>
 
 #include "v4d/byte_buffer.h"
@@ -14,15 +15,51 @@ namespace v4d {
 namespace {
 
 TEST(VoxelType, names_and_sizes_round_trip) {
-  for (VoxelType t : {VoxelType::kU8, VoxelType::kU16, VoxelType::kI16, VoxelType::kF32}) {
+  for (VoxelType t : kAllVoxelTypes) {
     EXPECT_EQ(*parse_voxel_type(voxel_type_name(t)), t);
+    EXPECT_TRUE(is_valid_voxel_type(static_cast<uint8_t>(t)));
   }
   EXPECT_EQ(voxel_size(VoxelType::kU8), 1u);
   EXPECT_EQ(voxel_size(VoxelType::kI16), 2u);
   EXPECT_EQ(voxel_size(VoxelType::kF32), 4u);
-  EXPECT_EQ(parse_voxel_type("f64").status().code(), ErrorCode::kInvalidArgument);
+  EXPECT_EQ(voxel_size(VoxelType::kI32), 4u);
+  EXPECT_EQ(voxel_size(VoxelType::kU32), 4u);
+  EXPECT_EQ(voxel_size(VoxelType::kF64), 8u);
+  EXPECT_EQ(static_cast<int>(VoxelType::kI32), 5);  // written into files: never renumber
+  EXPECT_EQ(static_cast<int>(VoxelType::kU32), 6);
+  EXPECT_EQ(static_cast<int>(VoxelType::kF64), 7);
+  EXPECT_EQ(parse_voxel_type("i64").status().code(), ErrorCode::kInvalidArgument);
   EXPECT_FALSE(is_valid_voxel_type(0));
-  EXPECT_FALSE(is_valid_voxel_type(5));
+  EXPECT_FALSE(is_valid_voxel_type(8));
+}
+
+TEST(VoxelType, given_values_of_the_new_types_expect_exact_range_checks) {
+  EXPECT_TRUE(is_voxel_value(-2147483648.0, VoxelType::kI32));
+  EXPECT_FALSE(is_voxel_value(2147483648.0, VoxelType::kI32));
+  EXPECT_TRUE(is_voxel_value(4294967295.0, VoxelType::kU32));
+  EXPECT_FALSE(is_voxel_value(4294967296.0, VoxelType::kU32));
+  EXPECT_FALSE(is_voxel_value(-1.0, VoxelType::kU32));
+  EXPECT_FALSE(is_voxel_value(0.5, VoxelType::kI32));
+  EXPECT_TRUE(is_voxel_value(1e300, VoxelType::kF64));
+  EXPECT_FALSE(is_voxel_value(std::numeric_limits<double>::infinity(), VoxelType::kF64));
+  EXPECT_FALSE(is_voxel_value(std::nan(""), VoxelType::kF64));
+}
+
+TEST(MaxAbs, given_doubles_whose_difference_rounds_expect_the_exact_answer) {
+  // 2^53 + 2 − (−0.5) = 2^53 + 2.5 rounds to 2^53 + 2: a plain check would pass bound 2^53 + 2.
+  const double big = 9007199254740994.0;  // 2^53 + 2
+  EXPECT_FALSE(within_max_abs(big, -0.5, big));
+  EXPECT_GT(abs_difference_up(big, -0.5), big);
+  EXPECT_TRUE(within_max_abs(big, 0.0, big));
+  // 1 − 2^-60: fabs(1 − 2^-60) rounds to 1.
+  EXPECT_FALSE(within_max_abs(1.0, -std::ldexp(1.0, -60), 1.0));
+  EXPECT_TRUE(within_max_abs(1.0, std::ldexp(1.0, -60), 1.0));
+  EXPECT_TRUE(within_max_abs(-1.0, std::ldexp(1.0, -60), 1.0 + std::ldexp(1.0, -52)));
+  EXPECT_FALSE(within_max_abs(-1.0, std::ldexp(1.0, -60), 1.0));
+  EXPECT_FALSE(within_max_abs(std::nan(""), 0.0, 1e300));
+  EXPECT_FALSE(within_max_abs(1e308, -1e308, 1e308));  // the difference overflows
+  EXPECT_TRUE(within_max_abs(-0.0, 0.0, 0.0));
+  EXPECT_EQ(abs_difference_up(3.0, 1.0), 2.0);
 }
 
 TEST(Units, names_round_trip) {

@@ -48,6 +48,9 @@ void put_value(v4d::ByteWriter& w, v4d::VoxelType type, double value) {
     case v4d::VoxelType::kU16: w.u16(static_cast<uint16_t>(value)); break;
     case v4d::VoxelType::kI16: w.i16(static_cast<int16_t>(value)); break;
     case v4d::VoxelType::kF32: w.f32(static_cast<float>(value)); break;
+    case v4d::VoxelType::kI32: w.u32(static_cast<uint32_t>(static_cast<int32_t>(value))); break;
+    case v4d::VoxelType::kU32: w.u32(static_cast<uint32_t>(value)); break;
+    case v4d::VoxelType::kF64: w.f64(value); break;
   }
 }
 

@@ -39,6 +39,9 @@ std::array<double, 2> value_range(std::span<const uint8_t> bytes, v4d::VoxelType
     case v4d::VoxelType::kU16: return range_of<uint16_t>(bytes);
     case v4d::VoxelType::kI16: return range_of<int16_t>(bytes);
     case v4d::VoxelType::kF32: return range_of<float>(bytes);
+    case v4d::VoxelType::kI32: return range_of<int32_t>(bytes);
+    case v4d::VoxelType::kU32: return range_of<uint32_t>(bytes);
+    case v4d::VoxelType::kF64: return range_of<double>(bytes);
   }
   return {0, 1};
 }

@@ -188,6 +188,32 @@ std::vector<PositiveVector> positive_vectors() {
                              {PhantomKind::kVessels, {40, 32, 20}, 6, VoxelType::kU16}, o));
   }
   {
+    mvd::EncoderOptions o;
+    o.block = {8, 8, 5};
+    o.gov_length = 2;
+    out.push_back(mvd_vector("mvd-vessels-i32-lossless", "vessels, i32 (full scale 10^6), lossless: predict-zstd payloads (MVD 1.3)",
+                             {PhantomKind::kVessels, {24, 20, 10}, 4, VoxelType::kI32}, o));
+  }
+  {
+    mvd::EncoderOptions o;
+    o.mode = mvd::ErrorMode::kMaxAbs;
+    o.error_bound = 50000;
+    o.block = {12, 10, 5};
+    o.gov_length = 2;
+    out.push_back(mvd_vector("mvd-heart-u32-maxabs",
+                             "heart, u32 (full scale 4·10^9), max-abs 50000: prequantized-zstd payloads in 64-bit arithmetic (MVD 1.3)",
+                             {PhantomKind::kHeart, {24, 20, 10}, 4, VoxelType::kU32, -1, 2}, o));
+  }
+  {
+    mvd::EncoderOptions o;
+    o.mode = mvd::ErrorMode::kMaxAbs;
+    o.error_bound = 0.001;
+    o.block = {10, 8, 4};
+    o.gov_length = 2;
+    out.push_back(mvd_vector("mvd-heart-f64-maxabs", "heart, f64, max-abs 0.001: quantized-zstd payloads with 8-byte escapes (MVD 1.3)",
+                             {PhantomKind::kHeart, {20, 16, 8}, 4, VoxelType::kF64, -1, 2}, o));
+  }
+  {
     PositiveVector v;
     v.name = "mvd-assembled";
     v.format = "mvd";
@@ -245,6 +271,29 @@ std::vector<PositiveVector> positive_vectors() {
                               {PhantomKind::kVessels, {12, 10, 6}, 4, VoxelType::kU8, 0}, o));
   }
   {
+    dllo::EncoderOptions o;
+    o.mode = v4d::ErrorMode::kMaxAbs;
+    o.error_bound = 500;
+    o.min_leaf_level = 2;
+    o.gov_length = 2;
+    out.push_back(dllo_vector("dllo-abdomen-i32-maxabs", "noisy abdomen, i32 (full scale 10^6), max-abs 500 (DLLO 1.1)",
+                              {PhantomKind::kAbdomen, {24, 20, 10}, 4, VoxelType::kI32}, o));
+  }
+  {
+    dllo::EncoderOptions o;
+    o.min_leaf_level = 1;
+    o.gov_length = 2;
+    out.push_back(dllo_vector("dllo-vessels-u32-lossless", "vessels, u32 (full scale 4·10^9), lossless (DLLO 1.1)",
+                              {PhantomKind::kVessels, {24, 20, 10}, 4, VoxelType::kU32}, o));
+  }
+  {
+    dllo::EncoderOptions o;
+    o.min_leaf_level = 1;
+    o.gov_length = 2;
+    out.push_back(dllo_vector("dllo-heart-f64-lossless", "heart, f64, lossless (DLLO 1.1)",
+                              {PhantomKind::kHeart, {20, 16, 8}, 4, VoxelType::kF64, -1, 2}, o));
+  }
+  {
     PositiveVector v;
     v.name = "dllo-assembled";
     v.format = "dllo";
@@ -268,13 +317,14 @@ std::vector<PositiveVector> positive_vectors() {
 const std::vector<std::string>& required_features() {
   static const std::vector<std::string> kRequired = {
       // both formats
-      "voxel-type:u8", "voxel-type:u16", "voxel-type:i16", "voxel-type:f32", "mode:lossless", "mode:max-abs",
+      "voxel-type:u8", "voxel-type:u16", "voxel-type:i16", "voxel-type:f32", "voxel-type:i32", "voxel-type:u32",
+      "voxel-type:f64", "mode:lossless", "mode:max-abs",
       "mode:ned", "govs:one", "govs:several", "gov:partial-last", "metadata", "scaling", "affine:oblique",
       "dims:anisotropic",
       // MVD
       "blocks:non-cubic", "blocks:partial-edge", "keyblock:empty", "keyblock:homogeneous", "keyblock:voxels",
       "keyblock:reused", "lvn:release-mid-gov", "table-coding:0", "table-coding:1", "table-coding:2",
-      "version-minor:0", "version-minor:1", "version-minor:2",
+      "version-minor:0", "version-minor:1", "version-minor:2", "version-minor:3",
       // block codings (MVD KeyBlocks and DLLO voxel octants)
       "coding:0", "coding:1", "coding:2", "coding:3", "coding:4", "coding:5",
       // DLLO

@@ -7,7 +7,7 @@ A round trip is `v4d encode --lossless` to .mvd and to .dllo, then `v4d decode` 
 .nii; nibabel (Debian's, in /usr/bin/python3) must then see the original's shape, data type,
 stored voxels (bit for bit, NaN included), affine, zooms, scaling and qform/sform codes and
 matrices. A refusal is a non-zero exit with a message that names what nibabel sees as the
-reason: the voxel type (int32, float64, complex, RGB ... by its NIfTI name), CIFTI, a missing
+reason: the voxel type (int8, int64, complex, RGB ... by its NIfTI name), CIFTI, a missing
 .img, or non-finite voxels. Anything else fails the walk: a crash or abort, a refusal with
 another message, a round trip that differs.
 
@@ -36,7 +36,7 @@ NIFTI_TYPE_NAMES = {
     "float64": "FLOAT64", "float128": "FLOAT128", "complex64": "COMPLEX64",
     "complex128": "COMPLEX128", "complex256": "COMPLEX256",
 }
-SUPPORTED = {"uint8", "int16", "uint16", "float32"}
+SUPPORTED = {"uint8", "int16", "uint16", "int32", "uint32", "float32", "float64"}
 
 
 def default_data_dirs():

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "dllo/forest.h"
 #include "dllo/llo.h"
@@ -27,6 +28,13 @@ uint8_t default_root_level(v4d::Dims dims, uint8_t min_leaf_level) {
 }
 
 // One octant record before serialization, with its coded payload.
+// The informative mean and variance as f32: an f64 leaf's beyond float's range become ±inf
+// (a plain cast out of range is undefined behaviour).
+float informative_f32(double v) {
+  if (std::fabs(v) > std::numeric_limits<float>::max()) return std::copysign(std::numeric_limits<float>::infinity(), v);
+  return static_cast<float>(v);
+}
+
 struct Coded {
   format::OctantRecord record;
   std::vector<uint8_t> payload;
@@ -40,7 +48,7 @@ struct VoxelBound {
   double for_leaf(uint64_t voxels) const {
     if (ned <= 0) return max_abs;
     const double q = ned * std::sqrt(static_cast<double>(voxels)) * (1 - 1e-9);
-    return type == v4d::VoxelType::kF32 ? q : std::floor(q);
+    return v4d::is_integer_voxel_type(type) ? std::floor(q) : q;
   }
 };
 
@@ -57,8 +65,8 @@ Status code_voxels(std::vector<Leaf*>& leaves, v4d::VoxelType type, const Forest
     if (leaf.kind == LeafKind::kHomogeneous) {
       c.record.kind = format::RecordKind::kHomogeneous;
       c.record.value = leaf.value;
-      c.record.mean = static_cast<float>(leaf.mean);
-      c.record.variance = static_cast<float>(leaf.variance);
+      c.record.mean = informative_f32(leaf.mean);
+      c.record.variance = informative_f32(leaf.variance);
       return;
     }
     const Box box = forest.box(leaf.key);
@@ -96,10 +104,11 @@ Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& o, EncodeSt
   V4D_RETURN_ERROR_IF(o.mode != ErrorMode::kLossless && (!std::isfinite(o.error_bound) || o.error_bound < 0),
                       ErrorCode::kInvalidArgument, "the error bound must be finite and ≥ 0");
   V4D_RETURN_ERROR_IF(o.gov_length < 1, ErrorCode::kInvalidArgument, "gov_length must be ≥ 1");
+  if (o.mode == ErrorMode::kNed) V4D_RETURN_IF_ERROR(v4d::check_ned_voxel_type(info.type));
   V4D_RETURN_ERROR_IF(!v4d::is_voxel_value(o.background, info.type), ErrorCode::kInvalidArgument,
                       "the background must be a value of the voxel type");
   double bound = o.mode == ErrorMode::kMaxAbs ? o.error_bound : 0;
-  if (info.type != v4d::VoxelType::kF32) bound = std::floor(bound);
+  if (v4d::is_integer_voxel_type(info.type)) bound = std::floor(bound);
   const double ned = o.mode == ErrorMode::kNed ? o.error_bound : 0;
   const VoxelBound voxel_bound{bound, ned, info.type};
   const uint8_t root_level = o.root_level ? o.root_level : default_root_level(info.dims, o.min_leaf_level);

@@ -19,7 +19,7 @@ std::vector<uint8_t> write_file_header(const FileHeader& h) {
   ByteWriter w;
   w.bytes(kFileMagic);
   w.u16(kVersionMajor);
-  w.u16(kVersionMinor);
+  w.u16(minor_version_for(h.info.type));
   w.u32(0);  // header_size, patched below
   w.u32(h.info.dims.x);
   w.u32(h.info.dims.y);
@@ -75,7 +75,7 @@ v4d::Result<FileHeader> parse_file_header(std::span<const uint8_t> bytes) {
   h.error_bound = r.f64("error_bound");
   h.variance_threshold = r.f64("variance_threshold");
   if (!r.ok()) return r.status();
-  V4D_RETURN_ERROR_IF(type < 1 || type > 4, ErrorCode::kCorrupt, "unknown voxel type", 32, "voxel_type");
+  V4D_RETURN_ERROR_IF(!v4d::is_valid_voxel_type(type), ErrorCode::kCorrupt, "unknown voxel type", 32, "voxel_type");
   h.info.type = static_cast<v4d::VoxelType>(type);
   V4D_RETURN_ERROR_IF(mode > 2, ErrorCode::kCorrupt, "unknown error mode", 33, "error_mode");
   h.error_mode = static_cast<ErrorMode>(mode);
@@ -149,6 +149,9 @@ bool representable(double v, v4d::VoxelType type) {
     case v4d::VoxelType::kU16: return v == std::floor(v) && v >= 0 && v <= 65535;
     case v4d::VoxelType::kI16: return v == std::floor(v) && v >= -32768 && v <= 32767;
     case v4d::VoxelType::kF32: return true;  // any bit pattern: lossless files keep NaN and Inf
+    case v4d::VoxelType::kI32: return v == std::floor(v) && v >= -2147483648.0 && v <= 2147483647.0;
+    case v4d::VoxelType::kU32: return v == std::floor(v) && v >= 0 && v <= 4294967295.0;
+    case v4d::VoxelType::kF64: return true;  // any bit pattern, as f32
   }
   return false;
 }
@@ -159,6 +162,9 @@ void write_value(ByteWriter& w, double v, v4d::VoxelType type) {
     case v4d::VoxelType::kU16: w.u16(static_cast<uint16_t>(v)); return;
     case v4d::VoxelType::kI16: w.i16(static_cast<int16_t>(v)); return;
     case v4d::VoxelType::kF32: w.f32(static_cast<float>(v)); return;
+    case v4d::VoxelType::kI32: w.u32(static_cast<uint32_t>(static_cast<int32_t>(v))); return;
+    case v4d::VoxelType::kU32: w.u32(static_cast<uint32_t>(v)); return;
+    case v4d::VoxelType::kF64: w.f64(v); return;
   }
 }
 
@@ -168,6 +174,9 @@ double read_value(ByteReader& r, v4d::VoxelType type) {
     case v4d::VoxelType::kU16: return r.u16("value");
     case v4d::VoxelType::kI16: return static_cast<int16_t>(r.u16("value"));
     case v4d::VoxelType::kF32: return r.f32("value");
+    case v4d::VoxelType::kI32: return static_cast<int32_t>(r.u32("value"));
+    case v4d::VoxelType::kU32: return r.u32("value");
+    case v4d::VoxelType::kF64: return r.f64("value");
   }
   return 0;
 }

@@ -26,7 +26,10 @@ inline constexpr uint32_t kGovMagic = 0x564F4744;    // "DGOV" little-endian
 inline constexpr uint32_t kIndexMagic = 0x58444944;  // "DIDX"
 inline const v4d::gov::Magics kMagics{kGovMagic, kIndexMagic, kFooterMagic};
 inline constexpr uint16_t kVersionMajor = 1;
-inline constexpr uint16_t kVersionMinor = 0;
+// Minor 1 added voxel types 5..7 (i32, u32, f64); a writer declares the lowest minor version
+// that has its voxel type (minor_version_for), so files of the first types stay 1.0.
+inline constexpr uint16_t kVersionMinor = 1;
+inline uint16_t minor_version_for(v4d::VoxelType type) { return v4d::is_original_voxel_type(type) ? 0 : 1; }
 
 inline constexpr size_t kHeaderFixedSize = 260;  // through metadata_count, before the entries
 inline constexpr uint32_t kMaxHeaderSize = 16u << 20;

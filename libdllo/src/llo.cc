@@ -31,6 +31,8 @@ template <class T>
 bool same_bits(T a, T b) {
   if constexpr (std::is_same_v<T, float>) {
     return std::bit_cast<uint32_t>(a) == std::bit_cast<uint32_t>(b);
+  } else if constexpr (std::is_same_v<T, double>) {
+    return std::bit_cast<uint64_t>(a) == std::bit_cast<uint64_t>(b);
   } else {
     return a == b;
   }
@@ -91,7 +93,7 @@ class RootBuilder {
           s.lo = std::min(s.lo, v);
           s.hi = std::max(s.hi, v);
           s.same_bits = s.same_bits && same_bits(v, s.first);
-          if constexpr (std::is_same_v<T, float>) {
+          if constexpr (std::is_floating_point_v<T>) {
             s.any_nan = s.any_nan || std::isnan(v);
             s.any_infinite = s.any_infinite || std::isinf(v);
           }
@@ -131,8 +133,8 @@ class RootBuilder {
       s.value = s.first;
     } else if (options_.ned > 0) {
       const double m = std::clamp(mean(s), static_cast<double>(s.lo), static_cast<double>(s.hi));
-      if constexpr (std::is_same_v<T, float>) {
-        s.value = static_cast<float>(m);
+      if constexpr (std::is_floating_point_v<T>) {
+        s.value = static_cast<T>(m);
       } else {
         s.value = static_cast<T>(std::nearbyint(m));
       }
@@ -144,13 +146,16 @@ class RootBuilder {
       return false;
     } else {
       const double m = std::clamp(mean(s), static_cast<double>(s.lo), static_cast<double>(s.hi));
-      if constexpr (std::is_same_v<T, float>) {
-        s.value = static_cast<float>(m);
+      if constexpr (std::is_floating_point_v<T>) {
+        s.value = static_cast<T>(m);
       } else {
         s.value = static_cast<T>(std::nearbyint(m));
       }
       const double v = static_cast<double>(s.value);
-      if (static_cast<double>(s.hi) - v > options_.max_error || v - static_cast<double>(s.lo) > options_.max_error) {
+      // Exact for f64 too (a rounded hi − v could pass a value just beyond the bound), and false
+      // when the mean overflowed to NaN.
+      if (!v4d::within_max_abs(static_cast<double>(s.hi), v, options_.max_error) ||
+          !v4d::within_max_abs(v, static_cast<double>(s.lo), options_.max_error)) {
         return false;
       }
     }

@@ -33,8 +33,10 @@ void fill_statistics(Leaf& leaf, v4d::VoxelType type) {
     // voxels, spec/dllo.md, so the sum of squares stays below 2^62), in a loop the compiler
     // vectorizes rather than a chain of dependent floating-point adds. Sums in doubles are exact
     // too while below 2^53, so leaves of up to 128³ voxels get the same mean and variance as
-    // they did; larger ones get the exact sums. f32 voxels sum in doubles.
-    using Sum = std::conditional_t<!std::is_integral_v<T>, double, std::conditional_t<std::is_signed_v<T>, int64_t, uint64_t>>;
+    // they did; larger ones get the exact sums. f32, f64, i32 and u32 voxels sum in doubles
+    // (a 32-bit voxel's square alone needs 64 bits).
+    constexpr bool kIntegerSums = std::is_integral_v<T> && sizeof(T) <= 2;
+    using Sum = std::conditional_t<!kIntegerSums, double, std::conditional_t<std::is_signed_v<T>, int64_t, uint64_t>>;
     Sum s = 0, s2 = 0;
     for (size_t i = 0; i < n; ++i) {
       const Sum x = v[i];

@@ -170,8 +170,14 @@ bool within(const v4d::Volume& decoded, const v4d::Volume& next, const Box& box,
     return for_each_row(next.dims(), box, [&](uint64_t i) {
       if (max_error <= 0) return std::memcmp(a.data() + i, b.data() + i, box.extent.x * sizeof(T)) == 0;
       for (uint32_t x = 0; x < box.extent.x; ++x) {
-        const double d = std::fabs(static_cast<double>(a[i + x]) - static_cast<double>(b[i + x]));
-        if (d <= max_error && std::isfinite(static_cast<double>(b[i + x]))) continue;
+        // Exact for f64, whose difference rounds; a NaN or infinity passes only bit for bit.
+        bool close;
+        if constexpr (std::is_same_v<T, double>) {
+          close = v4d::within_max_abs(a[i + x], b[i + x], max_error);
+        } else {
+          close = std::fabs(static_cast<double>(a[i + x]) - static_cast<double>(b[i + x])) <= max_error;
+        }
+        if (close && std::isfinite(static_cast<double>(b[i + x]))) continue;
         if (std::memcmp(a.data() + i + x, b.data() + i + x, sizeof(T)) != 0) return false;
       }
       return true;

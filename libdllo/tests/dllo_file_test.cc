@@ -66,7 +66,7 @@ std::vector<Volume> decode_all(Reader& reader) {
 double max_error(const Volume& a, const Volume& b) { return v4d::compare_volumes(a, b)->max_abs_error; }
 
 TEST(DlloFile, given_lossless_expect_every_step_bit_exact_for_every_type) {
-  for (VoxelType type : {VoxelType::kU8, VoxelType::kU16, VoxelType::kI16, VoxelType::kF32}) {
+  for (VoxelType type : v4d::kAllVoxelTypes) {
     auto seq = phantom(v4d::PhantomKind::kVessels, type, {37, 30, 19}, 6);
     EncodeStats stats;
     auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kLossless, 0), &stats);
@@ -110,20 +110,21 @@ TEST(DlloFile, given_lossless_f32_with_nan_inf_and_signed_zeros_expect_the_same_
 }
 
 TEST(DlloFile, given_max_abs_bound_expect_every_voxel_of_every_step_within_it) {
-  for (VoxelType type : {VoxelType::kU8, VoxelType::kU16, VoxelType::kI16, VoxelType::kF32}) {
+  for (VoxelType type : v4d::kAllVoxelTypes) {
     for (auto kind : {v4d::PhantomKind::kHeart, v4d::PhantomKind::kAbdomen}) {
       auto seq = phantom(kind, type, {40, 36, 18}, 7);
       const double bound = 0.01 * v4d::phantom_full_scale(type);
       EncodeStats stats;
       auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kMaxAbs, bound, 3), &stats);
       ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
-      const double effective = type == VoxelType::kF32 ? bound : std::floor(bound);
+      const double effective = v4d::is_integer_voxel_type(type) ? std::floor(bound) : bound;
       EXPECT_LE(stats.max_abs_error, effective);
       auto reader = open_bytes(*bytes);
       const auto decoded = decode_all(*reader);
       ASSERT_EQ(decoded.size(), 7u);
       for (uint32_t t = 0; t < 7; ++t) {
-        EXPECT_LE(max_error(seq->step(t), decoded[t]), effective) << voxel_type_name(type) << " step " << t;
+        EXPECT_EQ(v4d::testing::voxels_beyond_bound(seq->step(t), decoded[t], effective), 0u)
+            << voxel_type_name(type) << " step " << t;
       }
       auto lossless = encode_to_memory(*seq, options_for(ErrorMode::kLossless, 0, 3));
       EXPECT_LT(bytes->size(), lossless->size()) << "a bound must buy a smaller file";
@@ -149,6 +150,17 @@ TEST(DlloFile, given_non_finite_voxels_in_a_lossy_mode_expect_them_bit_for_bit_a
     v4d::testing::expect_non_finite_kept(steps, decode_all(*reader),
                                          mode == ErrorMode::kMaxAbs ? bound : std::numeric_limits<double>::infinity());
   }
+  // f64 (max-abs: NED is refused for it), NaN payloads and infinities among values up to 1e300.
+  const auto wide = v4d::testing::extreme_steps(VoxelType::kF64, {29, 23, 11}, 4, /*specials=*/true);
+  v4d::VolumeInfo wide_info = seq->info();
+  wide_info.dims = wide[0].dims();
+  wide_info.type = VoxelType::kF64;
+  auto wide_seq = v4d::InMemorySequence::create(wide_info, wide);
+  ASSERT_TRUE(wide_seq.ok());
+  auto bytes = encode_to_memory(**wide_seq, options_for(ErrorMode::kMaxAbs, 1, 3));
+  ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
+  auto reader = open_bytes(*bytes);
+  v4d::testing::expect_non_finite_kept(wide, decode_all(*reader), 1);
 }
 
 TEST(DlloFile, given_slow_ramp_expect_the_error_to_stay_bounded_over_100_steps) {
@@ -395,6 +407,108 @@ TEST(DlloFile, given_tiny_leaves_on_a_volume_near_the_limit_expect_the_tree_refu
   auto bigger = encode_to_memory(*seq, options_for(ErrorMode::kLossless, 0));  // 16³ leaves: 32 positions
   ASSERT_TRUE(bigger.ok());
   EXPECT_TRUE(Reader::open(v4d::make_memory_source(*bigger), tight).ok());
+}
+
+std::unique_ptr<v4d::InMemorySequence> sequence_of(std::vector<Volume> steps) {
+  v4d::VolumeInfo info;
+  info.dims = steps[0].dims();
+  info.type = steps[0].type();
+  info.metadata["source"] = "dllo test";
+  return std::move(v4d::InMemorySequence::create(info, std::move(steps))).value();
+}
+
+const VoxelType kWideTypes[] = {VoxelType::kI32, VoxelType::kU32, VoxelType::kF64};
+
+TEST(DlloWideTypes, given_extreme_i32_u32_f64_steps_expect_lossless_bit_exact_including_nan_payloads) {
+  for (VoxelType type : kWideTypes) {
+    auto seq = sequence_of(v4d::testing::extreme_steps(type, {29, 23, 11}, 5, /*specials=*/true));
+    EncoderOptions o = options_for(ErrorMode::kLossless, 0, 3);
+    o.min_leaf_level = 1;
+    auto bytes = encode_to_memory(*seq, o);
+    ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
+    auto reader = open_bytes(*bytes);
+    ASSERT_TRUE(reader);
+    EXPECT_EQ(reader->info().version_minor, 1) << "voxel types 5..7 need DLLO 1.1";
+    const auto decoded = decode_all(*reader);
+    ASSERT_EQ(decoded.size(), 5u);
+    for (uint32_t t = 0; t < 5; ++t) {
+      EXPECT_TRUE(std::equal(decoded[t].bytes().begin(), decoded[t].bytes().end(), seq->step(t).bytes().begin()))
+          << voxel_type_name(type) << " step " << t;
+    }
+  }
+  auto old = phantom(v4d::PhantomKind::kHeart, VoxelType::kF32, {16, 16, 8}, 2);
+  EXPECT_EQ(open_bytes(*encode_to_memory(*old, options_for(ErrorMode::kLossless, 0)))->info().version_minor, 0)
+      << "files of types 1..4 stay DLLO 1.0";
+}
+
+TEST(DlloWideTypes, given_max_abs_on_extreme_steps_expect_every_voxel_of_every_step_within_it_exactly) {
+  for (VoxelType type : kWideTypes) {
+    for (double bound : {0.75, 1.0, 300.0, 70000.0, 3e9}) {
+      auto seq = sequence_of(v4d::testing::extreme_steps(type, {29, 23, 11}, 5));
+      EncoderOptions o = options_for(ErrorMode::kMaxAbs, bound, 3);
+      o.min_leaf_level = 1;
+      auto bytes = encode_to_memory(*seq, o);
+      ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
+      auto reader = open_bytes(*bytes);
+      ASSERT_TRUE(reader);
+      const auto decoded = decode_all(*reader);
+      ASSERT_EQ(decoded.size(), 5u);
+      const double effective = v4d::is_integer_voxel_type(type) ? std::floor(bound) : bound;
+      for (uint32_t t = 0; t < 5; ++t) {
+        EXPECT_EQ(v4d::testing::voxels_beyond_bound(seq->step(t), decoded[t], effective), 0u)
+            << voxel_type_name(type) << " bound " << bound << " step " << t;
+      }
+    }
+  }
+}
+
+TEST(DlloWideTypes, given_one_or_two_threads_expect_the_same_bytes_for_the_new_types) {
+  for (VoxelType type : kWideTypes) {
+    for (ErrorMode mode : {ErrorMode::kLossless, ErrorMode::kMaxAbs}) {
+      auto seq = sequence_of(v4d::testing::extreme_steps(type, {40, 30, 12}, 4));
+      v4d::ThreadPool one(1), two(2);
+      EncoderOptions a = options_for(mode, 500), b = a;
+      a.pool = &one;
+      b.pool = &two;
+      auto x = encode_to_memory(*seq, a), y = encode_to_memory(*seq, b);
+      ASSERT_TRUE(x.ok() && y.ok());
+      EXPECT_EQ(*x, *y) << voxel_type_name(type);
+    }
+  }
+}
+
+TEST(DlloWideTypes, given_ned_on_the_new_types_expect_refused_naming_the_type) {
+  for (VoxelType type : kWideTypes) {
+    auto seq = sequence_of(v4d::testing::extreme_steps(type, {8, 8, 4}, 2));
+    auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kNed, 0.5));
+    ASSERT_FALSE(bytes.ok());
+    EXPECT_EQ(bytes.status().code(), ErrorCode::kInvalidArgument);
+    EXPECT_NE(bytes.status().message().find(voxel_type_name(type)), std::string::npos) << bytes.status().message();
+  }
+}
+
+TEST(DlloWideTypes, given_a_header_whose_voxel_type_is_changed_expect_errors_or_voxels_never_a_crash) {
+  auto seq = sequence_of(v4d::testing::extreme_steps(VoxelType::kU32, {20, 16, 8}, 3));
+  const auto bytes = std::move(encode_to_memory(*seq, options_for(ErrorMode::kMaxAbs, 1000, 2))).value();
+  uint32_t header_size;
+  std::memcpy(&header_size, bytes.data() + 12, 4);
+  for (int type = 0; type <= 255; ++type) {
+    auto damaged = bytes;
+    damaged[32] = static_cast<uint8_t>(type);
+    const uint32_t crc = v4d::crc32(std::span(damaged).first(header_size - 4));
+    std::memcpy(damaged.data() + header_size - 4, &crc, 4);
+    auto r = Reader::open(v4d::make_memory_source(damaged));
+    if (!v4d::is_valid_voxel_type(static_cast<uint8_t>(type))) {
+      ASSERT_FALSE(r.ok());
+      EXPECT_EQ(r.status().code(), ErrorCode::kCorrupt);
+      EXPECT_EQ(r.status().field(), "voxel_type");
+    } else if (r.ok()) {
+      while ((*r)->next().ok()) {
+        Volume v;
+        (void)(*r)->reconstruct(v);
+      }
+    }
+  }
 }
 
 TEST(DlloFile, given_one_or_two_threads_expect_the_same_bytes) {

@@ -44,6 +44,7 @@ Status encode_into(v4d::VolumeSequence& input, const EncoderOptions& options, En
   V4D_RETURN_IF_ERROR(info.validate());
   const uint32_t steps = input.step_count();
   V4D_RETURN_ERROR_IF(steps == 0, ErrorCode::kInvalidArgument, "cannot encode an empty sequence");
+  if (options.mode == ErrorMode::kNed) V4D_RETURN_IF_ERROR(v4d::check_ned_voxel_type(info.type));
   EncoderOptions effective = options;
   if (options.mode == ErrorMode::kLossless) effective.error_bound = 0;
   v4d::ThreadPool& pool = options.pool ? *options.pool : v4d::default_thread_pool();

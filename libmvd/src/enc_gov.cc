@@ -137,7 +137,7 @@ class Clusterer {
  public:
   Clusterer(const GovBlocks& gov, const EncoderOptions& options)
       : gov_(gov), options_(options), grid_(gov.grid()) {
-    const bool integer = !std::is_same_v<T, float>;
+    const bool integer = std::is_integral_v<T>;
     double bound = options.error_bound;
     if (integer && options.mode == ErrorMode::kMaxAbs) bound = std::floor(bound);
     bound_ = bound;
@@ -352,8 +352,8 @@ class Clusterer {
 
 template <class T>
 T round_to(double v) {
-  if constexpr (std::is_same_v<T, float>) {
-    return static_cast<float>(v);
+  if constexpr (std::is_floating_point_v<T>) {
+    return static_cast<T>(v);
   } else {
     return static_cast<T>(std::clamp<double>(std::nearbyint(v), std::numeric_limits<T>::min(),
                                              std::numeric_limits<T>::max()));
@@ -366,7 +366,9 @@ std::pair<double, double> block_error(std::span<const T> a, const U* b) {
   double max_abs = 0, sum_sq = 0;
   for (size_t i = 0; i < a.size(); ++i) {
     const double d = static_cast<double>(a[i]) - static_cast<double>(b[i]);
-    max_abs = std::max(max_abs, std::fabs(d));
+    // f64: the difference rounds, so the max-abs check gets it rounded up (exact for the others).
+    const double abs_d = std::is_same_v<T, double> ? v4d::abs_difference_up(a[i], b[i]) : std::fabs(d);
+    max_abs = std::max(max_abs, abs_d);
     sum_sq += d * d;
   }
   return {max_abs, std::sqrt(sum_sq) / static_cast<double>(a.size())};
@@ -501,7 +503,7 @@ template <class T>
 double automatic_quantizer_share(const GovBlocks& gov, double bound) {
   const uint64_t nb = gov.grid().block_count();
   if (gov.steps() < 2 || nb == 0) return 0.5;
-  const bool integer = !std::is_same_v<T, float>;
+  const bool integer = std::is_integral_v<T>;
   const double half = integer ? std::floor(bound * 0.5) : bound * 0.5;
   const double reach = 2 * ((bound - half) - (integer ? 0.5 : 0.0));
   const uint64_t stride = std::max<uint64_t>(1, nb * (gov.steps() - 1) / 256);

@@ -26,12 +26,14 @@ inline constexpr uint32_t kIndexMagic = 0x5844494D;  // "MIDX"
 // The shared GOV container (v4d/gov_container.h) with MVD's magic numbers.
 inline const v4d::gov::Magics kMagics{kGovMagic, kIndexMagic, kFooterMagic};
 inline constexpr uint16_t kVersionMajor = 1;
-// Minor 1 added block codings 3 and 4 (zstd), minor 2 coding 5 (prequantized); a writer
-// declares the lowest minor version that has every coding it may use (minor_version_for).
-inline constexpr uint16_t kVersionMinor = 2;
-// 0 for deflate payloads (1.0 decoders read them), 2 for zstd with a lossy mode on integer
-// voxels (the encoder then writes coding 5), else 1.
+// Minor 1 added block codings 3 and 4 (zstd), minor 2 coding 5 (prequantized), minor 3 voxel
+// types 5..7 (i32, u32, f64); a writer declares the lowest minor version that has every coding
+// and type it may use (minor_version_for).
+inline constexpr uint16_t kVersionMinor = 3;
+// 3 for the voxel types of 1.3, else 0 for deflate payloads (1.0 decoders read them), 2 for zstd
+// with a lossy mode on integer voxels (the encoder then writes coding 5), else 1.
 inline uint16_t minor_version_for(v4d::EntropyCoder coder, ErrorMode mode, v4d::VoxelType type) {
+  if (!v4d::is_original_voxel_type(type)) return 3;
   if (coder == v4d::EntropyCoder::kDeflate) return 0;
   return mode != ErrorMode::kLossless && type != v4d::VoxelType::kF32 ? 2 : 1;
 }

@@ -81,7 +81,7 @@ EncoderOptions options_for(ErrorMode mode, double bound, Dims block = {8, 8, 8},
   return o;
 }
 
-const VoxelType kTypes[] = {VoxelType::kU8, VoxelType::kU16, VoxelType::kI16, VoxelType::kF32};
+const auto& kTypes = v4d::kAllVoxelTypes;
 
 TEST(Mvd, given_lossless_expect_bit_exact_round_trip_for_every_type_and_geometry) {
   for (VoxelType type : kTypes) {
@@ -152,15 +152,14 @@ TEST_P(MvdBound, given_max_abs_bound_expect_every_voxel_within_it) {
   EncodeStats stats;
   auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kMaxAbs, bound), &stats);
   ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
-  const double effective = type == VoxelType::kF32 ? bound : std::floor(bound);
+  const double effective = v4d::is_integer_voxel_type(type) ? std::floor(bound) : bound;
   EXPECT_LE(stats.max_abs_error, effective);
   auto reader = open_bytes(*bytes);
   const auto decoded = decode_all(*reader);
   ASSERT_EQ(decoded.size(), steps.size());
   for (size_t t = 0; t < steps.size(); ++t) {
-    auto err = v4d::compare_volumes(steps[t], decoded[t]);
-    ASSERT_TRUE(err.ok());
-    EXPECT_LE(err->max_abs_error, effective) << v4d::voxel_type_name(type) << " step " << t;
+    EXPECT_EQ(v4d::testing::voxels_beyond_bound(steps[t], decoded[t], effective), 0u)
+        << v4d::voxel_type_name(type) << " step " << t;
   }
   if (effective > 0) {
     auto lossless = encode_to_memory(*seq, options_for(ErrorMode::kLossless, 0));
@@ -525,6 +524,118 @@ TEST(MvdHostile, given_sealed_but_invalid_header_fields_expect_the_field_named) 
     auto r = Reader::open(v4d::make_memory_source(reseal_header(damaged)));
     ASSERT_FALSE(r.ok()) << c.field;
     EXPECT_EQ(r.status().field(), c.field) << r.status().to_string();
+  }
+}
+
+// The voxel types of MVD 1.3.
+const VoxelType kWideTypes[] = {VoxelType::kI32, VoxelType::kU32, VoxelType::kF64};
+
+TEST(MvdWideTypes, given_extreme_i32_u32_f64_steps_expect_lossless_bit_exact_including_nan_payloads) {
+  for (VoxelType type : kWideTypes) {
+    for (auto entropy : {v4d::EntropyOptions{}, v4d::EntropyOptions{v4d::EntropyCoder::kDeflate, 6}}) {
+      const auto steps = v4d::testing::extreme_steps(type, {29, 23, 11}, 5, /*specials=*/true);
+      auto seq = as_sequence(steps);
+      auto o = options_for(ErrorMode::kLossless, 0, {8, 8, 4}, 3);
+      o.payload_entropy = entropy;
+      auto bytes = encode_to_memory(*seq, o);
+      ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
+      auto reader = open_bytes(*bytes);
+      ASSERT_TRUE(reader);
+      EXPECT_EQ(reader->info().version_minor, 3) << "voxel types 5..7 need MVD 1.3, deflate or not";
+      EXPECT_TRUE(reader->info().volume == seq->info());
+      const auto decoded = decode_all(*reader);
+      ASSERT_EQ(decoded.size(), steps.size());
+      for (size_t t = 0; t < steps.size(); ++t) {
+        EXPECT_TRUE(std::equal(decoded[t].bytes().begin(), decoded[t].bytes().end(), steps[t].bytes().begin()))
+            << v4d::voxel_type_name(type) << " step " << t;
+      }
+    }
+  }
+}
+
+TEST(MvdWideTypes, given_max_abs_on_extreme_steps_expect_every_voxel_of_every_step_within_it_exactly) {
+  for (VoxelType type : kWideTypes) {
+    // f64: bounds below, at and far above the spacing of doubles near 2^60 (256).
+    for (double bound : {0.75, 1.0, 300.0, 70000.0, 3e9}) {
+      const auto steps = v4d::testing::extreme_steps(type, {29, 23, 11}, 5);
+      auto seq = as_sequence(steps);
+      EncodeStats stats;
+      auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kMaxAbs, bound, {8, 8, 4}, 3), &stats);
+      ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
+      auto reader = open_bytes(*bytes);
+      ASSERT_TRUE(reader);
+      const auto decoded = decode_all(*reader);
+      ASSERT_EQ(decoded.size(), steps.size());
+      const double effective = v4d::is_integer_voxel_type(type) ? std::floor(bound) : bound;
+      for (size_t t = 0; t < steps.size(); ++t) {
+        EXPECT_EQ(v4d::testing::voxels_beyond_bound(steps[t], decoded[t], effective), 0u)
+            << v4d::voxel_type_name(type) << " bound " << bound << " step " << t;
+      }
+    }
+  }
+}
+
+TEST(MvdWideTypes, given_the_new_types_expect_the_same_bytes_whatever_the_thread_count) {
+  for (VoxelType type : kWideTypes) {
+    for (ErrorMode mode : {ErrorMode::kLossless, ErrorMode::kMaxAbs}) {
+      auto seq = as_sequence(v4d::testing::extreme_steps(type, {40, 32, 12}, 4));
+      v4d::ThreadPool one(1), three(3);
+      auto o = options_for(mode, 500, {8, 8, 4}, 2);
+      o.pool = &one;
+      auto a = encode_to_memory(*seq, o);
+      o.pool = &three;
+      auto b = encode_to_memory(*seq, o);
+      ASSERT_TRUE(a.ok() && b.ok());
+      EXPECT_EQ(*a, *b) << v4d::voxel_type_name(type);
+    }
+  }
+}
+
+TEST(MvdWideTypes, given_ned_on_the_new_types_expect_refused_naming_the_type) {
+  for (VoxelType type : kWideTypes) {
+    auto seq = as_sequence(v4d::testing::extreme_steps(type, {8, 8, 4}, 2));
+    auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kNed, 0.5));
+    ASSERT_FALSE(bytes.ok());
+    EXPECT_EQ(bytes.status().code(), ErrorCode::kInvalidArgument);
+    EXPECT_NE(bytes.status().message().find(v4d::voxel_type_name(type)), std::string::npos) << bytes.status().message();
+  }
+}
+
+TEST(MvdWideTypes, given_a_lossy_f64_step_with_nan_and_infinities_expect_them_bit_for_bit_and_the_rest_within_the_bound) {
+  auto steps = v4d::testing::extreme_steps(VoxelType::kF64, {16, 16, 8}, 2, /*specials=*/true);
+  auto seq = as_sequence(steps);
+  auto bytes = encode_to_memory(*seq, options_for(ErrorMode::kMaxAbs, 1));
+  ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
+  auto reader = open_bytes(*bytes);
+  v4d::testing::expect_non_finite_kept(steps, decode_all(*reader), 1);
+}
+
+TEST(MvdWideTypes, given_files_of_types_1_to_4_expect_the_minor_versions_of_before) {
+  for (VoxelType type : {VoxelType::kU8, VoxelType::kU16, VoxelType::kI16, VoxelType::kF32}) {
+    auto seq = as_sequence(phantom_steps(v4d::PhantomKind::kHeart, type, {16, 16, 8}, 2));
+    auto lossless = encode_to_memory(*seq, options_for(ErrorMode::kLossless, 0));
+    ASSERT_TRUE(lossless.ok());
+    EXPECT_EQ(open_bytes(*lossless)->info().version_minor, 1) << v4d::voxel_type_name(type);
+  }
+}
+
+TEST(MvdHostile, given_a_header_whose_voxel_type_is_changed_expect_errors_or_voxels_never_a_crash) {
+  auto seq = as_sequence(v4d::testing::extreme_steps(VoxelType::kF64, {20, 16, 8}, 3));
+  const auto bytes = std::move(encode_to_memory(*seq, options_for(ErrorMode::kMaxAbs, 1000, {8, 8, 4}, 2))).value();
+  for (int type = 0; type <= 255; ++type) {
+    auto damaged = bytes;
+    damaged[32] = static_cast<uint8_t>(type);
+    auto r = Reader::open(v4d::make_memory_source(reseal_header(damaged)));
+    if (!v4d::is_valid_voxel_type(static_cast<uint8_t>(type))) {
+      ASSERT_FALSE(r.ok());
+      EXPECT_EQ(r.status().code(), ErrorCode::kCorrupt);
+      EXPECT_EQ(r.status().field(), "voxel_type");
+    } else if (r.ok()) {
+      while ((*r)->next().ok()) {
+        Volume v;
+        (void)(*r)->reconstruct(v);
+      }
+    }
   }
 }
 

@@ -38,7 +38,7 @@ case $case_name in
     expect_exit 2 "$v4d" phantom lung x.nii; expect_in "unknown phantom 'lung'" err
     expect_exit 2 "$v4d" phantom heart x.nii --size 4,4,4; expect_in 'X,Y,Z,T' err
     expect_exit 2 "$v4d" phantom heart x.nii --size 4,0,4,2
-    expect_exit 2 "$v4d" phantom heart x.nii --type f64
+    expect_exit 2 "$v4d" phantom heart x.nii --type i64; expect_in "i32, u32 or f64" err
     expect_exit 2 "$v4d" phantom heart x.nii --bogus 1; expect_in 'unknown option --bogus' err
     expect_exit 2 "$v4d" phantom heart x.nii --seed
     expect_exit 2 "$v4d" convert a.nii
@@ -76,9 +76,20 @@ case $case_name in
     expect_exit 1 "$v4d" metrics a.nii c.nii; expect_in 'step counts differ' err
     ;;
   phantom_types_and_determinism)
-    for type in u8 u16 i16 f32; do
+    for type in u8 u16 i16 f32 i32 u32 f64; do
       expect_exit 0 "$v4d" phantom abdomen "a-$type.json" --size 12,10,6,2 --type "$type"
       expect_exit 0 "$v4d" info "a-$type.json"; expect_in "voxel type:  $type" out
+    done
+    # The types of MVD 1.3 / DLLO 1.1 through NIfTI and both formats; NED is refused by name.
+    for type in i32 u32 f64; do
+      expect_exit 0 "$v4d" convert "a-$type.json" "a-$type.nii"
+      for fmt in mvd dllo; do
+        expect_exit 0 "$v4d" encode "a-$type.nii" "a-$type.$fmt" --lossless -q
+        expect_exit 0 "$v4d" decode "a-$type.$fmt" "a-$type-$fmt.json" -q
+        cmp -s "a-$type.raw" "a-$type-$fmt.raw" || fail "$type through $fmt is not bit-exact"
+        expect_exit 1 "$v4d" encode "a-$type.nii" "n-$type.$fmt" --ned 0.5; expect_in "NED error mode supports" err
+        [[ ! -e "n-$type.$fmt" ]] || fail "a refused NED encode left a file"
+      done
     done
     expect_exit 0 "$v4d" phantom heart h1.json --size 20,20,10,3 --seed 5
     V4D_THREADS=1 "$v4d" phantom heart h2.json --size 20,20,10,3 --seed 5 >/dev/null || fail "1 thread"

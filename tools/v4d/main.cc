@@ -11,7 +11,7 @@ namespace {
 
 constexpr Command kCommands[] = {
     {"phantom", "write a built-in dynamic phantom (vessels, heart, abdomen) as a 4D file",
-     "usage: v4d phantom NAME OUT|-o OUT [--size X,Y,Z,T] [--type u8|u16|i16|f32] [--seed N]\n"
+     "usage: v4d phantom NAME OUT|-o OUT [--size X,Y,Z,T] [--type u8|u16|i16|f32|i32|u32|f64] [--seed N]\n"
      "                   [--noise SIGMA] [--period STEPS] [--sync] [-f] [-q]\n"
      "  NAME      vessels (bolus in a vessel tree, empty background), heart (periodic beat),\n"
      "            abdomen (low temporal coherence, noise everywhere)\n"
@@ -30,7 +30,7 @@ constexpr Command kCommands[] = {
      "                     scaling, timing and metadata are kept, voxels bit-exactly; IN - reads\n"
      "                     NIfTI (gzipped or not) from standard input, OUT - writes NIfTI-1 to\n"
      "                     standard output\n"
-     "  --allow-nonfinite  pass NaN/Inf f32 voxels through (default: reject them)\n"
+     "  --allow-nonfinite  pass NaN/Inf f32/f64 voxels through (default: reject them)\n"
      "  --sync             fsync OUT before renaming it into place (safer if the system\n"
      "                     crashes; slower)\n",
      run_convert},

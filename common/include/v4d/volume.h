@@ -20,20 +20,40 @@
 namespace v4d {
 
 // Stored voxel types. The numeric values are written into v4d files: never renumber.
-enum class VoxelType : uint8_t { kU8 = 1, kU16 = 2, kI16 = 3, kF32 = 4 };
+// Codes 5..7 came with MVD 1.3 and DLLO 1.1.
+enum class VoxelType : uint8_t { kU8 = 1, kU16 = 2, kI16 = 3, kF32 = 4, kI32 = 5, kU32 = 6, kF64 = 7 };
+inline constexpr VoxelType kAllVoxelTypes[] = {VoxelType::kU8,  VoxelType::kU16, VoxelType::kI16, VoxelType::kF32,
+                                               VoxelType::kI32, VoxelType::kU32, VoxelType::kF64};
 
 size_t voxel_size(VoxelType type);           // bytes per voxel
-const char* voxel_type_name(VoxelType type);  // "u8", "u16", "i16", "f32"
+const char* voxel_type_name(VoxelType type);  // "u8", "u16", "i16", "f32", "i32", "u32", "f64"
 Result<VoxelType> parse_voxel_type(std::string_view name);
 bool is_valid_voxel_type(uint8_t raw);
-// Is `v` a value of the type: an integer in range, or for f32 a finite binary32 value exactly?
+// u8, u16, i16, i32, u32 (not f32, f64).
+bool is_integer_voxel_type(VoxelType type);
+// The types of the first format versions (codes 1..4), which every mode (NED included) handles.
+bool is_original_voxel_type(VoxelType type);
+// Is `v` a value of the type: an integer in range, for f32 a finite binary32 value exactly, for
+// f64 any finite double?
 bool is_voxel_value(double v, VoxelType type);
+
+// Whether |a − b| ≤ bound holds exactly, in real arithmetic (false when either is NaN): a
+// max-abs check that double rounding cannot pass wrongly, as a plain fabs(a − b) ≤ bound can when
+// a and b are doubles far apart in magnitude or beyond 2^53. For voxels of up to 32 bits the
+// difference is exact in double and this is the plain check.
+bool within_max_abs(double a, double b, double bound);
+// |a − b| rounded up to a double: ≥ the exact difference, so `abs_difference_up(a, b) ≤ bound`
+// implies within_max_abs(a, b, bound). NaN when either is NaN, +inf when the difference overflows.
+double abs_difference_up(double a, double b);
 
 template <VoxelType kType> struct VoxelTraits;
 template <> struct VoxelTraits<VoxelType::kU8> { using type = uint8_t; };
 template <> struct VoxelTraits<VoxelType::kU16> { using type = uint16_t; };
 template <> struct VoxelTraits<VoxelType::kI16> { using type = int16_t; };
 template <> struct VoxelTraits<VoxelType::kF32> { using type = float; };
+template <> struct VoxelTraits<VoxelType::kI32> { using type = int32_t; };
+template <> struct VoxelTraits<VoxelType::kU32> { using type = uint32_t; };
+template <> struct VoxelTraits<VoxelType::kF64> { using type = double; };
 
 // Calls fn(T{}) with T the C++ type of `type`: one generic body serves every voxel type.
 template <class Fn>
@@ -42,6 +62,9 @@ decltype(auto) visit_voxel_type(VoxelType type, Fn&& fn) {
     case VoxelType::kU8: return fn(uint8_t{});
     case VoxelType::kU16: return fn(uint16_t{});
     case VoxelType::kI16: return fn(int16_t{});
+    case VoxelType::kI32: return fn(int32_t{});
+    case VoxelType::kU32: return fn(uint32_t{});
+    case VoxelType::kF64: return fn(double{});
     case VoxelType::kF32: break;
   }
   return fn(float{});
@@ -52,8 +75,11 @@ constexpr VoxelType voxel_type_of() {
   if constexpr (std::is_same_v<T, uint8_t>) return VoxelType::kU8;
   else if constexpr (std::is_same_v<T, uint16_t>) return VoxelType::kU16;
   else if constexpr (std::is_same_v<T, int16_t>) return VoxelType::kI16;
+  else if constexpr (std::is_same_v<T, int32_t>) return VoxelType::kI32;
+  else if constexpr (std::is_same_v<T, uint32_t>) return VoxelType::kU32;
+  else if constexpr (std::is_same_v<T, double>) return VoxelType::kF64;
   else {
-    static_assert(std::is_same_v<T, float>, "v4d voxels are u8, u16, i16 or f32");
+    static_assert(std::is_same_v<T, float>, "v4d voxels are u8, u16, i16, f32, i32, u32 or f64");
     return VoxelType::kF32;
   }
 }
@@ -156,6 +182,11 @@ class Volume {
   VoxelType type_ = VoxelType::kU8;
   ByteBuffer data_;  // reshape() leaves new bytes uninitialized: its callers overwrite them
 };
+
+// The error modes that handle a voxel type: NED evaluates its bound from sums of squares in
+// double, which cannot hold it exactly for i32, u32 and f64 values: those types are lossless or
+// max-abs only. kInvalidArgument naming the type otherwise; `mode_is_ned` from the caller.
+Status check_ned_voxel_type(VoxelType type);
 
 }  // namespace v4d
 
