@@ -370,13 +370,13 @@ void expect_real_file_round_trip(const std::filesystem::path& original, bool has
   ASSERT_TRUE(q.ok());
   const double bound = is_integer_voxel_type((*input)->info().type) ? std::floor(requested) : requested;
   if (has_nan) {  // NaN voxels come back bit for bit, the finite ones within the bound
-    std::vector<Volume> original, lossy;
+    std::vector<Volume> steps, lossy;
     for (uint32_t t = 0; t < (*input)->step_count(); ++t) {
-      original.push_back((*input)->step(t));
+      steps.push_back((*input)->step(t));
       ASSERT_TRUE((*q)->read_step(t, v).ok());
       lossy.push_back(v);
     }
-    expect_non_finite_kept(original, lossy, bound);
+    expect_non_finite_kept(steps, lossy, bound);
     return;
   }
   for (uint32_t t = 0; t < (*input)->step_count(); ++t) {
