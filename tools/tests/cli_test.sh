@@ -223,6 +223,25 @@ PY
     expect_exit 2 "$v4d" demo --image 4
     expect_exit 2 "$v4d" demo --noise -1
     ;;
+  render_wide_voxel_types)
+    # i32, u32 and f64 play back through MVD and DLLO (reuse on) as the regular ray-caster renders
+    # the NIfTI, and the steps differ (the bolus moves: the images are not blank).
+    for type in i32 u32 f64; do
+      expect_exit 0 "$v4d" phantom vessels "p-$type.nii" --size 32,32,16,3 --type "$type" --noise 0
+      expect_exit 0 "$v4d" render "p-$type.nii" --regular --size 48x48 --ert 1 --out "regular-$type/" --quiet
+      for format in mvd dllo; do
+        expect_exit 0 "$v4d" encode "p-$type.nii" "p-$type.$format" --lossless --quiet
+        expect_exit 0 "$v4d" render "p-$type.$format" --size 48x48 --ert 1 --out "$format-$type/" --quiet
+        for t in 0000 0002; do
+          expect_exit 0 "$v4d" compare "regular-$type/step_$t.png" "$format-$type/step_$t.png" --json
+          /usr/bin/python3 -c 'import json; j=json.load(open("out")); assert j["max_pixel_error"] <= 1, j' \
+            || fail "$type through $format: step $t differs from the regular rendering"
+        done
+      done
+      expect_exit 0 "$v4d" compare "regular-$type/step_0000.png" "regular-$type/step_0002.png" --json
+      /usr/bin/python3 -c 'import json; j=json.load(open("out")); assert j["e_a"] > 0, j' || fail "$type: steps 0 and 2 render alike"
+    done
+    ;;
   compare_images)
     write_png a.png 40 30 0; write_png a2.png 40 30 0; write_png b.png 40 30 9
     write_png small.png 20 30 0
