@@ -68,10 +68,17 @@ Result<std::filesystem::path> follow_symlinks(std::filesystem::path path) {
 void set_default_durability(Durability durability) { g_default_durability.store(durability); }
 Durability default_durability() { return g_default_durability.load(); }
 
+namespace {
+
+// A character device, FIFO or socket: written in place.
+bool is_stream_mode(mode_t mode) { return S_ISCHR(mode) || S_ISFIFO(mode) || S_ISSOCK(mode); }
+
+}  // namespace
+
 bool is_stream_destination(const std::filesystem::path& path) {
   if (inherited_descriptor(path.string())) return true;
   struct stat st {};
-  return ::stat(path.c_str(), &st) == 0 && (S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode) || S_ISSOCK(st.st_mode));
+  return ::stat(path.c_str(), &st) == 0 && is_stream_mode(st.st_mode);
 }
 
 Status AtomicFile::os_error(const char* what) const {
@@ -98,7 +105,7 @@ Result<AtomicFile> AtomicFile::create(const std::filesystem::path& path) {
                       "output '" + path.string() + "' is a directory");
   V4D_RETURN_ERROR_IF(exists && S_ISBLK(st.st_mode), ErrorCode::kInvalidArgument,
                       "output '" + path.string() + "' is a block device: v4d does not write to disks");
-  if (is_stream_destination(path)) {
+  if (exists && is_stream_mode(st.st_mode)) {
     file.fd_ = ::open(path.c_str(), O_WRONLY | O_CLOEXEC | O_NOCTTY);
     if (file.fd_ < 0) return file.os_error("cannot open for writing");
     file.stream_ = true;

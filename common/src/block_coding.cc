@@ -7,6 +7,7 @@
 #include <cstring>
 #include <limits>
 #include <string>
+#include <type_traits>
 
 #include "v4d/byte_buffer.h"
 #include "v4d/byte_io.h"
@@ -528,21 +529,17 @@ Status check_block_input(VoxelType type, Dims shape, std::span<const uint8_t> vo
 }
 
 bool all_finite(VoxelType type, std::span<const uint8_t> voxels) {
-  if (type == VoxelType::kF64) {
-    for (size_t i = 0; i + 8 <= voxels.size(); i += 8) {
-      double f;
-      std::memcpy(&f, voxels.data() + i, 8);
-      if (!std::isfinite(f)) return false;
+  return visit_voxel_type(type, [&](auto tag) {
+    using T = decltype(tag);
+    if constexpr (std::is_floating_point_v<T>) {
+      for (size_t i = 0; i + sizeof(T) <= voxels.size(); i += sizeof(T)) {
+        T f;  // the bytes need not be aligned for T
+        std::memcpy(&f, voxels.data() + i, sizeof(T));
+        if (!std::isfinite(f)) return false;
+      }
     }
     return true;
-  }
-  if (type != VoxelType::kF32) return true;
-  for (size_t i = 0; i + 4 <= voxels.size(); i += 4) {
-    float f;
-    std::memcpy(&f, voxels.data() + i, 4);
-    if (!std::isfinite(f)) return false;
-  }
-  return true;
+  });
 }
 
 // Codings 2 and 5 on 32-bit integer voxels need q ≥ 1: with a bin of 1 the codes (coding 2) or

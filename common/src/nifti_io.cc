@@ -187,7 +187,6 @@ Result<double> metadata_double(const VolumeInfo& info, const std::string& key, d
   return v;
 }
 
-
 // NIfTI unit codes, indexed by our enums (whose values follow NIfTI's order). Codes not listed
 // read as kUnknown, as NIfTI says to treat them.
 constexpr int kNiftiSpatialUnits[] = {NIFTI_UNITS_UNKNOWN, NIFTI_UNITS_METER, NIFTI_UNITS_MM,

@@ -49,22 +49,32 @@ Result<VoxelType> parse_voxel_type(std::string_view name) {
                                                  "' (expected u8, u16, i16, f32, i32, u32 or f64)");
 }
 
-double abs_difference_up(double a, double b) {
+namespace {
+
+// a − b as the rounded difference s and its rounding error e, a − b = s + e exactly (Knuth's
+// TwoSum; e is meaningful only where s is finite).
+struct ExactDifference {
+  double s, e;
+};
+ExactDifference exact_difference(double a, double b) {
   const double s = a - b;
-  if (!std::isfinite(s)) return std::fabs(s);
-  // TwoSum (Knuth): a − b = s + e exactly.
   const double bv = s - a;
-  const double e = (a - (s - bv)) + (-b - bv);
+  return {s, (a - (s - bv)) + (-b - bv)};
+}
+
+}  // namespace
+
+double abs_difference_up(double a, double b) {
+  const auto [s, e] = exact_difference(a, b);
+  if (!std::isfinite(s)) return std::fabs(s);
   if (s >= 0) return e > 0 ? std::nextafter(s, std::numeric_limits<double>::infinity()) : s;
   return e < 0 ? std::nextafter(-s, std::numeric_limits<double>::infinity()) : -s;
 }
 
 bool within_max_abs(double a, double b, double bound) {
-  const double s = a - b;
+  const auto [s, e] = exact_difference(a, b);
   if (std::isnan(s)) return false;
   if (std::isinf(s)) return std::isinf(bound) && bound > 0;
-  const double bv = s - a;
-  const double e = (a - (s - bv)) + (-b - bv);  // a − b = s + e exactly
   if (s >= 0) return s < bound || (s == bound && e <= 0);
   return -s < bound || (-s == bound && e >= 0);
 }

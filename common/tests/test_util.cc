@@ -1,5 +1,7 @@
 #include "test_util.h"
 
+#include "v4d/crc32.h"
+
 #include <limits>
 
 #include <gtest/gtest.h>
@@ -149,6 +151,14 @@ uint64_t voxels_beyond_bound(const Volume& original, const Volume& decoded, doub
     }
   }
   return beyond;
+}
+
+std::vector<uint8_t> reseal_file_header(std::vector<uint8_t> bytes) {
+  uint32_t size;
+  std::memcpy(&size, bytes.data() + 12, 4);
+  const uint32_t crc = crc32(std::span(bytes).first(size - 4));
+  std::memcpy(bytes.data() + size - 4, &crc, 4);
+  return bytes;
 }
 
 std::vector<TinyVolumeCase> tiny_volume_cases() {

@@ -9,6 +9,9 @@
 #include <memory>
 #include <vector>
 
+#include <gtest/gtest.h>
+
+#include "v4d/byte_source.h"
 #include "v4d/phantom.h"
 #include "v4d/volume_sequence.h"
 
@@ -102,6 +105,32 @@ struct RoundTripCodec {
 // the same file to libnifti), and max-abs at 1 % of the value range holds on every voxel (NaN
 // voxels: bit for bit). A missing file fails: it never skips.
 void expect_real_file_round_trip(const std::filesystem::path& original, bool has_nan, const RoundTripCodec& codec);
+
+// Both formats' FileHeader holds its size (u32) at byte 12 and a CRC-32 of the rest in its last
+// 4 bytes: re-sealed after a test edits a field, the file reaches the checks behind the CRC.
+std::vector<uint8_t> reseal_file_header(std::vector<uint8_t> bytes);
+
+// Every code 0..255 in the FileHeader's voxel_type byte (byte 32 in both formats), resealed: a
+// code outside the listed types is kCorrupt naming the field; a listed one opens or fails, and
+// what opens decodes or fails, never crashing.
+template <class Reader>
+void expect_every_voxel_type_code_refused_or_read(const std::vector<uint8_t>& file) {
+  for (int type = 0; type <= 255; ++type) {
+    auto damaged = file;
+    damaged[32] = static_cast<uint8_t>(type);
+    auto r = Reader::open(make_memory_source(reseal_file_header(std::move(damaged))));
+    if (!is_valid_voxel_type(static_cast<uint8_t>(type))) {
+      ASSERT_FALSE(r.ok());
+      EXPECT_EQ(r.status().code(), ErrorCode::kCorrupt);
+      EXPECT_EQ(r.status().field(), "voxel_type");
+    } else if (r.ok()) {
+      while ((*r)->next().ok()) {
+        Volume v;
+        (void)(*r)->reconstruct(v);
+      }
+    }
+  }
+}
 
 }  // namespace v4d::testing
 

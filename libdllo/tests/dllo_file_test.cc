@@ -490,25 +490,7 @@ TEST(DlloWideTypes, given_ned_on_the_new_types_expect_refused_naming_the_type) {
 TEST(DlloWideTypes, given_a_header_whose_voxel_type_is_changed_expect_errors_or_voxels_never_a_crash) {
   auto seq = sequence_of(v4d::testing::extreme_steps(VoxelType::kU32, {20, 16, 8}, 3));
   const auto bytes = std::move(encode_to_memory(*seq, options_for(ErrorMode::kMaxAbs, 1000, 2))).value();
-  uint32_t header_size;
-  std::memcpy(&header_size, bytes.data() + 12, 4);
-  for (int type = 0; type <= 255; ++type) {
-    auto damaged = bytes;
-    damaged[32] = static_cast<uint8_t>(type);
-    const uint32_t crc = v4d::crc32(std::span(damaged).first(header_size - 4));
-    std::memcpy(damaged.data() + header_size - 4, &crc, 4);
-    auto r = Reader::open(v4d::make_memory_source(damaged));
-    if (!v4d::is_valid_voxel_type(static_cast<uint8_t>(type))) {
-      ASSERT_FALSE(r.ok());
-      EXPECT_EQ(r.status().code(), ErrorCode::kCorrupt);
-      EXPECT_EQ(r.status().field(), "voxel_type");
-    } else if (r.ok()) {
-      while ((*r)->next().ok()) {
-        Volume v;
-        (void)(*r)->reconstruct(v);
-      }
-    }
-  }
+  v4d::testing::expect_every_voxel_type_code_refused_or_read<Reader>(bytes);
 }
 
 TEST(DlloFile, given_one_or_two_threads_expect_the_same_bytes) {

@@ -504,15 +504,6 @@ TEST(MvdHostile, given_bad_header_fields_expect_clear_errors) {
             ErrorCode::kTruncated);
 }
 
-// Re-seals a header after editing it, to reach the field checks behind the CRC.
-std::vector<uint8_t> reseal_header(std::vector<uint8_t> bytes) {
-  uint32_t size;
-  std::memcpy(&size, bytes.data() + 12, 4);
-  const uint32_t crc = v4d::crc32(std::span(bytes).first(size - 4));
-  std::memcpy(bytes.data() + size - 4, &crc, 4);
-  return bytes;
-}
-
 TEST(MvdHostile, given_sealed_but_invalid_header_fields_expect_the_field_named) {
   const auto bytes = small_file(2, 2);
   struct Case { size_t offset; uint8_t value; const char* field; };
@@ -521,7 +512,7 @@ TEST(MvdHostile, given_sealed_but_invalid_header_fields_expect_the_field_named) 
     auto damaged = bytes;
     if (c.field == std::string("dims")) std::memset(damaged.data() + 16, 0, 4);
     else damaged[c.offset] = c.value;
-    auto r = Reader::open(v4d::make_memory_source(reseal_header(damaged)));
+    auto r = Reader::open(v4d::make_memory_source(v4d::testing::reseal_file_header(damaged)));
     ASSERT_FALSE(r.ok()) << c.field;
     EXPECT_EQ(r.status().field(), c.field) << r.status().to_string();
   }
@@ -622,21 +613,7 @@ TEST(MvdWideTypes, given_files_of_types_1_to_4_expect_the_minor_versions_of_befo
 TEST(MvdHostile, given_a_header_whose_voxel_type_is_changed_expect_errors_or_voxels_never_a_crash) {
   auto seq = as_sequence(v4d::testing::extreme_steps(VoxelType::kF64, {20, 16, 8}, 3));
   const auto bytes = std::move(encode_to_memory(*seq, options_for(ErrorMode::kMaxAbs, 1000, {8, 8, 4}, 2))).value();
-  for (int type = 0; type <= 255; ++type) {
-    auto damaged = bytes;
-    damaged[32] = static_cast<uint8_t>(type);
-    auto r = Reader::open(v4d::make_memory_source(reseal_header(damaged)));
-    if (!v4d::is_valid_voxel_type(static_cast<uint8_t>(type))) {
-      ASSERT_FALSE(r.ok());
-      EXPECT_EQ(r.status().code(), ErrorCode::kCorrupt);
-      EXPECT_EQ(r.status().field(), "voxel_type");
-    } else if (r.ok()) {
-      while ((*r)->next().ok()) {
-        Volume v;
-        (void)(*r)->reconstruct(v);
-      }
-    }
-  }
+  v4d::testing::expect_every_voxel_type_code_refused_or_read<Reader>(bytes);
 }
 
 }  // namespace

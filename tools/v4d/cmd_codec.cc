@@ -108,7 +108,7 @@ std::string reject_flags(const Args& args, std::initializer_list<const char*> fl
 void print_summary(const Console& console, const std::string& out, ErrorMode mode, uint32_t steps, uint32_t govs,
                    uint64_t in_bytes, uint64_t out_bytes, const std::string& errors, double seconds) {
   console.info("wrote %s: %s, %u steps in %u GOVs, ratio %.2f:1 (%llu -> %llu bytes), %s, %.1f MB/s\n",
-               is_stdio(out) ? "standard output" : out.c_str(),
+               output_name(out),
               error_mode_name(mode), steps, govs, static_cast<double>(in_bytes) / static_cast<double>(out_bytes),
               static_cast<unsigned long long>(in_bytes), static_cast<unsigned long long>(out_bytes), errors.c_str(),
               static_cast<double>(in_bytes) / 1e6 / seconds);
@@ -392,7 +392,7 @@ int run_decode(int argc, char** argv) {
     if (salvaged.lost().empty() || args->has("--salvage")) return fail(kName, s);
     return fail(kName, s.with_context("nothing written (--salvage writes the intact steps, lost ones filled)"));
   }
-  const char* written = is_stdio(target->output) ? "standard output" : target->output.c_str();
+  const char* written = output_name(target->output);
   if (!salvaged.lost().empty()) {
     report_lost(salvaged, span->first, span->count, *fill);
     std::fprintf(stderr, "v4d decode: wrote %s with the intact steps\n", written);

@@ -32,7 +32,7 @@ int run_convert(int argc, char** argv) {
   console.detail("input %s: %zu metadata entries\n", files->inputs[0].c_str(), (*source)->info().metadata.size());
   ProgressBar bar("converting", !console.quiet());
   if (Status s = write_sequence_output(**source, out, bar); !s.ok()) return fail(kName, s);
-  console.info("wrote %s: %s x %u steps, %s\n", is_stdio(out) ? "standard output" : out.c_str(),
+  console.info("wrote %s: %s x %u steps, %s\n", output_name(out),
                to_string((*source)->info().dims).c_str(), (*source)->step_count(),
                voxel_type_name((*source)->info().type));
   return kExitOk;

@@ -59,7 +59,7 @@ int run_phantom(int argc, char** argv) {
   ProgressBar bar("writing", !console.quiet());
   if (Status s = write_sequence_output(**phantom, out, bar); !s.ok()) return fail(kName, s);
   const VolumeInfo& info = (*phantom)->info();
-  console.info("wrote %s: %s phantom, %s x %u steps, %s, seed %llu\n", is_stdio(out) ? "standard output" : out.c_str(),
+  console.info("wrote %s: %s phantom, %s x %u steps, %s, seed %llu\n", output_name(out),
               phantom_kind_name(options.kind), to_string(info.dims).c_str(), options.steps,
               voxel_type_name(info.type), static_cast<unsigned long long>(options.seed));
   return kExitOk;

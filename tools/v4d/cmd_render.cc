@@ -244,7 +244,7 @@ int run_render(int argc, char** argv) {
   const auto sheet_path = args->value("--contact-sheet");
   if (Status s = refuse_existing_images(*args, out, sheet_path, *range); !s.ok()) return fail(kName, s);
   std::vector<ImageRgba8> sheet;
-  ProgressBar bar("render");
+  ProgressBar bar("render", !quiet);
   double total_render_ms = 0, first_render_ms = 0, total_decode_ms = 0;
   uint64_t pixels_cast = 0, samples = 0, shaded = 0;
   // The first step's share on its own: it renders afresh, and an average over all steps would
@@ -280,7 +280,7 @@ int run_render(int argc, char** argv) {
     }
     if (sheet_path) sheet.push_back(to_rgba8(image));
     ++done;
-    if (!quiet) bar.update(done, range->count);
+    bar.update(done, range->count);
     if (args->has("--verbose")) {
       std::fprintf(stderr, "%s: step %u: decode wait %.1f ms, render %.1f ms\n", kName, frame.step, timing.decode_ms,
                    timing.render_ms);

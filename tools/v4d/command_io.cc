@@ -66,18 +66,16 @@ Console::Console(const Args& args, bool data_on_stdout)
       stream_(data_on_stdout ? stderr : stdout) {}
 
 void Console::info(const char* format, ...) const {
-  if (quiet_) return;
   va_list list;
   va_start(list, format);
-  std::vfprintf(stream_, format, list);
+  if (!quiet_) std::vfprintf(stream_, format, list);
   va_end(list);
 }
 
 void Console::detail(const char* format, ...) const {
-  if (!verbose_) return;
   va_list list;
   va_start(list, format);
-  std::vfprintf(stream_, format, list);
+  if (verbose_) std::vfprintf(stream_, format, list);
   va_end(list);
 }
 

@@ -21,6 +21,8 @@ namespace v4d::cli {
 
 // "-": standard input as an input, standard output as an output.
 inline bool is_stdio(const std::string& path) { return path == "-"; }
+// How messages name an output: "standard output" for "-", else the path.
+inline const char* output_name(const std::string& path) { return is_stdio(path) ? "standard output" : path.c_str(); }
 
 // A command's inputs and its output: the output from -o / --output, or else the last positional.
 struct InputsAndOutput {

@@ -185,7 +185,7 @@ class Volume {
 
 // The error modes that handle a voxel type: NED evaluates its bound from sums of squares in
 // double, which cannot hold it exactly for i32, u32 and f64 values: those types are lossless or
-// max-abs only. kInvalidArgument naming the type otherwise; `mode_is_ned` from the caller.
+// max-abs only. kInvalidArgument naming the type for those; callers check it for NED alone.
 Status check_ned_voxel_type(VoxelType type);
 
 }  // namespace v4d
