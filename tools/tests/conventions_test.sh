@@ -236,6 +236,15 @@ assert j['error_bound'] == {0.5: 10, 3: 1}[s] and j['error_bound_physical'] == {
       expect_exit 0 "$v4d" metrics "s$s.nii" "p$s.mvd" --max-error "$([[ $s == 3 ]] && echo 1 || echo 10)"
     done
     expect_exit 2 "$v4d" encode s3.nii x.mvd --max-error-physical 5 --max-error 2
+    # Floating voxels keep the fraction: 5 / 2 = 2.5 stored units of f64 (just below, never above).
+    /usr/bin/python3 -c "
+import nibabel as nib, numpy as np
+im = nib.Nifti1Image(np.linspace(0, 100, 8 * 8 * 4 * 2).reshape(8, 8, 4, 2), np.eye(4)); im.header.set_slope_inter(2, 0)
+nib.save(im, 'f64.nii')" || fail "nibabel could not write f64.nii"
+    expect_exit 0 "$v4d" encode f64.nii p64.mvd --max-error-physical 5 -q
+    expect_exit 0 "$v4d" info p64.mvd --json
+    /usr/bin/python3 -c "import json; b = json.load(open('out'))['error_bound']; assert 2.4999 < b <= 2.5, b" \
+      || fail "f64: the stored bound of --max-error-physical 5 at slope 2 is not 2.5"
     # NaN and Inf: refused, naming the option; with it kept bit for bit, lossless and lossy.
     expect_exit 1 "$v4d" encode nan.nii n.mvd --lossless; expect_in "allow-nonfinite" err
     for f in n.mvd n.dllo; do

@@ -94,7 +94,7 @@ double stored_bound(double physical, const VolumeInfo& info) {
   const double slope = info.scale_slope == 0 ? 1.0 : std::fabs(info.scale_slope);
   const double stored = physical / slope;
   // Floating voxels: one step toward zero, so that |slope| times the bound cannot round above E.
-  return info.type == VoxelType::kF32 ? std::nextafter(stored, 0.0) : std::floor(stored);
+  return is_integer_voxel_type(info.type) ? std::floor(stored) : std::nextafter(stored, 0.0);
 }
 
 // Options only one format has: an error naming the format they belong to.
